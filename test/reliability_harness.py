@@ -177,6 +177,7 @@ class Trial:
     attempts: int = 1  # flights needed to be engaged at the fault frame (engaged_flight)
     max_input_age: int = -1  # flood / clock step without a disengage: the oldest input any node used [frames]
     notes: list[str] = field(default_factory=list)
+    commit: str = ""  # the code flown (git HEAD, "+" if the tree had changes); empty in trials flown before it
 
 
 class Observer:
@@ -816,6 +817,23 @@ def babble(prefixes: list[str], duration: float) -> int:
     return 0
 
 
+def plan(trials: int, nodes=NODES, faults=FAULTS, done: list[Trial] = ()) -> list[tuple[int, str, str]]:
+    """The (round, node, fault) still to fly for ``trials`` flown trials of every node and fault, round by round
+    (every pair gets its n-th trial before any gets its n+1-th). A trial the harness could not fly (``harness
+    error``) is flown again."""
+    flown: dict[tuple[str, str], int] = {}
+    for t in done:
+        if not any(n.startswith("harness error") for n in t.notes):
+            flown[(t.node, t.fault)] = flown.get((t.node, t.fault), 0) + 1
+    return [
+        (i, node, fault)
+        for i in range(trials)
+        for node in nodes
+        for fault in faults
+        if flown.get((node, fault), 0) <= i
+    ]
+
+
 def campaign(
     env: dict[str, str],
     out_dir: Path,
@@ -824,40 +842,61 @@ def campaign(
     faults=FAULTS,
     seed: int = 11,
     progress=None,
+    resume: bool = False,
 ) -> list[Trial]:
-    """``trials`` trials of every node and fault on one graph; results also written to out_dir/faults.json."""
+    """``trials`` trials of every node and fault on one graph; results also written to out_dir/faults.json, after
+    every trial. ``resume``: the trials already in that file are kept and only the missing ones flown (a new
+    seed per resumption: the file's length, so the fault frames differ from those already flown)."""
     import numpy as np
 
-    rng = np.random.default_rng(seed)
     results: list[Trial] = []
+    file = Path(out_dir) / "faults.json"
+    if resume and file.exists():
+        results = [Trial(**t) for t in json.loads(file.read_text())]
+    todo = plan(trials, nodes, faults, results)
+    rng = np.random.default_rng([seed, len(results)] if results else seed)
     g: FaultGraph | None = None
-    graphs = 0
+    graphs = len(list(Path(out_dir).glob("graph*"))) if resume else 0
+    commit = _commit()
     try:
-        for i in range(trials):
-            for node in nodes:
-                for fault in faults:
-                    if g is None:  # (again, after a harness error: a new graph, as the rig would start it)
-                        graphs += 1
-                        g = FaultGraph(env, Path(out_dir) / f"graph{graphs}")
-                        g.up()
-                        if "flood" in faults or "clock_step" in faults:
-                            g.reference_flight(ENGAGE_FRAME + 100 + int(FLOOD * 100) + 200)
-                    start = time.monotonic()
-                    try:
-                        t = g.trial(node, fault, rng)
-                    except RuntimeError as exc:  # the harness could not fly the trial: recorded, graph renewed
-                        t = Trial(node, fault, notes=[f"harness error: {exc}"])
-                        g.down()
-                        g = None
-                    t.wall_s = time.monotonic() - start
-                    results.append(t)
-                    if progress:
-                        progress(i, t)
-                    (Path(out_dir) / "faults.json").write_text(json.dumps([asdict(r) for r in results], indent=1))
+        for i, node, fault in todo:
+            if g is None:  # (again, after a harness error: a new graph, as the rig would start it)
+                graphs += 1
+                g = FaultGraph(env, Path(out_dir) / f"graph{graphs}")
+                g.up()
+                if "flood" in faults or "clock_step" in faults:
+                    g.reference_flight(ENGAGE_FRAME + 100 + int(FLOOD * 100) + 200)
+            start = time.monotonic()
+            try:
+                t = g.trial(node, fault, rng)
+            except RuntimeError as exc:  # the harness could not fly the trial: recorded, graph renewed
+                t = Trial(node, fault, notes=[f"harness error: {exc}"])
+                g.down()
+                g = None
+            t.wall_s = time.monotonic() - start
+            t.commit = commit
+            results.append(t)
+            if progress:
+                progress(i, t)
+            file.parent.mkdir(parents=True, exist_ok=True)
+            tmp = file.with_suffix(".json.tmp")  # never a half-written file: a campaign takes hours
+            tmp.write_text(json.dumps([asdict(r) for r in results], indent=1))
+            os.replace(tmp, file)
     finally:
         if g is not None:
             g.down()
     return results
+
+
+def _commit() -> str:
+    root = HERE.parent
+    try:
+        head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=root, capture_output=True, text=True)
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=root,
+                               capture_output=True, text=True)  # fmt: skip
+    except OSError:
+        return ""
+    return head.stdout.strip() + ("+" if dirty.stdout.strip() else "")
 
 
 def problems(t: Trial) -> list[str]:
@@ -972,6 +1011,7 @@ def main(argv=None) -> int:
     p.add_argument("--nodes", nargs="*", default=list(NODES))
     p.add_argument("--faults", nargs="*", default=list(FAULTS))
     p.add_argument("--out", default="out/reliability/faults")
+    p.add_argument("--resume", action="store_true", help="keep the trials of --out's faults.json, fly the missing")
     p.add_argument("--summarize", metavar="FAULTS_JSON", help="only print the table of a (partial) campaign's file")
     p.add_argument("--babble", nargs="*", help=argparse.SUPPRESS)
     p.add_argument("--probe", action="store_true", help=argparse.SUPPRESS)
@@ -986,15 +1026,21 @@ def main(argv=None) -> int:
         print(markdown(summarize(trials)))
         return 0
 
+    done = [0]
+
     def show(i, t):
+        done[0] += 1
         print(
-            f"[{i}] {t.node:16s} {t.fault:10s} disengage {t.disengage_s:7.3f} s trip {t.trip_s:7.3f} s "
+            f"[{done[0]}, round {i + 1}] {t.node:16s} {t.fault:10s} disengage {t.disengage_s:7.3f} s "
+            f"trip {t.trip_s:7.3f} s "
             f"cause {t.cause} stayed {t.stayed_tripped_frames} reengage {t.reset_and_engage} "
             f"same {t.flight_unaffected} timers {t.timers_alive} [{t.wall_s:.0f} s] {t.message[:60]} {t.notes}",
             flush=True,
         )
 
-    results = campaign(dict(os.environ), Path(args.out), args.trials, args.nodes, args.faults, progress=show)
+    results = campaign(
+        dict(os.environ), Path(args.out), args.trials, args.nodes, args.faults, progress=show, resume=args.resume
+    )
     print(markdown(summarize(results)))
     return 0
 

@@ -35,7 +35,9 @@ from reliability_harness import (
     FLOOD,
     NODES,
     Bounds,
+    Trial,
     markdown,
+    plan,
     problems,
     shared_graph,
     summarize,
@@ -67,6 +69,25 @@ def test_the_bounds_follow_from_the_configuration():
     assert b.for_fault("gust_estimator", "flood") == pytest.approx(FLOOD + b.data_age())
     assert math.isinf(b.for_fault("airframe", "clock_step"))
     assert all(b.for_node(n) < 20.0 for n in NODES), "far inside the DDS lease: our watchdogs, not liveliness"
+
+
+def test_a_resumed_campaign_flies_only_the_missing_trials_round_by_round():
+    done = [Trial("airframe", "kill"), Trial("airframe", "kill"), Trial("airframe", "stop")]
+    done.append(Trial("airframe", "stop", notes=["harness error: the graph did not compute frame 0"]))
+    todo = plan(3, nodes=("airframe", "safety_trip"), faults=("kill", "stop"), done=done)
+    # a harness error is not a flown trial; every pair gets its n-th trial before any gets its n+1-th
+    assert todo == [
+        (0, "safety_trip", "kill"),
+        (0, "safety_trip", "stop"),
+        (1, "airframe", "stop"),
+        (1, "safety_trip", "kill"),
+        (1, "safety_trip", "stop"),
+        (2, "airframe", "kill"),
+        (2, "airframe", "stop"),
+        (2, "safety_trip", "kill"),
+        (2, "safety_trip", "stop"),
+    ]
+    assert plan(2, nodes=("airframe",), faults=("kill",), done=done) == []
 
 
 def _fly(ros_env, tmp_path_factory, cases, name):
