@@ -366,7 +366,8 @@ def test_frame_master_lockstep_holds_runs_and_survives_a_dead_loop(client, ros_e
     from tifs_vss.nodes.base import message_type, topic_qos
 
     echo = _start_named("echo", ros_env, "-p", "clock_mode:=lockstep")
-    master = _start_named("master", ros_env, "-p", "clock_mode:=lockstep", "-p", "stall_timeout:=0.3")
+    # stall_timeout 1 s: with less, a loaded machine (make test on 2 cores) may declare the echo lost mid-loop
+    master = _start_named("master", ros_env, "-p", "clock_mode:=lockstep", "-p", "stall_timeout:=1.0")
     states, clocks = {}, []
     client.subscribe(
         "/tifs/state",
@@ -383,6 +384,8 @@ def test_frame_master_lockstep_holds_runs_and_survives_a_dead_loop(client, ros_e
         assert wait_for(lambda: 0 in states, 10)
         time.sleep(0.6)
         assert max(states) == 0
+        # released only once the master has the echo's frame 0 (its re-sends of frame 0 until then)
+        assert wait_for(lambda: int((client.diagnostic("base_master") or {}).get("servo.received", 0)) >= 1, 10)
         ok, why = client.set_parameter("base_master", "hold_frame", 50)
         assert ok, why
         assert wait_for(lambda: 50 in states, 20)
