@@ -199,6 +199,16 @@ COMMON_PARAMETERS: tuple[ParamSpec, ...] = (
     ),
     ParamSpec("stale_warn_frames", 3, "frames", "input age that turns this node's diagnostics to WARN", 1, 100000),
     ParamSpec(
+        "realtime_queue_depth",
+        1,
+        "samples",
+        "real time: reader queue of each input (keep-last); a node that falls behind works off at most this "
+        "many frames, then takes the newest, never a backlog of old frames (lockstep keeps the patch panel's "
+        "depth: every frame counts; so do the links, see VssNode.EVERY_FRAME)",
+        1,
+        100,
+    ),
+    ParamSpec(
         "trigger_timeout_frames",
         10,
         "frames",
@@ -724,6 +734,7 @@ class VssNode(_LifecycleNode):  # type: ignore[misc,valid-type]
     INPUTS: tuple[Input, ...] = ()
     OUTPUTS: tuple[str, ...] = ()
     PARAMETERS: tuple[ParamSpec, ...] = ()
+    EVERY_FRAME = False  # real time: True keeps the patch panel's queue depth (a link passing on every frame)
 
     @classmethod
     def all_parameters(cls) -> tuple[ParamSpec, ...]:
@@ -893,11 +904,14 @@ class VssNode(_LifecycleNode):  # type: ignore[misc,valid-type]
         )
         for i in inputs:
             t = self.panel.topics[i.prefix]
+            qos = topic_qos(i.prefix, self.panel)
+            if not self.lockstep and not self.EVERY_FRAME:  # no backlog: a late frame is skipped (FrameSync.skipped)
+                qos.depth = min(qos.depth, self.params["realtime_queue_depth"])
             sub = self.create_subscription(
                 message_type(i.prefix, self.panel),
                 t.topic,
                 lambda msg, p=i.prefix: self._on_input(p, msg),
-                topic_qos(i.prefix, self.panel),
+                qos,
             )
             self._subs.append(sub)
         self.configure_extra()

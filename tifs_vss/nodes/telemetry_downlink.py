@@ -64,6 +64,7 @@ def sample_value(record: Any, field: str) -> float:
 
 
 class TelemetryDownlinkNode(VssNode):
+    EVERY_FRAME = True  # a link: every frame passed on, as the patch panel queues it (nodes/base.py)
     NAME = "telemetry_downlink"
     DESCRIPTION = "ground telemetry downlink: up to 8 patch-panel channels as SignalSample over Zenoh, drop-oldest"
     INPUTS: tuple[Input, ...] = ()  # from the `channels` parameter (active_inputs)

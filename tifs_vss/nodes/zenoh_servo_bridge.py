@@ -47,6 +47,7 @@ ATTACHMENT_NAMES = ("cmd", "safety_pilot", "flight_condition", "enable")
 
 
 class ZenohServoBridgeNode(VssNode):
+    EVERY_FRAME = True  # a link: every frame passed on, as the patch panel queues it (nodes/base.py)
     NAME = "zenoh_servo_bridge"
     DESCRIPTION = "servo link to a servo box over Zenoh: commands and engage-enable down, servo states up"
     INPUTS = (Input("enable", trigger=True), Input("cmd"), Input("safety_pilot"), Input("tifs"))
