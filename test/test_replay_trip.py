@@ -73,6 +73,9 @@ def _rerun(tmp_path, ros_env, source, safety_config, name):
         assert client.change_state("safety_trip", "configure"), client.diagnostic("safety_trip")
         assert client.change_state("safety_trip", "activate")
         rec.wait_ready()
+        # the recorder's subscription discovered in the graph before the replay begins: its ready line says only
+        # that the subscription exists (a replay that started first recorded no status at all, fresh4)
+        assert wait_for(lambda: client.count_subscribers("/vss/status") >= 1, 20), "the recorder was not discovered"
         result = replay.replay(
             source,
             topics=INPUTS,
