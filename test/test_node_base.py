@@ -94,6 +94,27 @@ def test_lockstep_stall_loses_the_missing_input_and_its_age_grows():
     assert f3.ages["air"] == 0 and s.lost == frozenset()
 
 
+def test_a_new_flight_has_its_own_ages_and_its_frame_0_is_not_out_of_order():
+    """The fault campaign read a node's age_frames_max across flights (a killed input's 15,000 frames showed in
+    every later flight of the process); a reset (activation: a new flight) starts the per-flight figures again."""
+    s = FrameSync(INPUTS, LOCKSTEP, 0.5, {"vss": _vss(0)})
+    s.offer("air", _air(0), 0.0)
+    s.offer("tifs", _state(0), 0.0)
+    s.offer("vss", _vss(0), 0.0)
+    s.offer("tifs", _state(1), 1.0)
+    s.poll(1.6)  # air lost: age 1
+    for k in range(2, 40):
+        s.offer("vss", _vss(k - 1), 2.0)
+        s.offer("tifs", _state(k), 2.0)
+    assert s.stats["air"].age_max == 39 and s.stats["tifs"].last_frame == 39
+    s.reset()
+    s.offer("air", _air(0), 3.0)
+    s.offer("tifs", _state(0), 3.0)
+    st = s.stats["tifs"]
+    assert st.out_of_order == 0 and st.last_frame == 0 and s.stats["air"].age_max == 0
+    assert s.stats["air"].lost == 1 and st.received == 41  # the counters are kept
+
+
 def test_lockstep_duplicate_trigger_asks_for_a_resend_and_counters_count():
     s = FrameSync(INPUTS, LOCKSTEP, 1.0, {"vss": _vss(0)})
     s.offer("air", _air(0))

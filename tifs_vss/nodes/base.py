@@ -349,7 +349,11 @@ class FrameSync:
         self.reset()
 
     def reset(self) -> None:
-        """Forget every sample and start again at the next trigger (counters are kept)."""
+        """Forget every sample and start again at the next trigger (counters are kept; what describes one flight,
+        the last frame seen and the ages, starts again: a new flight's frame 0 is not out of order, and its
+        ``age_frames_max`` is its own)."""
+        for st in getattr(self, "stats", {}).values():
+            st.last_frame, st.age, st.age_max = -1, 0, 0
         self._buf: dict[str, dict[int, Any]] = {p: {} for p in self.inputs}
         self._recent: dict[str, deque] = {p: deque(maxlen=self.history) for p in self.inputs}
         self._newest: dict[str, Any] = {}
