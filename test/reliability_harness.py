@@ -979,6 +979,7 @@ def summarize(results: list[Trial]) -> list[dict[str, Any]]:
                 "changed": sum(t.flight_unaffected is False for t in ts),
                 "attempts": sum(t.attempts for t in ts),
                 "harness_errors": len(every) - len(ts),
+                "kept_every_promise": sum(not problems(t) for t in ts),
                 "causes": causes,
             }
         )
@@ -989,8 +990,8 @@ def markdown(rows: list[dict[str, Any]]) -> str:
     """The summary as the table of docs/reliability.md."""
     out = [
         "| node | fault | trials | disengaged | median [s] | max [s] | bound [s] | within | re-engaged w/o reset "
-        "| reset + engage | causes |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "| reset + engage | every promise kept | causes |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         bound = "none" if math.isinf(r["bound_s"]) else f"{r['bound_s']:.2f}"
@@ -1000,7 +1001,7 @@ def markdown(rows: list[dict[str, Any]]) -> str:
         out.append(
             f"| {r['node']} | {r['fault']} | {r['trials']} | {r['disengaged']} | {r['median_s']:.3f} | "
             f"{r['max_s']:.3f} | {bound} | {r['within_bound']} | {r['reengaged_without_reset']} | "
-            f"{r['reset_and_engage']} | {', '.join(r['causes']) or '-'}{extra} |"
+            f"{r['reset_and_engage']} | {r['kept_every_promise']} | {', '.join(r['causes']) or '-'}{extra} |"
         )
     return "\n".join(out)
 
