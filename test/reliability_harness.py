@@ -633,6 +633,9 @@ class FaultGraph:
         if fault in ("flood", "clock_step") and not got:
             tr.flight_unaffected = self._same_as_reference(tr)
             tr.max_input_age = self._max_input_age()
+            if tr.flight_unaffected is False:  # a stall (a starved node) changes a flight too: say where
+                stalls = self._stalls()
+                tr.notes.append(f"stalls in this flight: {stalls or 'none'}")
         if node == "airframe" and fault == "kill":
             tr.notes.append("frame master killed: no frames to watch; restarted for the next flight")
             return tr
@@ -647,6 +650,15 @@ class FaultGraph:
             d = self.client.diagnostic(name) or {}
             ages += [int(v) for k, v in d.items() if k.endswith(".age_frames_max") and str(v).lstrip("-").isdigit()]
         return max(ages)
+
+    def _stalls(self) -> dict[str, int]:
+        """Lockstep stalls of every node in this flight (/diagnostics ``stalls``, counted from the activation)."""
+        out = {}
+        for name in self.rig.children:
+            v = str((self.client.diagnostic(name) or {}).get("stalls", "0"))
+            if v.isdigit() and int(v):
+                out[name] = int(v)
+        return out
 
     def _timers_alive(self, node: str, t0: float) -> bool:
         """After a clock step the node's wall-clock timers (stall watchdog, /diagnostics) must keep running:
