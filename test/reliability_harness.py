@@ -455,6 +455,13 @@ class FaultGraph:
             except ProcessLookupError:
                 pass
 
+    @staticmethod
+    def _cont(pid: int) -> None:
+        try:
+            os.kill(pid, signal.SIGCONT)
+        except ProcessLookupError:
+            pass
+
     def restart(self, name: str, activate: bool) -> None:
         """A new process for a killed node (the same command line), configured and, if asked, activated."""
         old = self.rig.children[name]
@@ -589,7 +596,12 @@ class FaultGraph:
         if fault == "kill":
             os.kill(self.pid(node), signal.SIGKILL)
         elif fault == "stop":
-            os.kill(self.pid(node), signal.SIGSTOP)
+            pid = self.pid(node)
+            os.kill(pid, signal.SIGSTOP)
+            # thawed FREEZE s later whatever is watched meanwhile (the trip of a frozen safety trip comes only
+            # after its thaw: waiting for it first froze it for the whole watch, 16.6 s)
+            thaw = threading.Timer(FREEZE, lambda: self._cont(pid))
+            thaw.start()
         elif fault == "flood":
             flood.start()
         elif fault == "clock_step":
@@ -620,8 +632,7 @@ class FaultGraph:
             tr.trip_frame, tr.cause, tr.message = int(trip[1].trip_frame), int(trip[1].cause), trip[1].message
         # remove the fault
         if fault == "stop":
-            time.sleep(max(0.0, t0 + FREEZE - time.monotonic()))
-            os.kill(self.pid(node), signal.SIGCONT)
+            thaw.join()
         elif fault == "kill" and node != "airframe":
             self.restart(node, activate=True)
         elif fault == "flood":

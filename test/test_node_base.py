@@ -337,7 +337,8 @@ def test_lifecycle_lockstep_frames_diagnostics_and_clean_exit(client, ros_env):
 def test_realtime_runs_on_the_trigger_and_reports_latency(client, ros_env):
     from tifs_vss.graph_client import wait_for
 
-    proc = _start(ros_env, "-p", "clock_mode:=realtime")
+    # every trigger is computed here: a queue that holds them all (the default of 1 keeps only the newest, below)
+    proc = _start(ros_env, "-p", "clock_mode:=realtime", "-p", "realtime_queue_depth:=100")
     try:
         h = Harness(client)
         assert wait_for(lambda: client.get_state("base_relay", 1.0) == "unconfigured", 30)
@@ -357,6 +358,41 @@ def test_realtime_runs_on_the_trigger_and_reports_latency(client, ros_env):
         assert diag["frames_skipped"] == "4" and diag["air.late"] == "5"
         latency = float(diag["tifs.latency_ms_max"])
         assert 0.0 < latency < 1e3 * (time.time() - now + 1.0)  # receive time minus stamp, in ms
+    finally:
+        rc, err = _stop(proc)
+    assert rc == 0, err
+
+
+@pytest.mark.ros
+def test_realtime_a_node_that_fell_behind_takes_the_newest_trigger_not_the_backlog(client, ros_env):
+    """realtime_queue_depth 1 (the default): a node frozen while five frames went by computes the newest one when
+    it runs again, and counts the four it skipped, instead of working off the backlog (docs/performance.md)."""
+    import signal
+
+    from tifs_vss.graph_client import wait_for
+
+    proc = _start(ros_env, "-p", "clock_mode:=realtime")
+    try:
+        h = Harness(client)
+        assert wait_for(lambda: client.get_state("base_relay", 1.0) == "unconfigured", 30)
+        assert client.change_state("base_relay", "configure") and client.change_state("base_relay", "activate")
+        assert h.matched()
+        h.send("air", _air(0))
+        h.send("tifs", _state(0, stamp=time.time()))
+        assert h.wait_gust(1)
+        proc.send_signal(signal.SIGSTOP)  # the node falls behind: five triggers while it cannot run
+        try:
+            for k in range(1, 6):
+                h.send("tifs", _state(k, stamp=time.time()))
+                time.sleep(0.01)
+            time.sleep(0.2)
+        finally:
+            proc.send_signal(signal.SIGCONT)
+        assert h.wait_gust(2)
+        time.sleep(0.3)
+        assert [g.frame for g in h.gust] == [0, 5], "the newest trigger only"
+        diag = wait_for(lambda: (d := client.diagnostic("base_relay")) and d.get("frame") == "5" and d, 5)
+        assert diag["frames_skipped"] == "4"
     finally:
         rc, err = _stop(proc)
     assert rc == 0, err

@@ -97,7 +97,33 @@ def test_a_jump_keeps_the_stall_clock_of_the_frame_that_was_waiting():
 def test_samples_far_beyond_the_pending_frame_are_dropped_and_counted():
     s = FrameSync(INPUTS, LOCKSTEP, 1.0)
     _run(s, 0, 0.0)
-    for k in range(10_000, 10_050):
+    for k in [10_000] * 30 + list(range(20_000, 20_180, 2)) + list(range(30_000, 30_009)):  # repeats, gaps, short
         s.offer("tifs", _state(k), 0.1)
-    assert s.stats["tifs"].ahead == 50 and s.next_k == 1
+    assert s.stats["tifs"].ahead == 100 and s.stats["tifs"].duplicates == 29 and s.next_k == 1 and s.resyncs == 0
     assert max(len(b) for b in s._buf.values()) <= 2
+
+
+def test_a_node_frozen_longer_than_the_window_rejoins_the_graph():
+    """The fault campaign found it: a safety trip frozen for 16 s (the graph flew 1000 frames on without it) took
+    every sample after its thaw as a babbling source's, beyond the window, and never computed a frame again. A run
+    of resync_frames consecutive frames of a current input beyond the window is the graph's present: it rejoins."""
+    s = FrameSync(INPUTS, LOCKSTEP, 1.0, rejoin_rate=5000.0)  # 50 x real time at 100 Hz (VssNode.REJOIN_SPEEDUP)
+    _run(s, 0, 0.0)
+    far = s.next_k + s.window + 500
+    for k in range(far, far + s.resync_frames - 1):
+        assert s.offer("tifs", _state(k), 16.0) == []
+    assert s.resyncs == 0 and s.stats["tifs"].ahead == s.resync_frames - 1
+    k = far + s.resync_frames - 1
+    s.offer("tifs", _state(k), 16.0)  # 16 s idle: the graph can have flown 80,000 frames
+    assert s.resyncs == 1 and s.next_k == k
+    (f,) = s.offer("air", _air(k), 16.0)
+    assert f.k == k and f.ages["tifs"] == 0
+
+
+def test_a_far_future_stream_the_graph_cannot_have_flown_does_not_move_a_node():
+    """The fuzzers' far-future counters (10 million frames ahead, consecutive) while the node computes: no rejoin."""
+    s = FrameSync(INPUTS, LOCKSTEP, 1.0, rejoin_rate=5000.0)
+    _run(s, 0, 0.0)
+    for k in range(10**7, 10**7 + 100):
+        s.offer("tifs", _state(k), 0.5)  # 0.5 s idle: at most 2500 frames flown
+    assert s.resyncs == 0 and s.next_k == 1 and s.stats["tifs"].ahead == 100

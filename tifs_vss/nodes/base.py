@@ -324,6 +324,7 @@ class FrameSync:
         history: int = 16,
         clock: str | None = None,
         trigger_timeout: int = 3,
+        rejoin_rate: float | None = None,
     ):
         if mode not in CLOCK_MODES:
             raise ValueError(f"clock mode {mode!r}: expected one of {CLOCK_MODES}")
@@ -338,6 +339,8 @@ class FrameSync:
         self.history = history
         self.window = 1000  # lockstep: frames beyond the pending one an input may be buffered (10 s at 100 Hz)
         self.resync_frames = 10  # lockstep: a node this far behind a stream of a current input jumps to it
+        # lockstep: the fastest the graph can fly without this node [frames/s], for rejoining beyond the window
+        self.rejoin_rate = rejoin_rate
         # real time: when the trigger falls more than trigger_timeout frames behind the clock input (the frame
         # master's tifs), the frame is computed on the clock with the trigger's latest sample -- a dead trigger
         # source must not silence this node (the safety trip must still trip, the servos still revert)
@@ -358,6 +361,7 @@ class FrameSync:
         self._recent: dict[str, deque] = {p: deque(maxlen=self.history) for p in self.inputs}
         self._newest: dict[str, Any] = {}
         self._lost: set[str] = set()
+        self._ahead: dict[str, tuple[int, int]] = {}  # lockstep: last frame beyond the window, and its run
         self.next_k: int | None = None
         self.first_k: int | None = None
         self.last_k: int | None = None
@@ -445,9 +449,21 @@ class FrameSync:
                 self.stats[prefix].late += 1
                 return []
             if k + spec.offset > self.next_k + self.window:
-                # far beyond any frame this node can be waiting for (a babbling or corrupt source): bounded buffers
-                self.stats[prefix].ahead += 1
-                return []
+                # far beyond any frame this node can be waiting for (a babbling or corrupt source): bounded buffers.
+                # But a run of resync_frames consecutive frames of a current input out there, no further ahead than
+                # the graph can have flown while this node computed nothing (rejoin_rate frames per second of its
+                # idle time), is the graph's present: this node was frozen for longer than the window (10 s at
+                # 100 Hz). It rejoins there (as _resync, below), or it could never compute a frame again.
+                last, run = self._ahead.get(prefix, (None, 0))
+                run = run + 1 if last == k - 1 else 1
+                self._ahead[prefix] = (k, run)
+                flown = self.rejoin_rate is not None and k - self.next_k <= self.rejoin_rate * self.idle_time(now)
+                if spec.previous or run < self.resync_frames or not flown:
+                    self.stats[prefix].ahead += 1
+                    return []
+                self._buf[prefix][k] = record
+                self._resync(k, now)
+                return self._release(now)
         self._buf[prefix][k] = record
         if not spec.previous and k - self.next_k > self.resync_frames and k - 1 in self._buf[prefix]:
             self._resync(k, now)
@@ -739,6 +755,7 @@ class VssNode(_LifecycleNode):  # type: ignore[misc,valid-type]
     OUTPUTS: tuple[str, ...] = ()
     PARAMETERS: tuple[ParamSpec, ...] = ()
     EVERY_FRAME = False  # real time: True keeps the patch panel's queue depth (a link passing on every frame)
+    REJOIN_SPEEDUP = 50.0  # lockstep: the graph flies at most this many times real time (FrameSync.rejoin_rate)
 
     @classmethod
     def all_parameters(cls) -> tuple[ParamSpec, ...]:
@@ -905,6 +922,7 @@ class VssNode(_LifecycleNode):  # type: ignore[misc,valid-type]
             self.initial_inputs(),
             clock="tifs",
             trigger_timeout=self.params["trigger_timeout_frames"],
+            rejoin_rate=self.REJOIN_SPEEDUP * self.params["frame_rate"],
         )
         for i in inputs:
             t = self.panel.topics[i.prefix]
