@@ -65,7 +65,7 @@ NODES = (
 )
 FAULTS = ("kill", "stop", "flood", "clock_step")
 ENGAGE_FRAME = 20
-FREEZE = 3.0  # [s] SIGSTOP to SIGCONT
+FREEZE = 5.0  # [s] SIGSTOP to SIGCONT: longer than every bound (3.4 s), so a detection never races the thaw
 FLOOD = 2.0  # [s]
 CLOCK_STEP = -600.0  # [s] the system clock stepped back ten minutes
 PROOF_FRAMES = 50  # fresh frames of the faulty node's outputs with the VSS still tripped
@@ -178,6 +178,7 @@ class Trial:
     max_input_age: int = -1  # flood / clock step without a disengage: the oldest input any node used [frames]
     notes: list[str] = field(default_factory=list)
     commit: str = ""  # the code flown (git HEAD, "+" if the tree had changes); empty in trials flown before it
+    freeze_s: float = math.nan  # stop: SIGSTOP to SIGCONT [s] (FREEZE; nan in trials flown before it was kept)
 
 
 class Observer:
@@ -602,6 +603,7 @@ class FaultGraph:
             # after its thaw: waiting for it first froze it for the whole watch, 16.6 s)
             thaw = threading.Timer(FREEZE, lambda: self._cont(pid))
             thaw.start()
+            tr.freeze_s = FREEZE
         elif fault == "flood":
             flood.start()
         elif fault == "clock_step":

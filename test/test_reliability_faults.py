@@ -1,7 +1,7 @@
 """Fault injection during an engaged lockstep flight, every node a process of its own over real DDS (issue 11,
 item 1; the harness is test/reliability_harness.py, the figures are in docs/reliability.md).
 
-Faults: ``kill`` (SIGKILL), ``stop`` (SIGSTOP, SIGCONT 3 s later), ``flood`` (a babbling process replaying the
+Faults: ``kill`` (SIGKILL), ``stop`` (SIGSTOP, SIGCONT 5 s later), ``flood`` (a babbling process replaying the
 node's inputs as fast as it can for 2 s) and ``clock_step`` (the node's system clock stepped back 10 minutes, as
 an NTP step does; LD_PRELOAD shim built here with the C compiler). For each trial:
 
