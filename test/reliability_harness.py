@@ -485,8 +485,15 @@ class FaultGraph:
         if activate and not c.change_state(name, "activate", 30.0):
             raise RuntimeError(f"restarted {name}: activate failed")
 
-    def set_hold(self, frame: int) -> None:
-        ok, why = self.client.set_parameter("airframe", "hold_frame", frame)
+    def set_hold(self, frame: int, patience: float = 20.0) -> None:
+        """The frame master's hold_frame; asked again while unanswered: after a restart of the airframe the
+        client's cached service client may still be matched only to the dead server (its DDS endpoints linger for
+        the lease) and the first request goes nowhere -- the harness errors of airframe kill trials. Idempotent."""
+        end = time.monotonic() + patience
+        while True:
+            ok, why = self.client.set_parameter("airframe", "hold_frame", frame)
+            if ok or why != "no answer" or time.monotonic() > end:
+                break
         if not ok:
             raise RuntimeError(f"hold_frame {frame}: {why}")
 
