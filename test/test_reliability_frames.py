@@ -127,3 +127,29 @@ def test_a_far_future_stream_the_graph_cannot_have_flown_does_not_move_a_node():
     for k in range(10**7, 10**7 + 100):
         s.offer("tifs", _state(k), 0.5)  # 0.5 s idle: at most 2500 frames flown
     assert s.resyncs == 0 and s.next_k == 1 and s.stats["tifs"].ahead == 100
+
+
+def test_a_wrong_first_counter_does_not_silence_a_node_for_good():
+    """Request B3 (the fuzzing helper): a stray later frame as the first trigger (frame 5000 before frame 0 of a new
+    run) left the node waiting for frame 5000 while the graph flew 0, 1, 2, ...: silent for good. A run of 10
+    consecutive trigger frames back there, with nothing computed for two stall timeouts, rejoins the graph."""
+    s = FrameSync(INPUTS, LOCKSTEP, 1.0)
+    s.offer("air", _air(5000), 0.0)  # the stray, first
+    out = []
+    t = 0.0
+    for k in range(0, 40):
+        t += 0.1
+        out += s.offer("tifs", _state(k), t)
+        out += s.offer("air", _air(k), t)
+        out += s.poll(t)
+    assert s.resyncs == 1 and out and out[-1].k == 39 and all(f.ages["tifs"] == 0 for f in out[-5:])
+    assert all(f.k < 5000 for f in out)
+
+
+def test_a_healthy_node_never_jumps_back_for_a_lagging_input():
+    s = FrameSync(INPUTS, LOCKSTEP, 1.0)
+    for k in range(0, 50):
+        _run(s, k, 0.01 * k)
+    for k in range(10, 30):  # a stream of old frames (a restarted upstream catching up) while frames go on
+        s.offer("air", _air(k), 0.6)
+    assert s.resyncs == 0 and s.next_k == 50

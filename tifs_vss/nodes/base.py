@@ -362,6 +362,7 @@ class FrameSync:
         self._newest: dict[str, Any] = {}
         self._lost: set[str] = set()
         self._ahead: dict[str, tuple[int, int]] = {}  # lockstep: last frame beyond the window, and its run
+        self._behind: dict[str, tuple[int, int]] = {}  # lockstep: last frame behind the pending one, and its run
         self.next_k: int | None = None
         self.first_k: int | None = None
         self.last_k: int | None = None
@@ -445,9 +446,20 @@ class FrameSync:
                 # again (one that is still catching up, or ahead after a gap, stays lost until it is in step)
                 self._lost.discard(prefix)
             if k + spec.offset < self.next_k:
-                # arrived after its frame was computed (a lost input coming back, or a stray)
-                self.stats[prefix].late += 1
-                return []
+                # arrived after its frame was computed (a lost input coming back, or a stray). But a run of
+                # resync_frames consecutive trigger frames back there, while this node has computed nothing for
+                # two stall timeouts (a stall would have released its frame), is the graph, and the frame it
+                # waits for a wrong counter's (a stray later frame before frame 0 of a new run): it rejoins the
+                # graph back there (request B3)
+                last, run = self._behind.get(prefix, (None, 0))
+                run = run + 1 if last == k - 1 else 1
+                self._behind[prefix] = (k, run)
+                idle = self.idle_time(now)
+                if prefix != self.trigger or run < self.resync_frames or idle < 2 * self.stall_timeout:
+                    self.stats[prefix].late += 1
+                    return []
+                self._rejoin_back(k)
+                return []  # at the graph's next frame: this one's other inputs came (and went) as late ones
             if k + spec.offset > self.next_k + self.window:
                 # far beyond any frame this node can be waiting for (a babbling or corrupt source): bounded buffers.
                 # But a run of resync_frames consecutive frames of a current input out there, no further ahead than
@@ -490,6 +502,22 @@ class FrameSync:
             need = self._need(p, k)
             for f in sorted(f for f in buf if f < need)[:-1]:  # the newest older sample stays, as a fallback
                 del buf[f]
+
+    def _rejoin_back(self, k: int) -> None:
+        """Jump back to frame k + 1 (see _offer_lockstep): every sample after k is the wrong counter's, dropped."""
+        self.resyncs += 1
+        self.next_k = self.first_k = k + 1
+        self._started_at = None
+        self._lost.clear()
+        self._ahead.clear()
+        for p, buf in self._buf.items():
+            for f in [f for f in buf if f > k]:
+                del buf[f]
+            newest = self._newest.get(p)
+            if newest is not None and int(newest.frame) > k:
+                del self._newest[p]
+        for st in self.stats.values():
+            st.last_frame = min(st.last_frame, k)
 
     def start_frame(self, k: int, now: float | None = None) -> None:
         """Mark frame k as begun without a current input (the frame master publishing frame k)."""
