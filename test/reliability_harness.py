@@ -451,10 +451,7 @@ class FaultGraph:
     def resume(self, name: str) -> None:
         c = self.rig.children.get(name)
         if c is not None and c.poll() is None:
-            try:
-                os.kill(c.popen.pid, signal.SIGCONT)
-            except ProcessLookupError:
-                pass
+            self._cont(c.popen.pid)
 
     @staticmethod
     def _cont(pid: int) -> None:

@@ -451,9 +451,7 @@ class FrameSync:
                 # two stall timeouts (a stall would have released its frame), is the graph, and the frame it
                 # waits for a wrong counter's (a stray later frame before frame 0 of a new run): it rejoins the
                 # graph back there (request B3)
-                last, run = self._behind.get(prefix, (None, 0))
-                run = run + 1 if last == k - 1 else 1
-                self._behind[prefix] = (k, run)
+                run = self._run_of(self._behind, prefix, k)
                 idle = self.idle_time(now)
                 if prefix != self.trigger or run < self.resync_frames or idle < 2 * self.stall_timeout:
                     self.stats[prefix].late += 1
@@ -466,9 +464,7 @@ class FrameSync:
                 # the graph can have flown while this node computed nothing (rejoin_rate frames per second of its
                 # idle time), is the graph's present: this node was frozen for longer than the window (10 s at
                 # 100 Hz). It rejoins there (as _resync, below), or it could never compute a frame again.
-                last, run = self._ahead.get(prefix, (None, 0))
-                run = run + 1 if last == k - 1 else 1
-                self._ahead[prefix] = (k, run)
+                run = self._run_of(self._ahead, prefix, k)
                 flown = self.rejoin_rate is not None and k - self.next_k <= self.rejoin_rate * self.idle_time(now)
                 if spec.previous or run < self.resync_frames or not flown:
                     self.stats[prefix].ahead += 1
@@ -502,6 +498,14 @@ class FrameSync:
             need = self._need(p, k)
             for f in sorted(f for f in buf if f < need)[:-1]:  # the newest older sample stays, as a fallback
                 del buf[f]
+
+    @staticmethod
+    def _run_of(runs: dict[str, tuple[int, int]], prefix: str, k: int) -> int:
+        """Consecutive frames of ``prefix`` ending at k, kept in ``runs`` (the rejoin rules of _offer_lockstep)."""
+        last, run = runs.get(prefix, (None, 0))
+        run = run + 1 if last == k - 1 else 1
+        runs[prefix] = (k, run)
+        return run
 
     def _rejoin_back(self, k: int) -> None:
         """Jump back to frame k + 1 (see _offer_lockstep): every sample after k is the wrong counter's, dropped."""
