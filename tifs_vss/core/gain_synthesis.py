@@ -1128,12 +1128,14 @@ def _loop_matrices(
     controls: Sequence[str],
     smap: Mapping[str, np.ndarray],
 ) -> tuple[np.ndarray, tuple[str, ...], np.ndarray]:
-    """(A, state names, K_eff) of the error loop; u_fb = K_eff [e; xi] once the e-dot terms are solved."""
+    """(A, state names, K_eff) of the error loop; u_fb = K_eff [e; xi] once the e-dot terms are solved. Complex
+    gains give complex matrices (the complex-step derivative of :func:`_lq_cost_gradient`)."""
     feedback = {c: {e: k for e, k in d.items() if k != 0.0} for c, d in feedback.items()}  # a 0 gain is no loop
+    dtype = np.result_type(float, *(k for d in feedback.values() for k in d.values()))
     nd, nx = len(DYNAMIC_ROWS), len(STATES)
     integrals = sorted({e for d in feedback.values() for e in d if e in INTEGRAL_OF})
-    Kz = np.zeros((len(controls), len(MOTION)))
-    Kxi = np.zeros((len(controls), len(integrals)))
+    Kz = np.zeros((len(controls), len(MOTION)), dtype)
+    Kxi = np.zeros((len(controls), len(integrals)), dtype)
     for c, d in feedback.items():
         if c not in controls:
             raise SynthesisError(f"feedback to {c!r}, which is not among the controls {list(controls)}")
@@ -1150,8 +1152,8 @@ def _loop_matrices(
     M = np.eye(nd) + G_d @ K_d
     A_dx = np.linalg.solve(M, F[ri, :] - G_d @ K_x)
     A_dxi = np.linalg.solve(M, -G_d @ Kxi)
-    A_x = F.copy()
-    A_xi = np.zeros((nx, len(integrals)))
+    A_x = F.astype(dtype)
+    A_xi = np.zeros((nx, len(integrals)), dtype)
     A_x[ri, :] = A_dx
     A_xi[ri, :] = A_dxi
     S_xi = np.array([_error_row(INTEGRAL_OF[e], smap) for e in integrals]).reshape(len(integrals), -1)
@@ -1199,19 +1201,66 @@ def lq_cost(
 ) -> float:
     """J = E int (x' Q x + u' R u) dt over initial errors of covariance diag(e_max^2), Q = diag(1/e_max^2),
     R = diag(1/u_max^2) (Bryson's rule); inf if the loop is not stable."""
-    from scipy.linalg import solve_continuous_lyapunov
-
-    controls = tuple(controls)
     emax = {**DEFAULT_MAX_ERROR, **(max_error or {})}
     umax = {**DEFAULT_MAX_CONTROL, **(max_control or {})}
-    A, names, K = _loop_matrices(lin, feedback, controls, smap or signal_map(lin))
+    loop = _lq_loop(lin, feedback, tuple(controls), emax, umax, smap or signal_map(lin))
+    return math.inf if loop is None else loop[0]
+
+
+def _lq_loop(lin, feedback, controls, emax, umax, smap):
+    """(J, P, L, K, R) of :func:`lq_cost`, None if the loop is not stable: A' P + P A + Q + K' R K = 0 and the
+    adjoint A L + L A' + W = 0, W = diag(e_max^2), J = tr(P W)."""
+    from scipy.linalg import solve_continuous_lyapunov
+
+    A, names, K = _loop_matrices(lin, feedback, controls, smap)
     if np.max(np.linalg.eigvals(A).real) >= 0.0:
-        return math.inf
-    w = np.array([_weight(n, emax) for n in names])
-    Q = np.diag(1.0 / w**2)
+        return None
+    w2 = np.array([_weight(n, emax) for n in names]) ** 2
     R = np.diag([1.0 / umax[c] ** 2 for c in controls])
-    P = solve_continuous_lyapunov(A.T, -(Q + K.T @ R @ K))
-    return float(np.trace(P * w**2))
+    P = solve_continuous_lyapunov(A.T, -(np.diag(1.0 / w2) + K.T @ R @ K))
+    L = solve_continuous_lyapunov(A, -np.diag(w2))
+    return float(np.trace(P * w2)), P, L, K, R
+
+
+def _lq_cost_gradient(lin, gains_of, theta, controls, emax, umax, smap, h: float = 1e-30):
+    """J(theta) and its exact gradient (Levine-Athans): dJ = 2 tr(L P dA) + 2 tr(L K' R dK), with dA and dK of
+    the loop matrices by complex step (rational in the gains, so exact to rounding). (1e12, 0) if not stable.
+
+    An exact gradient lets the optimizer reach the stationary point itself; with finite differences it stopped
+    where rounding hid the slope, and that point moved with the BLAS kernels (docs/reliability_inputs.md)."""
+    loop = _lq_loop(lin, gains_of(theta), controls, emax, umax, smap)
+    if loop is None:
+        return 1e12, np.zeros(len(theta))
+    J, P, L, K, R = loop
+    LP, LKR = L @ P, L @ K.T @ R
+    grad = np.empty(len(theta))
+    for j in range(len(theta)):
+        probe = np.asarray(theta, dtype=complex)
+        probe[j] += 1j * h
+        A_j, _, K_j = _loop_matrices(lin, gains_of(probe), controls, smap)
+        grad[j] = 2.0 * (np.sum(LP.T * A_j.imag) + np.sum(LKR.T * K_j.imag)) / h
+    return J, grad
+
+
+def _newton_polish(fun_grad, theta: np.ndarray, steps: int = 6, fd: float = 1e-5) -> tuple[np.ndarray, int]:
+    """Newton steps on the exact gradient (Hessian by central differences of it) to the stationary point: the
+    point then depends on the cost alone, not on where a line search stopped. Returns (theta, steps taken)."""
+    n = len(theta)
+    for it in range(steps):
+        g = fun_grad(theta)[1]
+        H = np.empty((n, n))
+        for j in range(n):
+            d = np.zeros(n)
+            d[j] = fd
+            H[:, j] = (fun_grad(theta + d)[1] - fun_grad(theta - d)[1]) / (2.0 * fd)
+        step = np.linalg.solve(0.5 * (H + H.T), g)
+        j, j_new = fun_grad(theta)[0], fun_grad(theta - step)[0]
+        if j_new > j + 1e-10 * abs(j):
+            return theta, it  # not a descent (out of the stable region, or not near a minimum): keep the point
+        theta = theta - step
+        if np.max(np.abs(step)) <= 1e-12 * (1.0 + np.max(np.abs(theta))):
+            return theta, it + 1
+    return theta, steps
 
 
 def design_structured_feedback(
@@ -1224,15 +1273,16 @@ def design_structured_feedback(
     maxiter: int = 300,
 ) -> tuple[dict[str, dict[str, float]], dict[str, float]]:
     """Feedback gains of a fixed structure minimizing :func:`lq_cost` (LQ-optimal output feedback, Levine-Athans),
-    and a report ``{"initial_cost", "cost", "iterations"}``.
+    and a report ``{"initial_cost", "cost", "iterations", "newton_steps", "gradient"}``.
 
     The structure -- which error feeds which surface -- is the report's: "the elevator controls primarily pitch
     attitude and rate ... Similar physical arguments for the choice of feed-back error signals to the control
     surfaces are applicable" (Section 2.3). ``structure`` maps control -> error -> starting gain [SI]; default
     the present gains of Tables 5.2 and 5.4 (config/gains/phase_i.yaml), scaled by q-bar_island / q-bar (their
     landing-approach island against the condition) since the surfaces' effectiveness goes as q-bar. Gains are
-    optimized in units of u_max/e_max from that start by L-BFGS; a start that is not stable is halved until it
-    is (SynthesisError if none is)."""
+    optimized in units of u_max/e_max from that start by L-BFGS-B on the exact gradient, then Newton steps to the
+    stationary point (:func:`_newton_polish`); a start that is not stable is halved until it is (SynthesisError
+    if none is)."""
     from scipy.optimize import minimize
 
     controls = tuple(controls)
@@ -1253,26 +1303,27 @@ def design_structured_feedback(
     scale = np.array([umax[c] / _error_scale(e, emax) for c, e in pairs])
 
     def gains(theta):
-        out: dict[str, dict[str, float]] = {}
+        out: dict[str, dict[str, Any]] = {}
         for (c, e), t, sc in zip(pairs, theta, scale, strict=True):
-            out.setdefault(c, {})[e] = float(t * sc)
+            out.setdefault(c, {})[e] = t * sc if isinstance(t, complex) else float(t * sc)
         return out
 
     def cost(theta):
-        j = lq_cost(lin, gains(theta), controls, max_error=emax, max_control=umax, smap=smap)
-        return j if math.isfinite(j) else 1e12
+        return _lq_cost_gradient(lin, gains, theta, controls, emax, umax, smap)
 
     theta0 = np.array([structure[c][e] for c, e in pairs]) / scale
     for _ in range(8):
-        j0 = cost(theta0)
+        j0 = cost(theta0)[0]
         if j0 < 1e12:
             break
         theta0 = 0.5 * theta0
     else:
         raise SynthesisError("no stable start for the structured feedback design: give a stabilizing structure")
-    res = minimize(cost, theta0, method="L-BFGS-B", options={"maxiter": maxiter})
-    best = res.x if res.fun < j0 else theta0
-    return gains(best), {"initial_cost": j0, "cost": float(min(res.fun, j0)), "iterations": int(res.nit)}
+    res = minimize(cost, theta0, jac=True, method="L-BFGS-B", options={"maxiter": maxiter})
+    best, newton = _newton_polish(cost, res.x) if res.fun < j0 else (theta0, 0)
+    j, g = cost(best)
+    report = {"initial_cost": j0, "cost": float(j), "iterations": int(res.nit), "newton_steps": newton}
+    return gains(best), {**report, "gradient": float(np.max(np.abs(g)))}
 
 
 def _error_scale(error: str, emax: Mapping[str, float]) -> float:
