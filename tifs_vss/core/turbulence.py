@@ -471,10 +471,12 @@ def stationary_covariance(A: np.ndarray, B: np.ndarray) -> np.ndarray:
 
 
 def _sqrtm_psd(Q: np.ndarray) -> np.ndarray:
-    """S with S S' = Q for a symmetric positive semi-definite Q (eigen-decomposition: robust when Q is
-    nearly singular, as the noise covariance of a fast frame rate is)."""
+    """The symmetric square root S = U sqrt(Lambda) U' of a symmetric positive semi-definite Q (S S' = Q;
+    eigen-decomposition: robust when Q is nearly singular, as the noise covariance of a fast frame rate is).
+    The symmetric root is unique; U sqrt(Lambda) alone is not (the eigenvectors' signs are LAPACK's choice), and
+    it made the turbulence of a seed depend on the CPU's BLAS kernels."""
     lam, U = np.linalg.eigh(Q)
-    return U * np.sqrt(np.clip(lam, 0.0, None))[..., None, :]
+    return (U * np.sqrt(np.clip(lam, 0.0, None))[..., None, :]) @ np.swapaxes(U, -1, -2)
 
 
 # -- analytic spectra --------------------------------------------------------------------------------------
