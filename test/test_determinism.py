@@ -12,17 +12,19 @@ the first input and 0.5 s of its response) and for the whole flight:
 
 with the reason it was blessed, when, at which commit, and every earlier blessing (``history``).
 
-**Exact or portable.** On the blessing platform (same numpy, scipy, Python, glibc, CPU model and BLAS) the
-digest must match bit for bit: any change to any number fails. Elsewhere the last bits may differ (OpenBLAS
-picks its kernels by CPU, libm its rounding by version, and the gain synthesis iterates an optimizer to a
-tolerance), so the test compares the quantized samples within ``PORTABLE_RTOL`` of each signal's magnitude:
-a clean clone on another Debian machine passes, a change to the physics or the gains does not.
+**Exact or portable.** On the blessing platform (same numpy, scipy, Python, glibc, CPU model and OpenBLAS kernels)
+the digest must match bit for bit: any change to any number fails. Elsewhere the last bits differ (OpenBLAS picks
+its kernels by CPU or by ``OPENBLAS_CORETYPE``, and sums in another order), so the test compares the quantized
+samples within ``PORTABLE_RTOL`` of each signal's magnitude or ``PORTABLE_ATOL``, whichever is larger. Measured
+spread of the whole flights across four kernels: 7e-10 of a signal's magnitude at most (docs/reliability_inputs.md);
+a change of 1e-4 in any aerodynamic coefficient moves the short flights by far more, and is caught and named
+(:func:`test_a_change_of_1e_4_in_an_aerodynamic_coefficient_is_caught_and_named`).
 ``TIFS_GOLDEN_EXACT=1`` demands the exact digest anywhere.
 
 **Re-blessing** -- only when a number changed on purpose (a corrected formula, new gains, a changed scenario),
 never to make a failing test pass without knowing why::
 
-    python test/test_determinism.py --bless --reason "codegen: float path for the EOM (issue 10)"
+    python test/test_determinism.py --bless --reason "codegen: float path for the EOM"
     python test/test_determinism.py --bless --reason "..." --scenario elevator_step --long
 
 CI checks the short flights of ``CI_SCENARIOS`` (a longitudinal, a lateral and a turbulent one; each flight
@@ -52,7 +54,8 @@ SHORT_AFTER_INPUT = 50  # frames of the short flight after the scenario's first 
 CI_SCENARIOS = ("elevator_step", "rudder_doublet_flight_1")  # longitudinal in smooth air; lateral in turbulence
 N_SAMPLES = 16  # frames of the portable fingerprint, evenly spaced
 SIGNIFICANT = 12  # digits of the quantized samples
-PORTABLE_RTOL = 1e-6  # of a signal's largest magnitude: last-bit drift through 200+ closed-loop frames and an optimizer
+PORTABLE_RTOL = 1e-8  # of a signal's largest magnitude: 14 x the spread measured across OpenBLAS kernels
+PORTABLE_ATOL = 1e-9  # [SI]: a signal of round-off alone (gust estimates in smooth air, 1e-13 m/s)
 PHYSICS = [
     "tifs_vss/core/codegen.py",
     "tifs_vss/core/aircraft.py",
@@ -121,6 +124,7 @@ def platform_fingerprint() -> dict[str, str]:
     except Exception:  # numpy without the dict form
         blas_id = "?"
     return {
+        "blas_kernels": blas_kernels(),
         "numpy": np.__version__,
         "scipy": scipy.__version__,
         "python": platform.python_version(),
@@ -129,6 +133,22 @@ def platform_fingerprint() -> dict[str, str]:
         "cpu": cpu,
         "blas": blas_id,
     }
+
+
+def blas_kernels() -> str:
+    """The OpenBLAS kernels numpy and scipy picked here (by CPU, or by OPENBLAS_CORETYPE): "numpy/scipy"."""
+    import ctypes
+
+    names = []
+    for pkg, symbol in (("numpy", "scipy_openblas_get_corename64_"), ("scipy", "scipy_openblas_get_corename")):
+        libs = sorted((Path(__import__(pkg).__file__).parent.parent / f"{pkg}.libs").glob("*openblas*.so*"))
+        try:
+            fn = getattr(ctypes.CDLL(str(libs[0])), symbol)
+            fn.restype = ctypes.c_char_p
+            names.append(fn().decode())
+        except (IndexError, OSError, AttributeError):  # another BLAS build: its kernels are not named
+            names.append("?")
+    return "/".join(names)
 
 
 def _canonical(a: np.ndarray) -> np.ndarray:
@@ -158,18 +178,19 @@ def digests(signals: dict[str, np.ndarray]) -> dict:
     return {"sha256": total.hexdigest(), "sample_frames": at.tolist(), "signals": per}
 
 
-def portable_differences(gold: dict, now: dict, rtol: float = PORTABLE_RTOL) -> list[str]:
-    """Signals whose quantized samples differ by more than ``rtol`` of the signal's magnitude (or in NaN-ness)."""
+def portable_differences(gold: dict, now: dict, rtol: float = PORTABLE_RTOL, atol: float = PORTABLE_ATOL) -> list[str]:
+    """Signals whose quantized samples differ by more than ``rtol`` of the signal's magnitude or ``atol``,
+    whichever is larger (or in NaN-ness)."""
     out = []
     for s, g in gold["signals"].items():
         n = now["signals"].get(s)
         if n is None:
             out.append(f"{s}: no longer recorded")
             continue
-        scale = max(abs(g["max_abs"] or 0.0), abs(n["max_abs"] or 0.0), 1e-300)
+        tol = max(rtol * max(abs(g["max_abs"] or 0.0), abs(n["max_abs"] or 0.0)), atol)
         for i, (a, b) in enumerate(zip(g["samples"], n["samples"], strict=True)):
-            if (a is None) != (b is None) or (a is not None and abs(a - b) > rtol * scale):
-                out.append(f"{s}: frame {gold['sample_frames'][i]}: {a!r} -> {b!r} (tolerance {rtol * scale:.3g})")
+            if (a is None) != (b is None) or (a is not None and abs(a - b) > tol):
+                out.append(f"{s}: frame {gold['sample_frames'][i]}: {a!r} -> {b!r} (tolerance {tol:.3g})")
                 break
     return out
 
@@ -340,6 +361,91 @@ def test_a_changed_number_is_caught_and_named():
     assert [d.split(":")[0] for d in portable_differences(before, digests(signals))] == ["tifs.q"]
     signals["err.e_q"] = np.full(50, np.float64("nan")) * -1.0  # another NaN bit pattern: the same "unknown"
     assert digests(signals)["signals"]["err.e_q"] == after["signals"]["err.e_q"]
+
+
+AERO_COEFFICIENTS = ("C_L", "C_D", "C_Y", "C_l", "C_m", "C_n")
+AIRCRAFT_FILES = {"TIFS": "tifs.yaml", "model": "models/bomber_table_3_1.yaml"}
+
+
+def _perturbed_config(tmp_path: Path, file: str, edit) -> Path:
+    """A copy of config/ whose ``file`` has ``edit(aerodynamics section)`` applied."""
+    import shutil
+
+    import yaml
+
+    cfg = tmp_path / "config"
+    shutil.copytree(ROOT / "config", cfg)
+    doc = yaml.safe_load((cfg / file).read_text())
+    edit(doc["aerodynamics"])
+    (cfg / file).write_text(yaml.safe_dump(doc, sort_keys=False))
+    return cfg
+
+
+def _caught(monkeypatch, cfg: Path) -> list[str]:
+    """The golden comparison of elevator_step's short flight flown with the configuration ``cfg``."""
+    from tifs_vss.core import tifs_aero
+
+    monkeypatch.setenv("TIFS_CONFIG_DIR", str(cfg))
+    tifs_aero._cached.cache_clear()
+    try:
+        return compare("elevator_step", "short")
+    finally:
+        tifs_aero._cached.cache_clear()
+
+
+def test_a_copy_of_the_configuration_flies_the_golden_flight(tmp_path, monkeypatch):
+    """The control of the test below: the copied and re-written configuration, unchanged, is not flagged."""
+    assert _caught(monkeypatch, _perturbed_config(tmp_path, AIRCRAFT_FILES["TIFS"], lambda aero: None)) == []
+
+
+@pytest.mark.parametrize("aircraft", AIRCRAFT_FILES)
+@pytest.mark.parametrize("coefficient", AERO_COEFFICIENTS)
+def test_a_change_of_1e_4_in_an_aerodynamic_coefficient_is_caught_and_named(
+    aircraft, coefficient, tmp_path, monkeypatch
+):
+    """C + 1e-4 in one force or moment coefficient of the TIFS or of the model, anywhere else the same: the portable
+    comparison (the one another CPU gets) fails, and names the changed signals."""
+
+    def edit(aero):
+        aero[coefficient]["expression"] = f"({aero[coefficient]['expression']}) + 1e-4"
+
+    problems = _caught(monkeypatch, _perturbed_config(tmp_path, AIRCRAFT_FILES[aircraft], edit))
+    assert problems and "signals changed" in problems[0], problems
+    named = [ln.strip().split(":")[0] for ln in problems[1:] if ": frame " in ln]
+    assert named and all(n.count(".") >= 1 for n in named), problems
+
+
+def _literals(text: str) -> list[tuple[int, int]]:
+    """(offset, length) of each numeric literal of an expression, in order."""
+    import ast
+
+    lines = [0]
+    for ln in text.splitlines(keepends=True):
+        lines.append(lines[-1] + len(ln))
+    nodes = [n for n in ast.walk(ast.parse(text, mode="eval")) if isinstance(n, ast.Constant)]
+    spans = [(lines[n.lineno - 1] + n.col_offset, n.end_col_offset - n.col_offset) for n in nodes]
+    return sorted(spans)
+
+
+def _model_literals() -> list[tuple[str, int]]:
+    import yaml
+
+    doc = yaml.safe_load((ROOT / "config" / AIRCRAFT_FILES["model"]).read_text())
+    return [(c, i) for c in AERO_COEFFICIENTS for i in range(len(_literals(doc["aerodynamics"][c]["expression"])))]
+
+
+@pytest.mark.long
+@pytest.mark.parametrize("coefficient,index", _model_literals())
+def test_a_change_of_1e_4_in_any_table_3_1_derivative_is_caught(coefficient, index, tmp_path, monkeypatch):
+    """Each stability and control derivative of the model (Table 3.1), + 1e-4 alone: caught and named."""
+
+    def edit(aero):
+        text = aero[coefficient]["expression"]
+        at, n = _literals(text)[index]
+        aero[coefficient]["expression"] = f"{text[:at]}({text[at : at + n]} + 1e-4){text[at + n :]}"
+
+    problems = _caught(monkeypatch, _perturbed_config(tmp_path, AIRCRAFT_FILES["model"], edit))
+    assert problems and "signals changed" in problems[0], problems
 
 
 def test_blessing_needs_a_reason():
