@@ -23,6 +23,11 @@ inputs:
   err:   {stale_after_frames: {value: 3, unit: frames, min: 1, max: 1000, source: "docs/architecture.md", description: "following errors of frame k"}, lag_frames: 0}
   servo: {stale_after_frames: {value: 3, unit: frames, min: 1, max: 1000, source: "docs/architecture.md (servo[k-1])", description: "servo states of frame k-1"}, lag_frames: 1}
 
+# The inputs of every other node: each frame record carries input_age, the largest age of any input it was
+# computed from at its node or upstream in the frame. A node that computes on with a lost input must not pass
+# for fresh: an input_age this large is stale like an input of the safety trip's own.
+upstream_stale_after_frames: {value: 3, unit: frames, min: 1, max: 1000, source: "docs/architecture.md (data age, not DDS liveliness)", description: "an input of any node this many frames old trips as stale"}
+
 # Nodes that must report active when the graph passes their states (nodes_active); the batch simulator runs
 # every block in one process and passes none.
 required_nodes: [feel_system, model_computer, model_following, gust_estimator, servo_emulator, airframe]

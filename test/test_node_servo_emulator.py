@@ -72,6 +72,7 @@ def test_servo_emulator_node_equals_the_block_and_fails_safe_without_heartbeat(r
             for prefix, rec in (("cmd", cmd), ("safety_pilot", sp), ("tifs", tifs)):
                 node.send(prefix, rec)
             expected.append(_expect(block, k, cmd, None, sp, tifs))
+            expected[-1].input_age = k - (n_engaged - 1)  # computed on with the heartbeat of the last frame
             node.wait("servo", k + 1, timeout=15)
         got = node.received["servo"]
         for k, (g, e) in enumerate(zip(got, expected, strict=True)):

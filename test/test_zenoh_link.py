@@ -151,11 +151,13 @@ def test_cdr_round_trip_property(names, values, frame, frame_id):
 
 def test_decode_refuses_bad_payloads():
     good = zl.encode(signals.EngageEnable(stamp=1.0, frame=3, engage=True, sequence=9))
+    off = zl.encode(signals.EngageEnable(stamp=1.0, frame=3, engage=False, sequence=9))
+    at = next(i for i, (a, b) in enumerate(zip(good, off, strict=True)) if a != b)  # the bool's byte
     bad = {
         "empty": b"",
         "header only": good[:2],
         "parameter-list encapsulation": b"\x00\x03\x00\x00" + good[4:],
-        "bool byte 2": good[:-16] + b"\x02" + good[-15:],
+        "bool byte 2": good[:at] + b"\x02" + good[at + 1 :],
     }
     for what, data in bad.items():
         with pytest.raises(zl.CdrError):

@@ -4,6 +4,7 @@
 
 std_msgs/Header header   # stamp: time the sample represents; frame_id: "tifs/body_frd"
 uint64 frame             # VSS frame counter k
+uint32 input_age         # largest age of any input this sample was computed from, at its node or upstream in the frame [frames] (0: all fresh)
 
 float64 alpha_vane       # angle-of-attack vane [rad], + nose up relative to the local flow
 float64 beta_vane        # sideslip (flank) vane: atan2(v, u) of the local flow at the vane [rad], + wind from the right

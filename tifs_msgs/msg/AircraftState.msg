@@ -9,6 +9,7 @@
 
 std_msgs/Header header   # stamp: time the sample represents; frame_id: "<airframe>/body_frd", e.g. "tifs/body_frd"
 uint64 frame             # VSS frame counter k
+uint32 input_age         # largest age of any input this sample was computed from, at its node or upstream in the frame [frames] (0: all fresh)
 
 uint8 REFERENCE_MODEL_CG = 0       # model at its own centre of gravity
 uint8 REFERENCE_MODEL_AT_TIFS_CG = 1  # model motion transformed to the TIFS c.g. (eqs. 4.10 to 4.15)

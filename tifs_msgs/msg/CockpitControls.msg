@@ -4,6 +4,7 @@
 
 std_msgs/Header header   # stamp: time the sample represents; frame_id: "evaluation_cockpit"
 uint64 frame             # VSS frame counter k
+uint32 input_age         # largest age of any input this sample was computed from, at its node or upstream in the frame [frames] (0: all fresh)
 
 float64 column_position  # column displacement from neutral [m], + aft
 float64 column_rate      # [m/s]

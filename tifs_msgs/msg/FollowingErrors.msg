@@ -3,6 +3,7 @@
 
 std_msgs/Header header   # stamp: time the sample represents; frame_id: "tifs/body_frd"
 uint64 frame             # VSS frame counter k
+uint32 input_age         # largest age of any input this sample was computed from, at its node or upstream in the frame [frames] (0: all fresh)
 
 float64 e_airspeed       # [m/s]
 float64 e_airspeed_dot   # [m/s^2]

@@ -6,6 +6,7 @@
 
 std_msgs/Header header   # stamp: time the sample represents; frame_id: "model"
 uint64 frame             # VSS frame counter k
+uint32 input_age         # largest age of any input this sample was computed from, at its node or upstream in the frame [frames] (0: all fresh)
 
 float64 elevator         # delta_e_m [rad], + trailing edge down
 float64 aileron          # delta_a_m [rad]

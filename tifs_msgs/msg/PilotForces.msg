@@ -5,6 +5,7 @@
 
 std_msgs/Header header   # stamp: time the sample represents; frame_id: "evaluation_cockpit"
 uint64 frame             # VSS frame counter k of the sample
+uint32 input_age         # largest age of any input this sample was computed from, at its node or upstream in the frame [frames] (0: all fresh)
 
 float64 column_force     # column force along its travel [N], + aft (pull)
 float64 wheel_force      # wheel rim force [N], + clockwise (right roll)

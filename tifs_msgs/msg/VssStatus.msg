@@ -2,6 +2,7 @@
 
 std_msgs/Header header   # stamp: time the sample represents; frame_id: "vss"
 uint64 frame             # VSS frame counter k
+uint32 input_age         # largest age of any input this sample was computed from, at its node or upstream in the frame [frames] (0: all fresh)
 
 uint8 STATE_DISENGAGED = 0  # safety pilot flies; engage possible when ready
 uint8 STATE_ENGAGED = 1     # the evaluation pilot flies through the VSS

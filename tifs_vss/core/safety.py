@@ -158,6 +158,7 @@ class SafetyConfig:
     engage_stations: tuple[str, ...]
     reset_stations: tuple[str, ...]
     inputs: dict[str, InputSpec]
+    upstream_stale_after_frames: int  # an input of any node this old (a record's input_age) is stale
     required_nodes: tuple[str, ...]
     engage_timeout_frames: int
     hinge_moment_fraction: float
@@ -332,6 +333,7 @@ def load_config(path: str | Path = "safety.yaml", *, panel: patch_panel.PatchPan
         engage_stations=stations["engage"],
         reset_stations=stations["reset"],
         inputs=inputs,
+        upstream_stale_after_frames=sec.integer("upstream_stale_after_frames", bounds=(1, None)),
         required_nodes=tuple(nodes),
         engage_timeout_frames=e.integer("timeout_frames", bounds=(1, None)),
         hinge_moment_fraction=e.si("hinge_moment_fraction", "dimensionless", bounds=(0.0, 1.0)),
@@ -809,6 +811,20 @@ class SafetyTrip:
                 self.violations.append((prefix, CAUSE_STALE))
             elif age > 0 and not not_fresh:
                 not_fresh = f"{prefix} not fresh ({age} frames old)"
+        # 2b. the ages of every other node's inputs, carried in the records (input_age)
+        limit = self.config.upstream_stale_after_frames
+        for prefix, rec in records.items():
+            upstream = None if rec is None else getattr(rec, "input_age", None)
+            if upstream is None:
+                continue
+            old = np.asarray(upstream) >= limit
+            if np.any(old):
+                a = int(np.max(upstream))
+                text = f"{prefix} computed from an input {a} frames old"
+                fail.add(old, self._name(f"{prefix}.input_age"), CAUSE_STALE, upstream, float(limit), text)
+                self.violations.append((f"{prefix}.input_age", CAUSE_STALE))
+            elif np.any(np.asarray(upstream) > 0) and not not_fresh:
+                not_fresh = f"{prefix} computed from an input {int(np.max(upstream))} frames old"
         if nodes_active is not None:
             lost = [n for n in self.config.required_nodes if not nodes_active.get(n, False)]
             if lost:

@@ -291,7 +291,9 @@ class Frame:
     """A frame ready to compute: its number, stamp and one record per input.
 
     ``ages[prefix]`` is how many frames older than needed the input's sample is (0 fresh; -1 never received,
-    the initial record stands in). ``resend``: the trigger repeated a computed frame; re-publish its outputs.
+    the initial record stands in). ``input_age``: what the outputs carry in their ``input_age`` field (the
+    largest age here or upstream in the frame, :meth:`FrameSync.input_age`). ``resend``: the trigger repeated a
+    computed frame; re-publish its outputs.
     """
 
     k: int
@@ -299,6 +301,7 @@ class Frame:
     inputs: dict[str, Any]
     ages: dict[str, int]
     resend: bool = False
+    input_age: int = 0
 
     @property
     def stale(self) -> dict[str, int]:
@@ -325,6 +328,7 @@ class FrameSync:
         clock: str | None = None,
         trigger_timeout: int = 3,
         rejoin_rate: float | None = None,
+        upstream_ages: bool = True,
     ):
         if mode not in CLOCK_MODES:
             raise ValueError(f"clock mode {mode!r}: expected one of {CLOCK_MODES}")
@@ -349,6 +353,7 @@ class FrameSync:
         self.clock_frames = 0
         self._on_clock = False
         self.stats: dict[str, InputStats] = {p: InputStats() for p in self.inputs}
+        self.upstream_ages = upstream_ages  # False: the outputs are the next frame's (the frame master)
         self.reset()
 
     def reset(self) -> None:
@@ -595,6 +600,7 @@ class FrameSync:
             st.age = age if age >= 0 else k - (self.first_k or k) + 1
             st.age_max = max(st.age_max, st.age)
         stamp = self._frame_stamp(k, inputs, ages)
+        input_age = self.input_age(k, inputs, ages)
         # keep what the next frames can still need, and the newest sample older than that (the fallback of a
         # frame whose own sample never comes, when later ones are already here)
         for p in self.inputs:
@@ -608,7 +614,21 @@ class FrameSync:
         self.frames += 1
         self._started_at = now if self._has_current(k + 1) else None
         self.last_compute_wall = now
-        return Frame(k, stamp, inputs, ages)
+        return Frame(k, stamp, inputs, ages, input_age=input_age)
+
+    def input_age(self, k: int, inputs: Mapping[str, Any], ages: Mapping[str, int]) -> int:
+        """The ``input_age`` of this frame's outputs: the largest age of an input here (one never received: the
+        frames since this node's first) or the ``input_age`` a current input carries from upstream. A k-1
+        feedback adds only its own age: every loop of the graph runs through one, so an age cannot circulate.
+        The frame master's outputs are of the next frame, so its inputs all count as feedbacks."""
+        first = self.first_k if self.first_k is not None else k
+        worst = 0
+        for p, a in ages.items():
+            worst = max(worst, a if a >= 0 else k - first + 1)
+            rec = inputs.get(p)
+            if rec is not None and self.upstream_ages and not self.inputs[p].previous:
+                worst = max(worst, int(getattr(rec, "input_age", 0)))
+        return worst
 
     def _frame_stamp(self, k: int, inputs: dict[str, Any], ages: dict[str, int]) -> float:
         """The stamp of frame k: the trigger's, else any fresh input of frame k (all carry t_k)."""
@@ -693,7 +713,7 @@ class FrameSync:
         self.next_k = k + 1
         self.frames += 1
         self.last_compute_wall = now
-        return [Frame(k, stamp, inputs, ages)]
+        return [Frame(k, stamp, inputs, ages, input_age=self.input_age(k, inputs, ages))]
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -955,6 +975,7 @@ class VssNode(_LifecycleNode):  # type: ignore[misc,valid-type]
             clock="tifs",
             trigger_timeout=self.params["trigger_timeout_frames"],
             rejoin_rate=self.REJOIN_SPEEDUP * self.params["frame_rate"],
+            upstream_ages=not isinstance(self, FrameMasterNode),
         )
         for i in inputs:
             t = self.panel.topics[i.prefix]
@@ -1119,6 +1140,7 @@ class VssNode(_LifecycleNode):  # type: ignore[misc,valid-type]
                 for rec in outputs.values():
                     rec.frame = frame.k
                     rec.stamp = frame.stamp
+                    rec.input_age = frame.input_age
                 self._last_outputs = (frame.k, outputs)
                 self._publish_safely(frame.k, outputs)
                 if not self.lockstep:
@@ -1478,6 +1500,8 @@ class FrameMasterNode(VssNode):
             self.get_logger().error(self.error_message)
             return None
         self.compute_time.add(time.perf_counter() - t0)
+        for rec in outputs.values():
+            rec.input_age = frame.input_age
         return outputs
 
     def _outputs_stamp(self) -> float:
