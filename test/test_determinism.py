@@ -273,6 +273,9 @@ def compare(name: str, key: str) -> list[str]:
         + ("" if same_platform else " (blessed on another platform: compared within the portable tolerance)")
     ]
     lines += [f"  {d}" for d in (portable or [f"{s}: last bits" for s in changed])[:8]]
+    added = sorted(set(now["signals"]) - set(gold["signals"]))
+    if added:
+        lines.append(f"  {len(added)} signals recorded since the blessing: {', '.join(added[:8])}")
     since = _git("log", "--format=%h %s", f"{doc.get('commit', 'HEAD')}..HEAD", "--", *PHYSICS)
     if since:
         lines.append("  physics commits since the blessing: " + "; ".join(since.splitlines()[:5]))
