@@ -19,7 +19,7 @@ import pytest
 from conftest import ROOT
 
 from tifs_vss import rig
-from tifs_vss.core import scenario
+from tifs_vss.core import batch, scenario
 from tifs_vss.core.config import ConfigError
 
 DESC = rig.load()
@@ -268,10 +268,17 @@ def test_the_rig_flies_the_elevator_step_in_lockstep_within_bounds(tmp_path, ros
     sc = scenario.load("elevator_step")
     fe = summary["following_errors"]
     assert fe["_frames"]["engaged"] == 600 - sc.engage_frame, "engaged at the scenario's frame, never tripped"
+    assert fe["_frames"]["following"] == 600 - sc.engage_frame - 1  # the law flies from the next frame on
     for name, (bound, unit) in FOLLOWING_BOUNDS.items():
         assert fe[name]["unit"] == unit and fe[name]["max_abs"] < bound, (name, fe[name])
     assert all(rc == 0 for rc in summary["exit_codes"].values()), summary["exit_codes"]
-    assert "following errors over 500 engaged frames" in run.output and "outputs: summary" in run.output
+    assert "following errors over 499 engaged frames" in run.output and "outputs: summary" in run.output
+    # the same flight in the batch simulator: its frames are the rig's, and so are its statistics
+    sim = batch.run_scenario("elevator_step", batch.Settings(duration=6.0), keep_records=False).following_summary()
+    assert sim["_frames"]["following"] == fe["_frames"]["following"]
+    for q in ("q", "theta", "alpha", "n_z", "p", "phi", "beta", "r"):
+        assert fe[f"e_{q}"]["rms"] == pytest.approx(sim[q]["rms"], rel=1e-9, abs=1e-15), q
+        assert fe[f"e_{q}"]["max_abs"] == pytest.approx(sim[q]["peak"], rel=1e-9, abs=1e-15), q
     assert summary["latency"]["pilot_to_servo"]["n"] == 600
     if "bag" in summary:  # the recorder (tifs_vss.record) wrote the run
         assert Path(summary["bag"]).exists() and summary["recorder"]["status"] == 0

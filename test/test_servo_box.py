@@ -521,6 +521,7 @@ def test_the_rig_flies_the_elevator_step_through_the_servo_box(tmp_path, ros_env
     sc = scenario.load("elevator_step")
     fe = summary["following_errors"]
     assert fe["_frames"]["engaged"] == 600 - sc.engage_frame, "engaged at the scenario's frame, never tripped"
+    assert fe["_frames"]["following"] == 600 - sc.engage_frame - 1
     for name, (bound, unit) in FOLLOWING_BOUNDS.items():
         assert fe[name]["unit"] == unit and fe[name]["max_abs"] < bound, (name, fe[name])
     assert summary["exit_codes"].get(BRIDGE) == 0 and "servo_emulator" not in summary["exit_codes"]

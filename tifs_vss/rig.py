@@ -30,6 +30,7 @@ import ctypes
 import dataclasses
 import importlib
 import json
+import math
 import os
 import signal
 import subprocess
@@ -548,7 +549,7 @@ ERROR_DISPLAY = {  # FollowingErrors field -> (display unit, factor from SI)
     "e_theta": ("deg", 1.0 / units.DEG),
     "e_q": ("deg/s", 1.0 / units.DEG),
     "e_n_z": ("g", 1.0),
-    "e_gamma": ("1", 1.0),
+    "e_gamma": ("deg", 1.0 / units.DEG),  # the error of sin(gamma), shown as the angle it is to first order
     "e_beta": ("deg", 1.0 / units.DEG),
     "e_phi": ("deg", 1.0 / units.DEG),
     "e_psi": ("deg", 1.0 / units.DEG),
@@ -631,19 +632,29 @@ class Monitor:
                 del self.pilot_wall[k]
 
     def following_summary(self) -> dict[str, dict[str, float]]:
-        """RMS and max |error| of every following error over the engaged frames, in display units."""
+        """RMS and max |error| of every following error over the frames the law flew engaged, in display units:
+        the same statistics as ``tifs sim`` (:func:`tifs_vss.core.analysis.engaged_error_statistics`)."""
         import numpy as np
 
+        from .core import analysis
+
         with self.lock:
-            frames = sorted(k for k in self.errors if k in self.engaged_frames)
-            recs = [self.errors[k] for k in frames]
+            if not self.errors:
+                return {"_frames": {"following": 0, "engaged": 0}}
+            first, last = min(self.errors), max(self.errors)
+            frames = range(first, last + 1)
+            engaged = np.array([k in self.engaged_frames for k in frames])
+            recs = [self.errors.get(k) for k in frames]
+        series = {
+            name: np.array([getattr(r, name) if r is not None else math.nan for r in recs], dtype=float) * factor
+            for name, (_, factor) in ERROR_DISPLAY.items()
+        }
+        stats = analysis.engaged_error_statistics(series, engaged)
         out = {}
-        for name, (unit, factor) in ERROR_DISPLAY.items():
-            v = np.array([getattr(r, name) for r in recs], dtype=float) * factor
-            v = v[np.isfinite(v)]
-            if v.size:
-                out[name] = {"unit": unit, "rms": float(np.sqrt(np.mean(v**2))), "max_abs": float(np.max(np.abs(v)))}
-        out["_frames"] = {"engaged": len(frames)}
+        for name, (unit, _) in ERROR_DISPLAY.items():
+            if math.isfinite(stats[name]["rms"]):
+                out[name] = {"unit": unit, "rms": stats[name]["rms"], "max_abs": stats[name]["peak"]}
+        out["_frames"] = {**stats["_frames"], "engaged": int(engaged.sum())}
         return out
 
     def latency_summary(self) -> dict[str, dict[str, float]]:
@@ -1074,7 +1085,7 @@ class Rig:
         path = self.out_dir / "summary.json"
         path.write_text(json.dumps(summary, indent=1, default=str))
         fe = summary.get("following_errors") or {}
-        n_eng = fe.get("_frames", {}).get("engaged", 0)
+        n_eng = fe.get("_frames", {}).get("following", 0)
         if n_eng:
             self.say(f"following errors over {n_eng} engaged frames (model minus TIFS):")
             print(f"    {'error':16s} {'rms':>10s} {'max |e|':>10s}  unit", file=self.log)

@@ -11,7 +11,8 @@ equation, eqs. 4.28 to 4.30). This module is those programs:
 - :func:`maximum_slope`: natural frequency and damping of a heavily damped step response;
 - :func:`least_squares`: linear models, e.g. identifying derivatives ``q_dot = M_alpha alpha + M_q q + ...``;
 - :func:`harmonic`, :func:`harmonic_response`: Fourier coefficients at a given frequency;
-- :func:`following_error`, :func:`time_delay`: model-following statistics;
+- :func:`following_error`, :func:`time_delay`: model-following statistics; :func:`engaged_error_statistics`:
+  the following-error summary of a flight (``tifs sim`` and ``tifs rig``);
 - :func:`level_crossings`, :func:`rice_rate`, :func:`rice_parameters`: exceedance counts against Rice.
 
 Times in s, frequencies in Hz unless a name says ``omega`` (rad/s); signals in any consistent unit. Functions
@@ -22,6 +23,7 @@ ensemble dimension. Bad input (too short, not finite, no oscillation) raises Val
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -559,6 +561,41 @@ def following_error(model, tifs, fs: float, *, max_delay: float = 1.0) -> Follow
         model_rms=float(sm),
         n=int(model.size),
     )
+
+
+def law_engaged(engaged) -> np.ndarray:
+    """The frames the control law flew engaged, from the per-frame ``vss.state == ENGAGED`` flags (frames
+    along axis 0, members after): frame k counts when frame k-1 was ENGAGED, since the model computer and the
+    law read the engage state of the previous frame (docs/architecture.md). On the engage frame itself the
+    command is still the safety pilot's and the errors are zero by construction, so it is not counted."""
+    e = np.asarray(engaged, dtype=bool)
+    return np.concatenate([np.zeros_like(e[:1]), e[:-1]], axis=0)
+
+
+def engaged_error_statistics(errors: dict, engaged) -> dict:
+    """RMS and peak |e| of each following-error series over the frames the law flew engaged.
+
+    ``errors`` maps a name to its series (frames along axis 0, as ``engaged``); a non-finite sample (a lost
+    message) is left out. Returns ``{name: {"rms", "peak"}, "_frames": {"following": n}}``; an ensemble gives
+    arrays over the members, a member that never engaged NaN. The one definition of the following-error
+    summary that ``tifs sim`` and ``tifs rig`` print."""
+    mask = law_engaged(engaged)
+    out: dict = {}
+    for name, series in errors.items():
+        e = np.where(mask, np.asarray(series, dtype=float), np.nan)
+        e = np.where(np.isfinite(e), e, np.nan)
+        with np.errstate(invalid="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # a member with no engaged frame: NaN, quietly
+            rms_ = np.sqrt(np.nanmean(e**2, axis=0))
+            peak = np.nanmax(np.abs(e), axis=0)
+        out[name] = {"rms": _scalar(rms_), "peak": _scalar(peak)}
+    out["_frames"] = {"following": _scalar(mask.sum(axis=0))}
+    return out
+
+
+def _scalar(x):
+    a = np.asarray(x)
+    return a.item() if a.ndim == 0 else a
 
 
 def rms(x, axis: int = -1) -> np.ndarray:

@@ -83,9 +83,9 @@ from typing import Any
 
 import numpy as np
 
+from . import analysis, patch_panel, signals, turbulence
 from . import feel as feel_mod
 from . import gust_estimator as gust_mod
-from . import patch_panel, signals, turbulence
 from . import scenario as scenario_mod
 from . import servo as servo_mod
 from .aircraft import AircraftModel, load_aircraft
@@ -726,8 +726,7 @@ class Result:
     def following(self) -> np.ndarray:
         """Frames the control law flew engaged: vss[k-1] ENGAGED (the model computer and the controller see
         the engage state of the previous frame, docs/architecture.md), per frame (and member)."""
-        e = self.engaged
-        return np.concatenate([np.zeros_like(e[:1]), e[:-1]], axis=0)
+        return analysis.law_engaged(self.engaged)
 
     @property
     def first_following_frame(self) -> Any:
@@ -780,22 +779,21 @@ class Result:
         ``_frames`` gives the number of frames used."""
         mask = self.following
         first = np.clip(self.first_following_frame, 0, None)
+        rows = [(err, q, u, f) for err, q, u, f in SUMMARY_QUANTITIES if f"err.{err}" in self.signals]
+        rows = [r for r in rows if f"model_tcg.{r[1]}" in self.signals]
+        stats = analysis.engaged_error_statistics(
+            {q: self.signals[f"err.{err}"] * f for err, q, _, f in rows}, self.engaged
+        )
         out: dict[str, dict[str, Any]] = {}
-        for err, quantity, unit, factor in SUMMARY_QUANTITIES:
-            e = self.signals.get(f"err.{err}")
-            m = self.signals.get(f"model_tcg.{quantity}")
-            if e is None or m is None:
-                continue
+        for _, quantity, unit, factor in rows:
+            m = self.signals[f"model_tcg.{quantity}"]
             ref = m[first] if m.ndim == 1 else m[first, np.arange(m.shape[1])]
-            e = np.where(mask, e, np.nan) * factor
             dm = np.where(mask, m - ref, np.nan) * factor
             with warnings.catch_warnings():  # an all-NaN member (never engaged) gives NaN, quietly
                 warnings.simplefilter("ignore", RuntimeWarning)
-                rms = np.sqrt(np.nanmean(e**2, axis=0))
-                peak = np.nanmax(np.abs(e), axis=0)
                 mpeak = np.nanmax(np.abs(dm), axis=0)
-            out[quantity] = {"unit": unit, "rms": _item(rms), "peak": _item(peak), "model_peak": _item(mpeak)}
-        out["_frames"] = {"following": _item(mask.sum(axis=0)), "total": self.n_frames}
+            out[quantity] = {"unit": unit, **stats[quantity], "model_peak": _item(mpeak)}
+        out["_frames"] = {**stats["_frames"], "total": self.n_frames}
         return out
 
 
