@@ -60,8 +60,8 @@ docs/planner.md):
   4.7 deg.
 * 3.3.2 "delta_T,m = 90 giving T_MAX = 50,000 lb": with Table 3.1's T = (delta_T - 30) 1000 lb, 90 deg is
   60,000 lb, and it is 60,000 lb that reproduces Figure 3.4's "up to a speed of 204 kt even a full throttle
-  go-around can be matched" (204.1 kt; 211.5 kt with 50,000 lb). The model file's throttle travel (30 to 80
-  deg) follows the text's 50,000 lb; the planner uses whatever the model file says.
+  go-around can be matched" (204.1 kt; 211.5 kt with 50,000 lb). Both bomber files (flaps down and up) take the
+  report's 90 deg and its thrust formula, so 60,000 lb; the planner uses whatever the model file says.
 """
 
 from __future__ import annotations
@@ -138,11 +138,11 @@ def limit_label(key: str) -> str:
 # Results
 # ---------------------------------------------------------------------------------------------------------
 # display-only units (not config units): factor = SI value of one display unit
-_DISPLAY_ONLY = {"h": 3600.0, "1/deg": 1.0 / DEG, "deg/g": DEG}
+_DISPLAY_ONLY = {"h": 3600.0, "1/deg": 1.0 / DEG, "deg/g": DEG, "deg/s per ft/s": DEG}
 
 
 def to_display(value: float, unit: str) -> float:
-    """An SI value in a display unit (units.py names, plus h, 1/deg, deg/g)."""
+    """An SI value in a display unit (units.py names, plus h, 1/deg, deg/g, and deg/s per ft/s of gust)."""
     if unit in _DISPLAY_ONLY:
         return value / _DISPLAY_ONLY[unit]
     return units.from_si(value, unit)
@@ -2855,7 +2855,7 @@ def rice_section(inputs: PlanInputs, op: OperatingPoint) -> PlanSection:
             f"sigma_rate_per_fps[{tag}]",
             f"sigma_rate per ft/s of gust rms, {c.name}",
             q.sigma / (st.gust_sigma / FT),
-            "deg/s",
+            "deg/s per ft/s",
             equation="(4.30)",
         )
         sec.add(f"n0[{tag}]", f"N_0, {c.name}", q.n0, "1/s", equation="(4.29)")
