@@ -33,7 +33,7 @@ controls:
   elevator: {symbol: delta_e, unit: deg, travel: {value: [-30, 20], unit: deg}, source: "assumed", description: "+ trailing edge down"}
   aileron:  {symbol: delta_a, unit: deg, travel: {value: [-30, 30], unit: deg}, source: "assumed", description: "+ giving a negative rolling moment"}
   rudder:   {symbol: delta_r, unit: deg, travel: {value: [-30, 30], unit: deg}, source: "assumed", description: "+ trailing edge left"}
-  throttle: {symbol: delta_T, unit: deg, travel: {value: [30, 80], unit: deg}, source: "Section 3.3.2: T = 0 at 30 deg, T_max = 50,000 lb"}
+  throttle: {symbol: delta_T, unit: deg, travel: {value: [30, 90], unit: deg}, source: "Section 3.3.2: T = 0 at delta_T = 30 deg and T_max at 90 deg, as config/models/bomber_table_3_1.yaml (the same engines, flaps up): (90 - 30) x 1000 lb = 60,000 lb (the text's 50,000 lb contradicts its own 90 deg and Table 3.1's thrust, docs/planner.md)"}
 
 thrust:
   expression: "(delta_T - 30.) * 1000."
