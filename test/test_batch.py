@@ -143,9 +143,16 @@ def _in_moderate_turbulence(name: str) -> batch.Result:
 @pytest.mark.slow
 @pytest.mark.parametrize("name", TURBULENT)
 def test_moderate_turbulence_trips_only_on_a_genuine_command_limit(name):
+    """Either outcome is checked: a trip must be a genuine command-envelope exceedance while following (docs/batch.md:
+    today the flaps reach 35 deg within 0.7 s), and a flight without one must stay engaged and follow within the
+    bound."""
     result = _in_moderate_turbulence(name)
     sc = result.scenario
     assert result.signals["vss.state"][sc.engage_frame] == VSS.STATE_ENGAGED
+    if not result.trips:
+        print(f"\n{name}: no trip in moderate turbulence")
+        assert_engaged_to_the_end(result)
+        assert_following(result)
     for trip in result.trips:
         print(f"\n{name}: {trip.message}")
         assert trip.cause == VSS.CAUSE_LIMIT and trip.signal in COMMAND_ENVELOPE

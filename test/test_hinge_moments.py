@@ -59,7 +59,9 @@ def test_section_4_4_1_abrupt_accelerations_follow_from_the_limits():
     da = _deg(hinge_moments.deflection_limits("aileron", Q_190KT, ALPHA_TRIM))[1]
     dcl = (-0.0017 + 0.00001 * da) * da
     assert math.degrees(abs(dcl) * q_psf * S * B / I_XX) == pytest.approx(75.0, abs=0.6)
-    de = 632.0 / q_psf
+    trim = -3.0 * DEG  # the elevator limit is about the trim (tab) position; any trim gives the same travel
+    lo, hi = _deg(hinge_moments.deflection_limits("elevator", Q_190KT, ALPHA_TRIM, reference=trim))
+    de = min(hi - trim / DEG, trim / DEG - lo)
     assert math.degrees(0.035 * de * q_psf * S * C / I_YY) == pytest.approx(20.8, abs=0.15)
     dr = _deg(hinge_moments.deflection_limits("rudder", Q_190KT, ALPHA_TRIM))[1]
     assert math.degrees(0.0019 * dr * q_psf * S * B / I_ZZ) == pytest.approx(27.4, abs=0.15)

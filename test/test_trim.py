@@ -210,16 +210,19 @@ def test_condition_files_trim_both_aircraft(path, tifs, bomber):
 
 
 def test_section_5_3_condition(tifs):
-    """V_ind = 135 kt, h_p = 10,000 ft, delta_F = 30 deg, delta_z = 17 deg, gamma = 0: within the Fowler-flap
-    placard (3.19) and the envelope."""
+    """V_ind = 135 kt, h_p = 10,000 ft, delta_F = 30 deg, delta_z = 17 deg, gamma = 0 (the condition file's
+    inputs): 156.7 KTAS (ISA), within the Fowler-flap placard (3.19) and between buffet and stall at the flap's 17
+    deg. The report gives no trim at this condition; the solved alpha, elevator and throttle are pinned to the
+    tolerance of the trim itself (residual 1e-10), so a change in the fits or the trim shows here."""
     r = trim(tifs, load_condition("conditions/section_5_3.yaml"))
     o = r.outputs
-    assert o["airspeed"] / KT == pytest.approx(156.7, abs=0.1)
+    assert o["airspeed"] / KT == pytest.approx(156.73, abs=0.005)
     assert limits.fowler_flap_max_deflection(o["equivalent_airspeed"]) >= 30 * DEG
-    assert r.controls["direct_lift_flap"] == pytest.approx(17 * DEG) and r.controls["fowler_flap"] == pytest.approx(
-        30 * DEG
-    )
+    assert {"direct_lift_flap", "fowler_flap"}.isdisjoint(r.solved)
     assert limits.buffet_angle_of_attack(17 * DEG) < o["alpha"] < limits.stall_angle_of_attack(17 * DEG)
+    assert o["alpha"] / DEG == pytest.approx(1.7960, abs=1e-3)
+    assert r.controls["elevator"] / DEG == pytest.approx(6.3705, abs=1e-3)
+    assert r.controls["throttle"] / DEG == pytest.approx(68.096, abs=1e-3)
 
 
 def test_condition_file_errors(tmp_path):

@@ -191,7 +191,8 @@ def run(args) -> int:
     print("  controls:")
     for name, v in result.controls.items():
         spec = aircraft.controls[name]
-        print(f"    {name:<20} {ru['controls'][name]: .4f} {spec.unit:<4} ({v: .6f} SI)  [{spec.symbol}]")
+        unit = "" if spec.unit == "1" else spec.unit  # the gear: 0 up, 1 down
+        print(f"    {name:<20} {ru['controls'][name]: .4f} {unit:<4} ({v: .6f} SI)  [{spec.symbol}]")
     print("  coefficients: " + "  ".join(f"{k} {v: .5f}" for k, v in result.coefficients.items() if k != "T"))
     if lin is not None:
         lon, lat = derivative_names(aircraft)
