@@ -22,8 +22,11 @@ from data_synthetic import (
 )
 
 from tifs_vss import cli, reduce
+from tifs_vss.core import analysis, batch
+from tifs_vss.core.config import config_dir
 
 pytestmark = pytest.mark.slow
+ALLEVIATION = 0.8  # the on flight's TIFS gust response is (1 - 0.8) of the off flight's: 0.04 of its power
 CUSTOM = {"tifs.scenario": "automatic elevator step, rudder doublet", "tifs.flight_condition": "135 KIAS, 10,000 ft"}
 
 
@@ -34,7 +37,9 @@ def report(tmp_path_factory):
         d / "alleviation_off", SyntheticFlight(20.0, alleviation=0.0), custom={**CUSTOM, "tifs.gust_alleviation": "off"}
     )
     on = write_bag(
-        d / "alleviation_on", SyntheticFlight(20.0, alleviation=0.8), custom={**CUSTOM, "tifs.gust_alleviation": "on"}
+        d / "alleviation_on",
+        SyntheticFlight(20.0, alleviation=ALLEVIATION),
+        custom={**CUSTOM, "tifs.gust_alleviation": "on"},
     )
     index = reduce.reduce([off, on], d / "report", progress=False)
     return index, json.loads((d / "report" / "report.json").read_text())
@@ -79,7 +84,9 @@ def test_following_statistics_find_the_known_delay(report):
 
 
 def test_spectra_show_the_alleviation(report):
-    """Fig. 6.3 comparison: TIFS n_z,p with the alleviation on lies below off; the gust input (6.2) does not."""
+    """Fig. 6.3 comparison: TIFS n_z,p with the alleviation on lies below off, and where the gust response
+    dominates (above 5 Hz the elevator step's response has died out) its power is (1 - 0.8)^2 = 0.04 of the off
+    flight's; the gust input (6.2) is the same in both."""
     index, _ = report
     with open(index.parent / "data" / "psd_6_3.csv") as fh:
         rows = list(csv.reader(fh))
@@ -89,6 +96,10 @@ def test_spectra_show_the_alleviation(report):
     on = data[:, next(i for i, h in enumerate(head) if "PSD" in h and "(alleviation on)" in h)]
     band = (f > 0.2) & (f < 2.0)
     assert np.all(on[band] < off[band])
+    gust = (f > 5.0) & (f < 20.0)
+    ratio = np.trapezoid(on[gust], f[gust]) / np.trapezoid(off[gust], f[gust])
+    assert ratio == pytest.approx((1 - ALLEVIATION) ** 2, rel=0.05)
+    assert np.all(np.abs(on[gust] / off[gust] / (1 - ALLEVIATION) ** 2 - 1) < 0.1)
     assert all("[" in h and "]" in h for h in head)  # every column states its unit
     with open(index.parent / "data" / "psd_6_2.csv") as fh:
         rows = list(csv.reader(fh))
@@ -124,6 +135,51 @@ def test_report_reads_without_explanation(report):
         assert h["phase_deg"] == pytest.approx(-360 * h["frequency_hz"] * TIFS_DELAY, abs=1.5)
     ex = {r["signal"]: r for r in b["exceedances"]}
     assert ex["tifs.n_z_pilot"]["counted"][0] > 0 and len(ex["tifs.n_z_pilot"]["rice_per_s"]) == 6
+
+
+def _elevator_step_delays(tmp_path, **f90: float) -> dict[str, float]:
+    """The TIFS delays behind the model [ms] that ``tifs reduce`` reports for the shipped elevator step (Figure 5.1),
+    flown by the batch simulator (frame for frame the lockstep rig), with the servos' 90-deg frequencies of
+    Table 4.1 replaced by ``f90`` [Hz] per channel."""
+    text = (config_dir() / "servos.yaml").read_text()
+    for channel, f in f90.items():
+        i = text.index("phase_90_frequency: {value: ", text.index(f"\n  {channel}:\n"))
+        text = text[:i] + f"phase_90_frequency: {{value: {f}" + text[text.index(",", i) :]
+    path = tmp_path / ("servos_" + "_".join(f"{c}{f:g}" for c, f in f90.items()) + ".yaml")
+    path.write_text(text)
+    r = batch.run_scenario("elevator_step", batch.Settings(servo_config=str(path)), keep_records=False)
+    out = {}
+    for ch in ("q", "theta", "n_z_pilot", "airspeed_dot"):
+        m, x = (r.signals[f"{who}.{ch}"][r.following] for who in ("model_tcg", "tifs"))
+        out[ch] = 1000 * analysis.time_delay(m - m[0], x - x[0], 1 / r.dt)
+        if ch == "q":  # TIFS/model frequency response of the step (its differences are pulses: no leakage)
+            h = np.fft.rfft(np.diff(x)) / np.fft.rfft(np.diff(m))
+            w = 2 * np.pi * np.fft.rfftfreq(m.size - 1, r.dt)
+            band = w <= 10.5
+            phase = np.degrees(np.unwrap(np.angle(h[band])))
+            out["q_phase_5"], out["q_phase_10"] = (float(np.interp(x, w[band], phase)) for x in (5.0, 10.0))
+    return out
+
+
+def test_the_pitch_rate_delay_is_the_elevator_servo(tmp_path):
+    """docs/data.md: the TIFS pitch rate of the Figure 5.1 step trails the model's by 89 ms in the reduction, and
+    that is Table 4.1's 2-Hz elevator servo (second order, zeta .7: equivalent delay 2 zeta/omega_n = 111 ms at low
+    frequency, impulse-response peak at 89 ms), not the frame protocol: with a 40-Hz elevator servo the same flight
+    shows 5 ms, below one frame. The pitch attitude is not delayed at all. The normal load factor's 58 ms is the
+    elevator's too (n_z at the pilot carries q-dot), then the DLF servo (4.1 Hz) and its rate limit."""
+    nominal = _elevator_step_delays(tmp_path)
+    fast = _elevator_step_delays(tmp_path, elevator=40.0)
+    print(f"\nTIFS delay behind the model [ms], Table 4.1 servos: {nominal}; 40-Hz elevator: {fast}")
+    zeta, omega = 0.7, 2 * np.pi * 2.0
+    wd = omega * np.sqrt(1 - zeta**2)
+    peak = 1000 * np.arctan2(wd, zeta * omega) / wd  # the servo's impulse response peaks here
+    assert peak == pytest.approx(88.6, abs=0.05) and 1000 * 2 * zeta / omega == pytest.approx(111.4, abs=0.05)
+    assert nominal["q"] == pytest.approx(89.3, abs=0.5)  # lockstep: deterministic
+    assert abs(nominal["theta"]) < 1.0 and abs(fast["theta"]) < 1.0
+    assert fast["q"] < 10.0  # under one frame: no frame of the protocol lies on the pitch path
+    assert nominal["n_z_pilot"] == pytest.approx(58.2, abs=0.5) and fast["n_z_pilot"] < 25.0
+    # in frequency: within a few degrees of the model up to 5 rad/s, then the servo (12.6 rad/s) lags it
+    assert nominal["q_phase_5"] > -6.0 and nominal["q_phase_10"] < -60.0 and fast["q_phase_10"] > -10.0
 
 
 def test_truncated_bag_is_reduced_with_its_problem_stated(tmp_path):

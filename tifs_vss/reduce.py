@@ -800,11 +800,21 @@ def _slug(text: str) -> str:
     return "".join(c if c.isalnum() else "_" for c in text).strip("_")[:60] or "bag"
 
 
+_STILL = 1e-9  # model RMS [display unit] below which the model did not move: nothing to compare against
+
+
 def _delay(row: dict) -> str:
     """The TIFS delay [ms], only where model and TIFS are alike enough for it to mean something."""
+    if not (row["model_rms"] >= _STILL):
+        return "<span class='note'>– (the model did not move)</span>"
     if not (row["correlation"] >= 0.5):
         return "<span class='note'>– (correlation &lt; 0.5)</span>"
     return _num(1000 * row["delay_s"], 3)
+
+
+def _relative(row: dict, key: str, digits: int) -> str:
+    """A ratio to the model's motion (RMS ratio, correlation): '–' where the model did not move."""
+    return _num(row[key], digits) if row["model_rms"] >= _STILL else "–"
 
 
 def _num(x, digits: int = 3) -> str:
@@ -881,7 +891,7 @@ def _html(report: dict, per_bag_figs: dict[str, list[dict]], ex_fig: dict | None
             h.append(
                 f"<tr><td class='l'>{e(r['label'])}</td><td>{e(r['unit'])}</td><td>{_num(r['rms'])}</td>"
                 f"<td>{_num(r['peak'])}</td><td>{_num(r['mean'])}</td><td>{_num(r['model_rms'])}</td>"
-                f"<td>{_num(r['relative_rms'], 2)}</td><td>{_num(r['correlation'], 4)}</td>"
+                f"<td>{_relative(r, 'relative_rms', 2)}</td><td>{_relative(r, 'correlation', 4)}</td>"
                 f"<td>{_delay(r)}</td></tr>"
             )
         h.append("</table>")
