@@ -70,6 +70,7 @@ def _cli_for(rel: str) -> list[str] | None:
         "rig.yaml": ["rig", "--no-record", "--scenario", "no_such_scenario"],
         "patch_panel.yaml": ["patch-panel", "--topics"],
         "fdr.yaml": ["record", "--fdr-from", "no_such_bag", "--output", "no_such_output"],
+        "cockpit.yaml": ["cockpit", "--print-config"],
     }.get(name, SIM)
 
 

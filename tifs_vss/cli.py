@@ -16,6 +16,7 @@ SUBCOMMANDS: dict[str, str] = {
     "gains": "tifs_vss.gains_cli",
     "sim": "tifs_vss.sim_cli",
     "rig": "tifs_vss.rig",
+    "cockpit": "tifs_vss.cockpit.server",
     "record": "tifs_vss.record",
     "replay": "tifs_vss.replay",
     "quicklook": "tifs_vss.quicklook",

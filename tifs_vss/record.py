@@ -4,9 +4,12 @@ The recorder is an rclpy node with one ``raw=True`` subscription per selected to
 QoS per its table), so it writes the CDR bytes exactly as they arrived, with the DDS receive time as the log
 time and the source time as the publish time, as rosbag2 does. It counts every message received and written
 per topic and the frames missing between consecutive messages (every frame-synchronous tifs_msgs message
-carries its frame counter), and prints them at the end. SIGINT and SIGTERM stop it cleanly: the bag is
-closed with its summary and ``metadata.yaml``. After a kill -9, ``tifs record --recover <bag>`` makes the
-bag valid again (see :func:`tifs_vss.bag.recover`).
+carries its frame counter), and prints them at the end. With ``--use-sim-time`` (the rig sets it in lockstep,
+as ``ros2 bag record --use-sim-time`` would) the log time is simulated time: the sample stamp of the message
+(every tifs_msgs frame message carries ``header.stamp = t_k``), or for a message without one the latest stamp
+seen, so a 10-s lockstep flight spans 10 s in a viewer, not the wall time the graph took to fly it.
+SIGINT and SIGTERM stop it cleanly: the bag is closed with its summary and ``metadata.yaml``. After a kill -9,
+``tifs record --recover <bag>`` makes the bag valid again (see :func:`tifs_vss.bag.recover`).
 
 With ``--fdr`` it also writes the flight-data-recorder channel table (report Section VIII;
 :mod:`tifs_vss.core.fdr`) on ``/fdr/channels`` alongside the full-rate topics.
@@ -235,8 +238,10 @@ class Recorder:
         topics,
         fdr_table: FdrTable | None = None,
         stop: threading.Event | None = None,
+        use_sim_time: bool = False,
     ):
         self.node, self.writer, self.fdr = node, writer, fdr_table
+        self.sim_time = SimTime() if use_sim_time else None
         self.stop = stop or threading.Event()
         self.errors: dict[str, str] = {}
         self._subs = []
@@ -270,6 +275,8 @@ class Recorder:
         def on_message(data: bytes, info: dict) -> None:
             writer.count_received(topic)
             log_time = info.get("received_timestamp") or time.time_ns()
+            if self.sim_time is not None:
+                log_time = self.sim_time.log_time(data)
             try:
                 writer.write(
                     topic,
@@ -287,6 +294,23 @@ class Recorder:
                 self.fdr.add(topic, deserialize_message(data, self._classes[topic]), log_time)
 
         return on_message
+
+
+class SimTime:
+    """Log times in simulated time: a message's own sample stamp, else the newest stamp seen (0 before any)."""
+
+    def __init__(self) -> None:
+        self.now = 0
+
+    def log_time(self, data: bytes) -> int:
+        try:
+            stamp = bag.peek_header(data)[0]
+        except bag.BagError:
+            return self.now
+        if stamp > 0:
+            self.now = max(self.now, stamp)
+            return stamp
+        return self.now
 
 
 def summary_table(stats: dict[str, bag.TopicStats]) -> str:
@@ -319,6 +343,7 @@ def record(
     frame_rate: float = 100.0,
     stop: threading.Event | None = None,
     ready=None,
+    use_sim_time: bool = False,
 ) -> dict[str, bag.TopicStats]:
     """Record until ``stop`` is set, SIGINT/SIGTERM, or ``duration`` [s] passes; returns per-topic counts."""
     import rclpy
@@ -347,7 +372,7 @@ def record(
         table = None
         if fdr_config is not None:
             table = FdrTable(writer, fdr_config, frame_rate, topics=[t for t, _, _ in topics])
-        recorder = Recorder(node, writer, topics, table, stop)
+        recorder = Recorder(node, writer, topics, table, stop, use_sim_time)
         executor.add_node(node)
         if ready is not None:
             ready(writer)
@@ -503,6 +528,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("-b", "--max-bag-size", type=int, help="split into files of at most this size [bytes]")
     p.add_argument("-d", "--max-bag-duration", type=float, help="split into files of at most this duration [s]")
     p.add_argument("--duration", type=float, help="stop after this time [s]")
+    p.add_argument(
+        "--use-sim-time",
+        action="store_true",
+        help="log time = the messages' sample stamps (simulated time of a lockstep graph), not receive time",
+    )
     p.add_argument("--fdr", action="store_true", help="also write the FDR channel table on /fdr/channels")
     p.add_argument("--fdr-config", default="fdr.yaml", help="FDR channel list (config/fdr.yaml)")
     p.add_argument("--frame-rate", type=float, default=100.0, help="VSS frame rate [Hz] for the FDR block")
@@ -560,6 +590,7 @@ def run(args) -> int:
             fdr_config=config,
             frame_rate=args.frame_rate,
             ready=ready,
+            use_sim_time=args.use_sim_time,
         )
     except RecordingStopped as exc:
         print(summary_table(exc.stats), file=sys.stderr)

@@ -30,6 +30,7 @@ import ctypes
 import dataclasses
 import importlib
 import json
+import math
 import os
 import signal
 import subprocess
@@ -679,6 +680,7 @@ class Rig:
         extra_params: Mapping[str, Mapping[str, Any]] | None = None,
         env: Mapping[str, str] | None = None,
         log: Any = None,
+        views: Any = None,
     ):
         self.desc, self.scenario, self.clock, self.servos = desc, scenario, clock, servos
         stamp = time.strftime("%Y%m%d-%H%M%S")
@@ -698,6 +700,10 @@ class Rig:
         self.exit_codes: dict[str, int | None] = {}
         self.engage_grace_frames = int(round(1.0 * scenario.frame_rate))  # an engage must happen within 1 s
         self.trip_wait = 5.0  # [s] for the trip to show after a dump (nodes.yaml stall_timeout is 1 s)
+        self.views = views  # live_views.LiveViews: --cockpit, --foxglove
+        if views is not None:
+            pilot = views.pilot_parameters(desc.parameters_file, self.extra_params)
+            self.extra_params.setdefault("pilot_source", {}).update(pilot)
 
     def say(self, text: str) -> None:
         print(f"tifs rig: {text}", file=self.log, flush=True)
@@ -859,6 +865,8 @@ class Rig:
         reported = None
         while True:
             self.check_children()
+            if self.views is not None:
+                self.views.check(self.say)
             if self.stop_requested.is_set():
                 raise KeyboardInterrupt
             with mon.lock:
@@ -951,6 +959,8 @@ class Rig:
             self.exit_codes["servo_box"] = box.popen.returncode
             box.close()
             self.servo_box = None
+        if self.views is not None:
+            self.exit_codes.update({f"view {n}": rc for n, rc in self.views.stop().items()})
         if self.client is not None:
             self.client.close()
             self.client = None
@@ -977,7 +987,10 @@ class Rig:
             "servos": self.servos,
             "rig": self.desc.file,
         }
-        self.recorder = record.start_recorder(self.out_dir / "bag", topics=topics, custom=custom, env=self.env)
+        sim_time = ["--use-sim-time"] if self.clock == "lockstep" else []  # as ros2 bag record --use-sim-time
+        self.recorder = record.start_recorder(
+            self.out_dir / "bag", topics=topics, custom=custom, env=self.env, extra_args=sim_time
+        )
 
     def stop_recording(self) -> Any:
         if self.recorder is None:
@@ -995,6 +1008,8 @@ class Rig:
         try:
             self.start()
             self.start_recording()
+            if self.views is not None:
+                self.views.start(self.say, self.out_dir / "logs", self.env)
             self.bring_up()
             try:
                 self._wait(
@@ -1006,6 +1021,8 @@ class Rig:
                 raise RigError(f"{exc}:\n{self.unhealthy_report()}", exc.status) from None
             self.say("graph healthy at frame 0")
             self.preflight()
+            if self.views is not None:
+                self.views.before_engage(self)
             self.engage()
             self.release(self.scenario.n_frames - 1)
             self.say(f"flying {self.scenario.name}: {self.scenario.n_frames} frames at {self.scenario.frame_rate:g} Hz")
@@ -1110,6 +1127,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--param", action="append", default=[], metavar="NODE:NAME=VALUE", help="an extra node parameter (repeatable)"
     )
+    p.add_argument(
+        "--cockpit", nargs="?", type=int, const=-1, metavar="PORT",
+        help="fly from the evaluation cockpit in a browser, http://127.0.0.1:PORT/ (config/cockpit.yaml; "
+        "--duration may then exceed the scenario's: the pilot flies on)",
+    )  # fmt: skip
+    p.add_argument("--foxglove", action="store_true", help="live Foxglove view: a Foxglove WebSocket server")
+    p.add_argument("--foxglove-port", type=int, default=8765, metavar="N", help="its port on 127.0.0.1 (8765)")
     p.add_argument("--write-launch", action="store_true", help="regenerate launch/rig.launch.py and docs/graph.md")
     p.add_argument("--write-graph", action="store_true", help="regenerate docs/graph.md and launch/rig.launch.py")
 
@@ -1134,10 +1158,9 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError(None, "--servos", args.servos, "emulated or zenoh[:endpoint]")
     sc = scenario_mod.load(args.scenario or desc.default_scenario)
     if args.duration is not None:
-        if not sc.engage_time < args.duration <= sc.duration:
-            raise ConfigError(
-                sc.file, "--duration", args.duration, f"a time in ({sc.engage_time:g}, {sc.duration:g}] s"
-            )
+        longest = math.inf if args.cockpit is not None else sc.duration  # a pilot flies on after the script
+        if not sc.engage_time < args.duration <= longest:
+            raise ConfigError(sc.file, "--duration", args.duration, f"a time in ({sc.engage_time:g}, {longest:g}] s")
         sc = dataclasses.replace(sc, duration=float(args.duration))
     extra: dict[str, dict[str, Any]] = {}
     for text in args.param:
@@ -1145,6 +1168,11 @@ def run(args: argparse.Namespace) -> int:
         extra.setdefault(node, {})[name] = value
     if args.pilot != "scenario":
         extra.setdefault("pilot_source", {})["pilot_input"] = args.pilot
+    views = None
+    if args.cockpit is not None or args.foxglove:
+        from .live_views import LiveViews
+
+        views = LiveViews(args.cockpit, args.foxglove_port if args.foxglove else None, sc)
     rig = Rig(
         desc,
         sc,
@@ -1153,6 +1181,7 @@ def run(args: argparse.Namespace) -> int:
         out_dir=Path(args.out) if args.out else None,
         record=not args.no_record,
         extra_params=extra,
+        views=views,
     )
     return rig.run()
 

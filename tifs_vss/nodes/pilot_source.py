@@ -11,15 +11,25 @@ The same :class:`tifs_vss.core.scenario.InputPlayer` feeds the batch simulator, 
 ``pilot_input`` selects who flies the evaluation cockpit: ``scenario`` (scripted), ``keyboard`` (a person at
 the terminal: w/s column push/pull, a/d wheel left/right, q/e pedals left/right, space releases all forces;
 each key press adds one force step, forces hold until released) or ``joystick`` (pygame, if installed:
-axes 0/1/3 = wheel/column/pedals at full scale = the Table 7.1 maximum forces). The interactive sources
-replace the scenario's ``pilot.*`` forces; the safety pilot, automatic inputs and canned gusts still play.
+axes 0/1/3 = wheel/column/pedals at full scale = the Table 7.1 maximum forces) or ``cockpit`` (the browser
+evaluation cockpit, :mod:`tifs_vss.cockpit`: the page's forces arrive on ``/cockpit/pilot_input``). The
+interactive sources replace the scenario's ``pilot.*`` forces; the safety pilot, automatic inputs and canned
+gusts still play.
+
+The cockpit is a wall-clock device on a link. Until its page is first heard from the forces are zero; once
+heard from, a page silent for longer than ``cockpit_timeout`` (the rig sets the feel system's lost-input bound,
+``stall_timeout``) has lost the pilot input: ``pilot[k]`` is not published while it lasts, so the feel system
+publishes no controls and the safety trip trips on their age, as for any lost input. A page that comes back
+is the pilot input again (after a trip the VSS stays latched until a reset).
 """
 
 from __future__ import annotations
 
+import math
 import os
 import sys
 import threading
+import time
 from typing import Any
 
 from ..core import batch, units
@@ -131,6 +141,48 @@ class JoystickPilot:
         self.pygame.quit()
 
 
+class CockpitPilot:
+    """The browser cockpit's latest forces [N] and the link's freshness (receive time, steady clock)."""
+
+    def __init__(self, limits: dict[str, float], timeout: float):
+        self.limits, self.timeout = limits, float(timeout)
+        self.forces = dict.fromkeys(AXES, 0.0)
+        self.received = 0
+        self.refused = 0
+        self.lost_frames = 0
+        self._last: float | None = None  # time.monotonic() of the newest sample
+        self._lock = threading.Lock()
+
+    def on_message(self, msg: Any) -> None:
+        forces = {a: float(getattr(msg, a)) for a in AXES}
+        if not all(math.isfinite(v) for v in forces.values()):
+            self.refused += 1  # an unusable sample is no sign of life either
+            return
+        with self._lock:
+            self.forces = {a: min(self.limits[a], max(-self.limits[a], v)) for a, v in forces.items()}
+            self.received += 1
+            self._last = time.monotonic()
+
+    def link(self) -> str:
+        """``waiting`` (never heard from), ``up`` or ``lost``."""
+        with self._lock:
+            last = self._last
+        if last is None:
+            return "waiting"
+        return "up" if time.monotonic() - last <= self.timeout else "lost"
+
+    def current(self) -> dict[str, float] | None:
+        """The forces to fly, or None: the pilot input is lost."""
+        if self.link() == "lost":
+            self.lost_frames += 1
+            return None
+        with self._lock:
+            return dict(self.forces)
+
+    def stop(self) -> None:
+        pass
+
+
 class PilotSourceNode(VssNode):
     NAME = "pilot_source"
     DESCRIPTION = "scripted evaluation pilot, safety pilot and canned turbulence (plays config/scenarios)"
@@ -141,7 +193,15 @@ class PilotSourceNode(VssNode):
             "pilot_input",
             "scenario",
             description="who flies the evaluation cockpit",
-            choices=("scenario", "keyboard", "joystick"),
+            choices=("scenario", "keyboard", "joystick", "cockpit"),
+        ),
+        ParamSpec(
+            "cockpit_timeout",
+            1.0,
+            "s",
+            "cockpit: a page silent this long has lost the pilot input (the feel system's stall_timeout)",
+            0.05,
+            600.0,
         ),
         ParamSpec("keyboard_column_step", 5.0 * units.LBF, "N", "column force per key press", 0.1, 500.0),
         ParamSpec("keyboard_wheel_step", 5.0 * units.LBF, "N", "wheel force per key press", 0.1, 500.0),
@@ -176,6 +236,15 @@ class PilotSourceNode(VssNode):
             self.get_logger().info("keyboard: w/s column, a/d wheel, q/e pedals, space releases")
         elif mode == "joystick":
             self.interactive = JoystickPilot(limits, self.params["joystick_index"])
+        elif mode == "cockpit":
+            from ..cockpit import PILOT_INPUT_TOPIC
+            from .base import message_type
+
+            self.interactive = CockpitPilot(limits, self.params["cockpit_timeout"])
+            self._cockpit_sub = self.create_subscription(
+                message_type("pilot"), PILOT_INPUT_TOPIC, self.interactive.on_message, 1
+            )
+            self.get_logger().info(f"cockpit: pilot forces from {PILOT_INPUT_TOPIC}")
 
     def safety_pilot_trim(self) -> Any:
         """The safety pilot's control positions: the TIFS trimmed at the scenario's flight condition."""
@@ -193,6 +262,10 @@ class PilotSourceNode(VssNode):
         )
 
     def cleanup_extra(self) -> None:
+        sub = getattr(self, "_cockpit_sub", None)
+        if sub is not None:
+            self.destroy_subscription(sub)
+            self._cockpit_sub = None
         if getattr(self, "interactive", None) is not None:
             self.interactive.stop()
             self.interactive = None
@@ -200,8 +273,12 @@ class PilotSourceNode(VssNode):
     def step(self, frame: Frame) -> dict[str, Any]:
         out = batch.pilot_source_output(self.player, self.canned, frame.k, self.dt, frame.inputs["tifs"])
         if self.interactive is not None:
+            forces = self.interactive.current()
+            if forces is None:  # the cockpit has lost the pilot input: no pilot[k] (module docstring)
+                del out["pilot"]
+                return out
             pilot = out["pilot"]
-            for axis, force in self.interactive.current().items():
+            for axis, force in forces.items():
                 setattr(pilot, axis, force)
             pilot.source = self.params["pilot_input"]
         return out
@@ -212,6 +289,9 @@ class PilotSourceNode(VssNode):
         if isinstance(kb, KeyboardPilot):
             out["keyboard_presses"] = kb.presses
             out.update({f"keyboard.{a}": round(v, 3) for a, v in kb.current().items()})
+        if isinstance(kb, CockpitPilot):
+            out.update({"cockpit_link": kb.link(), "cockpit_received": kb.received, "cockpit_refused": kb.refused})
+            out["cockpit_lost_frames"] = kb.lost_frames
         return out
 
 
