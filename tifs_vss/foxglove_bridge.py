@@ -1,0 +1,248 @@
+"""The live Foxglove view of the rig: a Foxglove WebSocket server (``foxglove-sdk``) on 127.0.0.1.
+
+``python -m tifs_vss.foxglove_bridge [--port 8765]`` (started by ``tifs rig --foxglove``) advertises
+
+* every patch-panel topic (config/patch_panel.yaml) with its ``ros2msg`` schema (the complete definition, as
+  rosbag2 embeds it: :func:`tifs_vss.bag.message_definition`) and passes on the CDR bytes as they arrive;
+* ``/tf`` (``tf2_msgs/msg/TFMessage``): REP-105 frames ``map`` (ENU) -> ``tifs/base_link`` and ``map`` ->
+  ``model/base_link`` (FLU), from ``/tifs/state`` and ``/model/state``, so Foxglove's 3D panel shows both
+  airplanes. The messages' own axes stay NED/FRD (the declared exception); the transform is where they meet
+  REP-103: ENU = (east, north, -down), FLU = FRD turned 180 deg about x;
+* ``/scene/airplanes`` (``foxglove.SceneUpdate``): a box fuselage and wing on each base_link.
+
+The layout with the Figure 5.x plots and the 3D view is ``layouts/foxglove_tifs_rig.json``
+(:func:`layout`, ``python -m tifs_vss.foxglove_bridge --write-layout``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import signal
+import sys
+import threading
+import time
+from pathlib import Path
+from typing import Any
+
+from . import bag
+from .core import patch_panel as pp
+
+READY_LINE = "tifs foxglove: serving"
+LAYOUT_FILE = Path("layouts") / "foxglove_tifs_rig.json"
+TF_TYPE = "tf2_msgs/msg/TFMessage"
+TF_PERIOD = 0.04  # [s] /tf at 25 Hz per airplane: enough for the 3D view, cheap on two cores
+AIRPLANES = {"tifs": "tifs/base_link", "model": "model/base_link"}  # patch-panel prefix -> child frame
+MAP = "map"
+
+
+def tf_definition() -> str:
+    """The ros2msg text of tf2_msgs/msg/TFMessage (not installed from PyPI), with its dependencies."""
+    dep = bag.message_definition("geometry_msgs/TransformStamped")
+    head = "geometry_msgs/TransformStamped[] transforms\n"
+    return head + bag.DELIMITER + "MSG: geometry_msgs/TransformStamped\n" + dep
+
+
+def enu_flu_pose(state: Any) -> tuple[tuple[float, float, float], tuple[float, float, float, float]]:
+    """Position in ``map`` (ENU) and orientation (x, y, z, w) of the FLU body, from an NED/FRD AircraftState."""
+    import numpy as np
+    from scipy.spatial.transform import Rotation
+
+    r_ned_frd = Rotation.from_euler("ZYX", [state.psi, state.theta, state.phi]).as_matrix()
+    enu_ned = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
+    frd_flu = np.diag([1.0, -1.0, -1.0])
+    q = Rotation.from_matrix(enu_ned @ r_ned_frd @ frd_flu).as_quat()
+    return (float(state.east), float(state.north), float(-state.down)), tuple(float(x) for x in q)
+
+
+class Bridge:
+    """Raw subscriptions to the patch panel, one Foxglove channel each, plus /tf and the airplane scene."""
+
+    def __init__(self, port: int, host: str = "127.0.0.1", topics: dict[str, str] | None = None, client: Any = None):
+        import foxglove
+        from mcap_ros2._dynamic import serialize_dynamic
+
+        from .graph_client import GraphClient
+        from .nodes.base import topic_qos
+
+        panel = pp.default()
+        self.server = foxglove.start_server(name="tifs_vss", host=host, port=port)
+        self.client = client or GraphClient("tifs_foxglove")
+        self.channels: dict[str, Any] = {}
+        chosen = topics or {t.topic: t.type for t in panel.topics.values()}
+        prefixes = {t.topic: p for p, t in panel.topics.items()}
+        for topic, type_name in chosen.items():
+            full = bag.normalize_type(type_name)
+            schema = foxglove.Schema(name=full, encoding="ros2msg", data=bag.message_definition(full).encode())
+            self.channels[topic] = foxglove.Channel(topic, schema=schema, message_encoding="cdr")
+            qos = topic_qos(prefixes[topic]) if topic in prefixes else 10
+            cls = bag.message_class(full)
+            self.client.node.create_subscription(cls, topic, self._forward(topic), qos, raw=True)
+        tf_schema = foxglove.Schema(name=TF_TYPE, encoding="ros2msg", data=tf_definition().encode())
+        self.tf = foxglove.Channel("/tf", schema=tf_schema, message_encoding="cdr")
+        self._encode_tf = serialize_dynamic(TF_TYPE, tf_definition())[TF_TYPE]
+        self._tf_sent = dict.fromkeys(AIRPLANES, 0.0)
+        self._lock = threading.Lock()
+        self.forwarded = 0
+
+    @property
+    def port(self) -> int:
+        return int(self.server.port)
+
+    def _forward(self, topic: str):
+        channel = self.channels[topic]
+        tf_prefix = next((p for p in AIRPLANES if pp.default().topics[p].topic == topic), None)
+
+        def on_message(data: bytes) -> None:
+            channel.log(bytes(data), log_time=time.time_ns())
+            self.forwarded += 1
+            if tf_prefix is not None:
+                self._transform(tf_prefix, data)
+
+        return on_message
+
+    def _transform(self, prefix: str, data: bytes) -> None:
+        now = time.monotonic()
+        if now - self._tf_sent[prefix] < TF_PERIOD:
+            return
+        self._tf_sent[prefix] = now
+        rec = bag.codec("tifs_msgs/msg/AircraftState").decode(data)
+        state = argparse.Namespace(**rec)
+        if not all(math.isfinite(getattr(state, k)) for k in ("north", "east", "down", "phi", "theta", "psi")):
+            return
+        (x, y, z), (qx, qy, qz, qw) = enu_flu_pose(state)
+        stamp = {"sec": rec["header.stamp.sec"], "nanosec": rec["header.stamp.nanosec"]}
+        msg = {
+            "transforms": [
+                {
+                    "header": {"stamp": stamp, "frame_id": MAP},
+                    "child_frame_id": AIRPLANES[prefix],
+                    "transform": {
+                        "translation": {"x": x, "y": y, "z": z},
+                        "rotation": {"x": qx, "y": qy, "z": qz, "w": qw},
+                    },
+                }
+            ]
+        }
+        self.tf.log(self._encode_tf(msg), log_time=time.time_ns())
+
+    def publish_scene(self) -> None:
+        """Each airplane as a fuselage and a wing (C-131H-like proportions) on its base_link."""
+        from foxglove.channels import SceneUpdateChannel
+        from foxglove.messages import Color, CubePrimitive, Pose, Quaternion, SceneEntity, SceneUpdate, Vector3
+
+        if not hasattr(self, "_scene"):
+            self._scene = SceneUpdateChannel("/scene/airplanes")
+        unit = Quaternion(x=0.0, y=0.0, z=0.0, w=1.0)
+        colors = {"tifs": Color(r=0.9, g=0.9, b=0.95, a=0.9), "model": Color(r=0.2, g=0.8, b=0.3, a=0.5)}
+        entities = []
+        for prefix, frame in AIRPLANES.items():
+            c = colors[prefix]
+            cubes = [
+                CubePrimitive(pose=Pose(position=Vector3(x=0.0, y=0.0, z=0.0), orientation=unit),
+                              size=Vector3(x=24.0, y=2.8, z=2.8), color=c),
+                CubePrimitive(pose=Pose(position=Vector3(x=1.0, y=0.0, z=0.8), orientation=unit),
+                              size=Vector3(x=3.5, y=32.0, z=0.4), color=c),
+                CubePrimitive(pose=Pose(position=Vector3(x=-11.0, y=0.0, z=2.5), orientation=unit),
+                              size=Vector3(x=2.5, y=0.4, z=4.0), color=c),
+            ]  # fmt: skip
+            entities.append(SceneEntity(frame_id=frame, id=prefix, cubes=cubes, frame_locked=True))
+        self._scene.log(SceneUpdate(entities=entities))
+
+    def close(self) -> None:
+        self.server.stop()
+        self.client.close()
+
+
+def layout() -> str:
+    """The Foxglove layout: the 3D view of both airplanes and the Figure 5.x plots (model vs TIFS)."""
+    import foxglove.layouts as fl
+
+    def plot(title: str, series: list[tuple[str, str]]) -> Any:
+        paths = [fl.PlotSeries(value=v, label=label, timestamp_method="headerStamp") for v, label in series]
+        return fl.PlotPanel(title=title, config=fl.PlotConfig(paths=paths, show_legend=True))
+
+    def pair(field: str, what: str) -> list[tuple[str, str]]:
+        return [(f"/model/state_tcg.{field}", f"model {what}"), (f"/tifs/state.{field}", f"TIFS {what}")]
+
+    longitudinal = fl.SplitContainer(
+        direction="column",
+        items=[
+            fl.SplitItem(proportion=1, content=plot("Fig. 5.1 pitch rate q [rad/s]", pair("q", "q"))),
+            fl.SplitItem(proportion=1, content=plot("Fig. 5.1 load factor n_z [g]", pair("n_z", "n_z"))),
+            fl.SplitItem(proportion=1, content=plot("Fig. 5.1 angle of attack [rad]", pair("alpha", "alpha"))),
+            fl.SplitItem(proportion=1, content=plot("airspeed [m/s]", pair("airspeed", "V"))),
+        ],
+    )
+    lateral = fl.SplitContainer(
+        direction="column",
+        items=[
+            fl.SplitItem(proportion=1, content=plot("Fig. 5.5 roll rate p [rad/s]", pair("p", "p"))),
+            fl.SplitItem(proportion=1, content=plot("Fig. 5.5 bank phi [rad]", pair("phi", "phi"))),
+            fl.SplitItem(proportion=1, content=plot("Fig. 5.6 sideslip beta [rad]", pair("beta", "beta"))),
+            fl.SplitItem(proportion=1, content=plot("Fig. 5.6 yaw rate r [rad/s]", pair("r", "r"))),
+        ],
+    )
+    servos = plot(
+        "servo positions [rad]",
+        [
+            ("/vss/servo_states.elevator.position", "elevator"),
+            ("/vss/servo_states.direct_lift_flap.position", "direct lift flap"),
+            ("/vss/servo_states.aileron.position", "aileron"),
+            ("/vss/servo_states.rudder.position", "rudder"),
+            ("/vss/servo_states.side_force_surface.position", "side force surface"),
+        ],
+    )
+    three_d = fl.ThreeDeePanel(
+        title="both airplanes (REP-105: map, tifs/base_link, model/base_link)",
+        config=fl.ThreeDeeConfig(follow_tf="tifs/base_link", follow_mode="follow-position"),
+    )
+    tabs = fl.TabContainer(
+        tabs=[
+            fl.TabItem(title="longitudinal (Figs. 5.1-5.4)", content=longitudinal),
+            fl.TabItem(title="lateral-directional (Figs. 5.5-5.7)", content=lateral),
+            fl.TabItem(title="servos", content=servos),
+        ]
+    )
+    root = fl.Layout(
+        content=fl.SplitContainer(
+            direction="row",
+            items=[fl.SplitItem(proportion=1, content=three_d), fl.SplitItem(proportion=1.4, content=tabs)],
+        )
+    )
+    return json.dumps(json.loads(root.to_json()), indent=1) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m tifs_vss.foxglove_bridge", description=__doc__.splitlines()[0])
+    p.add_argument("--port", type=int, default=8765, help="port on 127.0.0.1 (0: any free port)")
+    p.add_argument("--write-layout", action="store_true", help=f"write {LAYOUT_FILE} and exit")
+    args = p.parse_args(argv)
+    if args.write_layout:
+        from .core.config import repo_root
+
+        path = repo_root() / LAYOUT_FILE
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(layout())
+        print(f"wrote {path}")
+        return 0
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.set())
+    try:
+        bridge = Bridge(args.port)
+    except RuntimeError as exc:
+        print(f"tifs foxglove: cannot serve on 127.0.0.1:{args.port}: {exc}", file=sys.stderr)
+        return 2
+    print(f"{READY_LINE} ws://127.0.0.1:{bridge.port}", flush=True)
+    try:
+        while not stop.wait(1.0):
+            bridge.publish_scene()
+    finally:
+        bridge.close()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
