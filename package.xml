@@ -22,7 +22,9 @@
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
-  <!-- From PyPI, not rosdep keys on every distribution: eclipse-zenoh, mcap, mcap-ros2-support. -->
+  <exec_depend>geometry_msgs</exec_depend>
+  <!-- From PyPI, not rosdep keys on every distribution: eclipse-zenoh, mcap, mcap-ros2-support, aiohttp,
+       foxglove-sdk (the live views); tests: playwright with the system chromium. -->
 
   <test_depend>python3-pytest</test_depend>
 

@@ -4,7 +4,8 @@
 #   2. install the pinned requirements (requirements-ros.txt, requirements.txt);
 #   3. rewrite the wheel builder's include paths in the venv's exported CMake files;
 #   4. build tifs_msgs into the venv with colcon (merge install: the venv is a ROS prefix);
-#   5. install tifs_vss in development mode, with the node executables where `ros2 run` looks.
+#   5. install tifs_vss in development mode, with the node executables where `ros2 run` looks;
+#   6. Debian's chromium for the browser tests of the evaluation cockpit, where it can (root with apt-get).
 # Each step runs only when its inputs changed since the last run, so a second run is a no-op in seconds.
 set -euo pipefail
 
@@ -148,5 +149,17 @@ for name in ("package.xml", "config", "launch"):
         os.remove(link)
     os.symlink(target, link)
 PYEOF
+
+# ---- 6. a browser for the evaluation cockpit's tests (test/test_cockpit.py skips, saying why, without one) -----
+if ! command -v chromium >/dev/null 2>&1; then
+  if [ "$(id -u)" = "0" ] && command -v apt-get >/dev/null 2>&1; then
+    say "installing Debian's chromium for the cockpit's browser tests (apt-get)"
+    if ! { apt-get install -y -q chromium || { apt-get update -q && apt-get install -y -q chromium; }; } >>"$LOG" 2>&1; then
+      say "could not install chromium (see $LOG): the browser tests will be skipped"
+    fi
+  else
+    say "no chromium (as root on Debian: apt-get install chromium): the browser tests will be skipped"
+  fi
+fi
 
 say "ready: $VENV (source scripts/env.sh for an interactive shell)"

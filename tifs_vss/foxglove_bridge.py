@@ -155,6 +155,20 @@ class Bridge:
         self.client.close()
 
 
+def serve_records(port: int, topics: dict[str, str], host: str = "127.0.0.1") -> tuple[Any, dict[str, Any]]:
+    """A Foxglove server with one ros2msg/CDR channel per ``{topic: type}`` (the ground station's downlink):
+    ``(server, {topic: channel})``; log CDR bytes with ``channel.log(data)``."""
+    import foxglove
+
+    server = foxglove.start_server(name="tifs_vss", host=host, port=port)
+    channels = {}
+    for topic, type_name in topics.items():
+        full = bag.normalize_type(type_name)
+        schema = foxglove.Schema(name=full, encoding="ros2msg", data=bag.message_definition(full).encode())
+        channels[topic] = foxglove.Channel(topic, schema=schema, message_encoding="cdr")
+    return server, channels
+
+
 def layout() -> str:
     """The Foxglove layout: the 3D view of both airplanes and the Figure 5.x plots (model vs TIFS)."""
     import foxglove.layouts as fl

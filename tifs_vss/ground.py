@@ -12,7 +12,9 @@ The downlink (:mod:`tifs_vss.nodes.telemetry_downlink`) sends ``tifs_msgs/Signal
 * **records** every sample as received (the CDR bytes, unchanged) into a bag (``--record DIR``) on topic
   ``/ground/telemetry`` with the receive time as log time and the sample's stamp as publish time, through
   :class:`tifs_vss.bag.BagWriter` (readable by ``ros2 bag``, rosbags and Foxglove);
-* counts what it gets: samples, refused payloads, gaps in the frame sequence (samples the link lost).
+* counts what it gets: samples, refused payloads, gaps in the frame sequence (samples the link lost);
+* offers the same live **Foxglove** view of the downlink as the rig's (``--foxglove [PORT]``, 127.0.0.1):
+  ``/ground/telemetry`` with its ros2msg schema (:mod:`tifs_vss.foxglove_bridge`).
 
 The station may join and leave at any time: it only subscribes, and the downlink never waits for it.
 Units come from the patch panel (``config/patch_panel.yaml``), channel names from the samples.
@@ -232,6 +234,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         metavar="PORT",
         help="serve the strip chart on http://127.0.0.1:PORT (default port from zenoh_link.yaml)",
     )
+    p.add_argument(
+        "--foxglove", nargs="?", type=int, const=8766, metavar="PORT",
+        help="a Foxglove WebSocket server of the downlink on ws://127.0.0.1:PORT (default 8766)",
+    )  # fmt: skip
     p.add_argument("--no-terminal", action="store_true", help="no terminal chart (status lines only)")
     p.add_argument("--history", type=float, default=None, help="[s] strip-chart time span (default from config)")
     p.add_argument("--duration", type=float, default=None, help="[s] stop after this long (default: until Ctrl-C)")
@@ -273,8 +279,16 @@ def _watch(args, link, settings, rig: str, chart: StripChart, recorder, say) -> 
     stop = zl.StopFlag()
     counters = zl.DecodeCounters()
 
+    fox = None
+    if getattr(args, "foxglove", None) is not None:
+        from .foxglove_bridge import serve_records
+
+        fox = serve_records(args.foxglove, {TOPIC: "tifs_msgs/SignalSample"})
+
     def on_sample(record: Any, raw: bytes) -> None:
         chart.add(record)
+        if fox is not None:
+            fox[1][TOPIC].log(bytes(raw), log_time=time.time_ns())
         if recorder is not None:
             stamp = record.stamp
             recorder.write(TOPIC, raw, time.time_ns(), int(stamp * 1e9) if math.isfinite(stamp) else None)
@@ -296,6 +310,7 @@ def _watch(args, link, settings, rig: str, chart: StripChart, recorder, say) -> 
         connect=link.connect,
         profile=link.profile.name,
         web=None if web is None else f"http://127.0.0.1:{web.server_address[1]}/",
+        foxglove=None if fox is None else f"ws://127.0.0.1:{fox[0].port}",
         record=None if recorder is None else str(recorder.path),
     )
     tty = sys.stdout.isatty() and not args.no_terminal and not args.json
@@ -316,6 +331,8 @@ def _watch(args, link, settings, rig: str, chart: StripChart, recorder, say) -> 
         sub.undeclare()
         if web is not None:
             web.shutdown()
+        if fox is not None:
+            fox[0].stop()
         stats = recorder.close() if recorder is not None else None
         say(
             "stopped",
