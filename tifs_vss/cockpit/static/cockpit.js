@@ -201,8 +201,9 @@ function drawPanel(m) {
     pedalsForceLb: c.pedals_force_lb, pilotFrame: c.pilot_frame, pilotSource: c.pilot_source });
   const lb = 4.4482216152605, f = state.sent;
   $("forces").textContent =
-    `applied  column ${I.fmt(f.column / lb, 1).padStart(6)} lb  wheel ${I.fmt(f.wheel / lb, 1).padStart(6)} lb  pedals ${I.fmt(f.pedals / lb, 1).padStart(6)} lb\n` +
-    `at rig   column ${I.fmt(c.column_force_lb, 1).padStart(6)} lb  wheel ${I.fmt(c.wheel_force_lb, 1).padStart(6)} lb  pedals ${I.fmt(c.pedals_force_lb, 1).padStart(6)} lb`;
+    `lb       column  wheel pedals\n` +
+    `applied  ${I.fmt(f.column / lb, 1).padStart(6)} ${I.fmt(f.wheel / lb, 1).padStart(6)} ${I.fmt(f.pedals / lb, 1).padStart(6)}\n` +
+    `at rig   ${I.fmt(c.column_force_lb, 1).padStart(6)} ${I.fmt(c.wheel_force_lb, 1).padStart(6)} ${I.fmt(c.pedals_force_lb, 1).padStart(6)}`;
   $("input-source").textContent = `(${state.source})`;
 }
 
