@@ -194,9 +194,12 @@ def make_app(hub: CockpitHub, lost_after: float, scenario_name: str = ""):
             accepted, reason = await asyncio.get_running_loop().run_in_executor(None, hub.disengage)
             await ws.send_str(json.dumps({"t": "disengage", "accepted": accepted, "reason": reason}))
 
+    pages: set = set()
+
     async def websocket(request):
         ws = web.WebSocketResponse(max_msg_size=64 * 1024)
         await ws.prepare(request)
+        pages.add(ws)
         hub.pages += 1
         await ws.send_str(json.dumps(hello))
         task = asyncio.create_task(sender(ws))
@@ -205,11 +208,17 @@ def make_app(hub: CockpitHub, lost_after: float, scenario_name: str = ""):
                 if m.type == WSMsgType.TEXT:
                     await on_text(ws, m.data)
         finally:
+            pages.discard(ws)
             hub.pages -= 1
             task.cancel()
         return ws
 
+    async def close_pages(_app) -> None:  # a stopping server tells its pages at once (they say RIG LOST)
+        for ws in list(pages):
+            await ws.close(message=b"cockpit server stopping")
+
     app = web.Application()
+    app.on_shutdown.append(close_pages)
     app.router.add_get("/", index)
     app.router.add_get("/ws", websocket)
     app.router.add_static("/static/", STATIC)
@@ -219,7 +228,7 @@ def make_app(hub: CockpitHub, lost_after: float, scenario_name: str = ""):
 async def serve(hub: CockpitHub, port: int, lost_after: float, scenario_name: str, stop: asyncio.Event) -> None:
     from aiohttp import web
 
-    runner = web.AppRunner(make_app(hub, lost_after, scenario_name), handle_signals=False)
+    runner = web.AppRunner(make_app(hub, lost_after, scenario_name), handle_signals=False, shutdown_timeout=2.0)
     await runner.setup()
     site = web.TCPSite(runner, "127.0.0.1", port)
     await site.start()
