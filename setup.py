@@ -42,7 +42,7 @@ setup(
         (f"share/{PACKAGE}/launch", glob("launch/*.py")),
     ],
     python_requires=">=3.11,<3.12",
-    install_requires=["numpy", "scipy", "PyYAML", "aiohttp", "foxglove-sdk"],
+    install_requires=["numpy", "scipy", "PyYAML"],
     zip_safe=False,
     maintainer="TIFS VSS maintainers",
     maintainer_email="maintainers@tifs-vss.example.org",
