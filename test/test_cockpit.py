@@ -259,7 +259,7 @@ def test_a_browser_flies_the_rig_disengages_and_loses_the_pilot_input(tmp_path, 
                 120,
             )
             assert lost is not None, run.output
-            assert lost.cause in (VssStatus.CAUSE_NODE_LOST, VssStatus.CAUSE_STALE), lost
+            assert lost.cause == VssStatus.CAUSE_STALE and "computed from an input" in lost.message, lost
             assert (c.diagnostic("pilot_source") or {}).get("cockpit_link") == "lost"
 
             # a page whose rig stops says the rig is lost

@@ -933,6 +933,11 @@ class VssNode(_LifecycleNode):  # type: ignore[misc,valid-type]
         """Compute one frame: one core call; return the output records by prefix."""
         raise NotImplementedError
 
+    def outputs_input_age(self, frame: Frame) -> int:
+        """The ``input_age`` of this frame's outputs: the frame's (:meth:`FrameSync.input_age`); a node whose block
+        reads a device outside the frame protocol (the browser cockpit) adds that device's age."""
+        return frame.input_age
+
     def leave_disengaged(self, reason: str) -> None:
         """Put this node's part of the VSS in the disengaged state (deactivate, cleanup, shutdown, error)."""
 
@@ -1137,10 +1142,11 @@ class VssNode(_LifecycleNode):  # type: ignore[misc,valid-type]
                 continue
             self.compute_time.add(time.perf_counter() - t0)
             if outputs:
+                age = self.outputs_input_age(frame)
                 for rec in outputs.values():
                     rec.frame = frame.k
                     rec.stamp = frame.stamp
-                    rec.input_age = frame.input_age
+                    rec.input_age = age
                 self._last_outputs = (frame.k, outputs)
                 self._publish_safely(frame.k, outputs)
                 if not self.lockstep:

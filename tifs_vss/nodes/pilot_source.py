@@ -18,9 +18,9 @@ gusts still play.
 
 The cockpit is a wall-clock device on a link. Until its page is first heard from the forces are zero; once
 heard from, a page silent for longer than ``cockpit_timeout`` (the rig sets the feel system's lost-input bound,
-``stall_timeout``) has lost the pilot input: ``pilot[k]`` is not published while it lasts, so the feel system
-publishes no controls and the safety trip trips on their age, as for any lost input. A page that comes back
-is the pilot input again (after a trip the VSS stays latched until a reset).
+``stall_timeout``) has lost the pilot input: the forces are released, and the frame's outputs carry the page's
+age in frames as their ``input_age``, so the safety trip trips on it as on any lost input (docs/architecture.md).
+A page that comes back is the pilot input again (after a trip the VSS stays latched until a reset).
 """
 
 from __future__ import annotations
@@ -171,13 +171,21 @@ class CockpitPilot:
             return "waiting"
         return "up" if time.monotonic() - last <= self.timeout else "lost"
 
-    def current(self) -> dict[str, float] | None:
-        """The forces to fly, or None: the pilot input is lost."""
+    def current(self) -> dict[str, float]:
+        """The forces to fly: released while the pilot input is lost."""
         if self.link() == "lost":
             self.lost_frames += 1
-            return None
+            return dict.fromkeys(AXES, 0.0)
         with self._lock:
             return dict(self.forces)
+
+    def age_frames(self, dt: float) -> int:
+        """The lost page's age in frames of ``dt`` [s]; 0 while the link is up (or not yet heard from)."""
+        with self._lock:
+            last = self._last
+        if last is None or self.link() != "lost":
+            return 0
+        return int((time.monotonic() - last) / dt)
 
     def stop(self) -> None:
         pass
@@ -274,14 +282,17 @@ class PilotSourceNode(VssNode):
         out = batch.pilot_source_output(self.player, self.canned, frame.k, self.dt, frame.inputs["tifs"])
         if self.interactive is not None:
             forces = self.interactive.current()
-            if forces is None:  # the cockpit has lost the pilot input: no pilot[k] (module docstring)
-                del out["pilot"]
-                return out
             pilot = out["pilot"]
             for axis, force in forces.items():
                 setattr(pilot, axis, force)
             pilot.source = self.params["pilot_input"]
         return out
+
+    def outputs_input_age(self, frame: Frame) -> int:
+        """A lost cockpit page ages the frame by its own age (module docstring)."""
+        if isinstance(self.interactive, CockpitPilot):
+            return max(frame.input_age, self.interactive.age_frames(self.dt))
+        return frame.input_age
 
     def extra_diagnostics(self) -> dict[str, Any]:
         out: dict[str, Any] = {"pilot_input": self.params["pilot_input"]}
