@@ -260,7 +260,8 @@ def test_a_browser_flies_the_rig_disengages_and_loses_the_pilot_input(tmp_path, 
             )
             assert lost is not None, run.output
             assert lost.cause == VssStatus.CAUSE_STALE and "computed from an input" in lost.message, lost
-            assert (c.diagnostic("pilot_source") or {}).get("cockpit_link") == "lost"
+            # the pilot source's diagnostics come once a second: the trip may be heard before the next one
+            assert wait_for(lambda: (c.diagnostic("pilot_source") or {}).get("cockpit_link") == "lost", 10)
 
             # a page whose rig stops says the rig is lost
             page = browser.new_page()

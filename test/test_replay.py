@@ -148,3 +148,30 @@ def test_replay_command_line(ros_env, source_bag):
         timeout=60,
     )
     assert bad.returncode == 1 and "not a topic" in bad.stderr and "Traceback" not in bad.stderr
+
+
+def test_a_bag_recorded_under_an_older_definition_is_re_encoded_under_todays(tmp_path, capsys):
+    """A field added to a message since the recording (here VssStatus.input_age): the recorded bytes would be
+    misread by today's nodes, so the replay re-encodes them, the absent field at its default, and says so."""
+    from mcap.writer import Writer
+
+    from tifs_vss.core import signals
+
+    name = "tifs_msgs/msg/VssStatus"
+    old = "\n".join(ln for ln in bag.message_definition(name).splitlines() if "input_age" not in ln)
+    rec = signals.VssStatus(stamp=1.0, frame=7, input_age=5, message="disengaged")
+    data = bag.CdrCodec(name, old).encode(rec)
+    path = tmp_path / "old.mcap"
+    with open(path, "wb") as fh:
+        w = Writer(fh)
+        w.start(profile="ros2")
+        schema = w.register_schema(name=name, encoding=bag.SCHEMA_ENCODING, data=old.encode())
+        channel = w.register_channel(topic="/vss/status", message_encoding="cdr", schema_id=schema)
+        w.add_message(channel, log_time=1, publish_time=1, data=data)
+        w.finish()
+    (m,) = bag.BagReader(path).messages(["/vss/status"])
+    assert m.record().frame == 7 and m.record().input_age == 0  # read under its own definition
+    msgs, _ = replay.select_messages(path)
+    assert "lacks input_age" in capsys.readouterr().err
+    again = bag.codec(name).decode(msgs[0].data)
+    assert again["frame"] == 7 and again["input_age"] == 0 and again["message"] == "disengaged"

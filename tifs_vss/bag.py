@@ -317,7 +317,11 @@ def _time_seconds(t: Any) -> float:
 
 
 def _fill_record(record: Any, decoded: Any) -> None:
+    """A field the bag's own definition lacks (a bag recorded before the field was added) keeps the
+    record's default."""
     for f in type(record).MSG.fields:
+        if not hasattr(decoded, f.name):
+            continue
         value = getattr(decoded, f.name)
         if f.type == "std_msgs/Header":
             record.stamp = _time_seconds(value.stamp)

@@ -108,6 +108,7 @@ def select_messages(
     if foreign:
         msgs = [m for m in msgs if m.topic not in foreign]
         chosen -= set(foreign)
+    msgs = _current_definitions(msgs)
     if not msgs and reader.problems:
         raise ReplayError(f"{reader.path}: nothing readable to replay: {'; '.join(reader.problems)}")
     if msgs and (start is not None or end is not None):
@@ -116,6 +117,34 @@ def select_messages(
         hi = None if end is None else t0 + int(end * 1e9)
         msgs = [m for m in msgs if m.log_time >= lo and (hi is None or m.log_time < hi)]
     return msgs, {t: info[t] for t in chosen}
+
+
+def _current_definitions(msgs: list[bag.BagMessage]) -> list[bag.BagMessage]:
+    """Messages recorded under an older definition of their tifs_msgs type, re-encoded under today's (a field
+    the recording lacks at its default, said once per topic): their raw bytes would be misread by the nodes."""
+    stale: dict[str, str] = {}
+    for m in msgs:
+        if m.topic in stale or m.type.split("/")[0] != "tifs_msgs":
+            continue
+        if m.schema.data.decode().strip() != bag.message_definition(m.type).strip():
+            stale[m.topic] = m.type
+    if not stale:
+        return msgs
+    for topic, type_name in sorted(stale.items()):
+        recorded_codec = bag.codec_for_schema(type_name, _schema_of(msgs, topic))
+        recorded = {leaf[1] for leaf in recorded_codec.leaves} if recorded_codec else set()
+        current = [leaf[1] for leaf in bag.codec(type_name).leaves]
+        missing = [n for n in current if n not in recorded] or ["(same fields, other layout)"]
+        print(
+            f"tifs replay: {topic}: recorded under an older {type_name} (lacks {', '.join(missing)}): "
+            "re-encoded under today's definition, absent fields at their defaults",
+            file=sys.stderr,
+        )
+    return [dataclasses.replace(m, data=bag.encode_record(m.record())) if m.topic in stale else m for m in msgs]
+
+
+def _schema_of(msgs: list[bag.BagMessage], topic: str) -> bytes:
+    return next(m.schema.data for m in msgs if m.topic == topic)
 
 
 @dataclasses.dataclass(frozen=True)
