@@ -7,6 +7,7 @@ project's files too"); the definition format is rosbag2's (rosbag2_cpp LocalMess
 
 from __future__ import annotations
 
+import json
 import math
 import time
 
@@ -290,6 +291,31 @@ def test_drop_counting_from_received_and_frame_gaps(tmp_path, flight):
     w.count_received("/tifs/state", 2)  # received, never written (e.g. a write error)
     stats = w.close()["/tifs/state"]
     assert (stats.received, stats.written, stats.frame_gaps, stats.dropped) == (17, 15, 5, 7)
+
+
+def test_a_missing_head_or_tail_counts_against_the_expected_frame_range(tmp_path, flight):
+    """The recorder's range: every frame from 0 to the frame master's last is expected on every frame topic that
+    carried a message. Here /tifs/air_data lacks frames 0..3 (a late match) and 18..19, /model/state_tcg frame
+    9 in between; /vss/status carries a frame after the last (a node's farewell): not a gap, not expected."""
+    w = bag.BagWriter(tmp_path / "ends", first_frame=0, last_frame_topic="/tifs/state")
+    w.add_patch_panel_topics(["tifs", "air", "model_tcg", "vss", "gust"])
+    frames = {"tifs": range(20), "air": range(4, 18), "model_tcg": [k for k in range(20) if k != 9], "vss": range(21)}
+    for prefix, ks in frames.items():
+        topic = patch_panel.default().topics[prefix].topic
+        for k in ks:
+            rec = flight.records(min(k, flight.n - 1))[prefix]
+            rec.frame = k
+            w.count_received(topic)
+            w.write(topic, bag.encode_record(rec), log_time=k * 10_000_000)
+    stats = w.close()
+    s = stats["/tifs/air_data"]
+    assert (s.first_frame, s.last_frame, s.frames_missing_head, s.frames_missing_tail) == (4, 17, 4, 2)
+    assert (s.frame_gaps, s.dropped) == (6, 6)
+    assert (stats["/model/state_tcg"].frame_gaps, stats["/model/state_tcg"].frames_missing_head) == (1, 0)
+    assert stats["/tifs/state"].dropped == 0 and stats["/vss/status"].dropped == 0
+    assert stats["/gust/estimate"].received == 0 and stats["/gust/estimate"].dropped == 0  # silent: not expected
+    counts = json.loads(bag.BagReader(tmp_path / "ends").custom_data["tifs_record_counts"])
+    assert counts["/tifs/air_data"]["frames_missing_head"] == 4 and counts["/tifs/air_data"]["dropped"] == 6
 
 
 # -- bad input -----------------------------------------------------------------------------------------

@@ -137,3 +137,56 @@ def test_kill_9_mid_flight_then_recover(tmp_path, ros_env):
         f"({sum(lost.values())} messages) of the {frames_at_kill} published before the kill; "
         f"{report.messages} messages recovered, {report.bytes_discarded} bytes of an incomplete chunk discarded"
     )
+
+
+def test_a_recorder_started_late_counts_the_head_and_tail_it_missed(tmp_path, ros_env):
+    """This process publishes frames 0 to 39 with no subscriber, then starts the recorder, waits until the recorder
+    reports that it matched both publishers, and publishes 40 to 99 (/tifs/state) and 40 to 94 (/tifs/air_data). The
+    bag lacks the head of both topics and the tail of one; the recorder counts them as lost (every frame from 0 to
+    the frame master's last is expected) instead of counting only the gaps between the messages it received."""
+    from data_synthetic import SyntheticFlight
+    from rclpy.duration import Duration
+
+    from tifs_vss import convert
+    from tifs_vss.core import patch_panel
+    from tifs_vss.graph_client import GraphClient, wait_for
+    from tifs_vss.nodes.base import message_type, topic_qos
+
+    flight = SyntheticFlight(duration=1.0)
+    panel = patch_panel.default()
+    client = GraphClient("test_late_recorder")
+    pubs = {p: client.publisher(panel.topics[p].topic, message_type(p), topic_qos(p)) for p in ("tifs", "air")}
+    last = {"tifs": 99, "air": 94}
+    rec = None
+    try:
+        for k in range(40):  # nobody listens yet: these frames are lost
+            for p, pub in pubs.items():
+                pub.publish(convert.to_msg(flight.records(k)[p]))
+        rec = record.start_recorder(tmp_path / "late", topics=["tifs", "air"], env=ros_env)
+        heard = wait_for(lambda: not rec.unmatched({"/tifs/state": 1, "/tifs/air_data": 1}), 30)
+        assert heard, f"the recorder did not report matching both publishers: {rec.graph}"
+        assert wait_for(lambda: all(pub.get_subscription_count() >= 1 for pub in pubs.values()), 30)
+        for k in range(40, 100):
+            for p, pub in pubs.items():
+                if k <= last[p]:
+                    pub.publish(convert.to_msg(flight.records(k)[p]))
+        for pub in pubs.values():  # every frame published since the match is in the recorder's hands
+            assert pub.wait_for_all_acked(Duration(seconds=30))
+        result = rec.stop()
+        rec = None
+    finally:
+        if rec is not None:
+            rec.kill()
+        client.close()
+    assert result.returncode == 0
+    state, air = result.stats["/tifs/state"], result.stats["/tifs/air_data"]
+    assert (state["first_frame"], state["frames_missing_head"], state["frames_missing_tail"]) == (40, 40, 0)
+    assert (air["first_frame"], air["frames_missing_head"], air["frames_missing_tail"]) == (40, 40, 5)
+    assert (state["written"], state["dropped"], air["written"], air["dropped"]) == (60, 40, 55, 45)
+    got = bag.BagReader(tmp_path / "late")
+    assert [m.header()[2] for m in got.messages(["/tifs/state"])] == list(range(40, 100))
+    assert result.losses() == [
+        "/tifs/state: 40 lost (frames 0 to 39 missing before its first message)",
+        "/tifs/air_data: 45 lost (frames 0 to 39 missing before its first message; "
+        "frames 95 to 99 missing after its last)",
+    ]

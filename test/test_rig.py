@@ -195,6 +195,19 @@ class RigRun:
                     out[n.name] = int(stat.parent.name)
         return out
 
+    def recorder_pid(self):
+        """The rig's recorder process (``tifs record``), or None."""
+        for stat in Path("/proc").glob("[0-9]*/stat"):
+            try:
+                if int(stat.read_text().rsplit(")", 1)[1].split()[1]) != self.proc.pid:
+                    continue
+                args = [a.decode() for a in stat.with_name("cmdline").read_bytes().split(b"\0") if a]
+            except (OSError, ValueError, IndexError):
+                continue
+            if "tifs_vss.cli" in args and "record" in args:
+                return int(stat.parent.name)
+        return None
+
     def close(self):
         """Leave nothing running on the test domain, whatever the test did: Ctrl-C, then SIGKILL."""
         if self.proc.poll() is not None:
@@ -275,6 +288,58 @@ def test_the_rig_flies_the_elevator_step_in_lockstep_within_bounds(tmp_path, ros
     assert summary["latency"]["pilot_to_servo"]["n"] == 600
     if "bag" in summary:  # the recorder (tifs_vss.record) wrote the run
         assert Path(summary["bag"]).exists() and summary["recorder"]["status"] == 0
+
+
+@pytest.mark.slow
+@needs_every_node
+def test_no_frame_flies_before_a_late_recorder_hears_every_topic(tmp_path, ros_env):
+    """A recorder late to match the graph's publishers: it is frozen (SIGSTOP) as soon as it has its subscriptions
+    and the rig has gone on to bring the nodes up, before any node publishes, and thawed 10 s later, or as soon as
+    the graph has flown 200 frames without it. The rig must not fly a frame the recorder cannot hear: nothing flies
+    while it is frozen, and the bag holds every frame from 0 to the last of every topic that was published. (A rig
+    that released the graph without waiting lost the head of every topic and still said "no drops".)"""
+    from tifs_vss import bag
+    from tifs_vss.graph_client import GraphClient, wait_for
+    from tifs_vss.nodes.base import message_type, topic_qos
+
+    n = 300
+    client = GraphClient("test_late_recorder")
+    frames: list[int] = []
+    client.subscribe("/tifs/state", message_type("tifs"), lambda m: frames.append(m.frame), topic_qos("tifs"))
+    run = RigRun(["--scenario", "elevator_step", "--duration", f"{n / 100:g}"], ros_env, tmp_path / "run")
+    pid = None
+
+    def recorder_ready_and_rig_on():  # the rig's own node comes up once the recorder's ready line is read
+        subs = client.node.get_subscriptions_info_by_topic("/vss/engage_enable")
+        return any(i.node_name == "tifs_recorder" for i in subs) and "tifs_rig" in client.node_names()
+
+    try:
+        assert wait_for(recorder_ready_and_rig_on, 120), run.output
+        pid = run.recorder_pid()
+        os.kill(pid, signal.SIGSTOP)
+        assert client.count_publishers("/tifs/state") == 0, "frozen before the graph publishes"
+        thaw = time.monotonic() + 10.0  # late by 10 s (Fast DDS keeps a silent participant for 20 s)
+        wait_for(lambda: max(frames, default=-1) >= 200 or time.monotonic() > thaw, 30)
+        flown_while_frozen = max(frames, default=-1)
+        os.kill(pid, signal.SIGCONT)
+        rc, summary = run.finish()
+    finally:
+        if pid is not None:
+            try:
+                os.kill(pid, signal.SIGCONT)
+            except ProcessLookupError:
+                pass
+        client.close()
+    assert flown_while_frozen == -1, f"the graph flew to frame {flown_while_frozen} while the recorder was frozen"
+    assert rc == 0, run.output
+    assert "the recorder hears 16 publishers on 16 topics and sees 8 nodes" in run.output, run.output
+    assert summary["recorder"] == {"status": 0, "dropped": 0, "losses": []}, summary["recorder"]
+    reader = bag.BagReader(summary["bag"])
+    published = {t for t, info in reader.topics().items() if info.message_count}
+    assert set(reader.topics()) - published == {"/gust/canned", "/model/gust_input"}  # not fed in this scenario
+    for topic in sorted(published):
+        got = {m.header()[2] for m in reader.messages([topic])}
+        assert set(range(n)) <= got, f"{topic}: frames {sorted(set(range(n)) - got)[:10]} not in the bag"
 
 
 @pytest.mark.slow

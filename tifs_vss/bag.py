@@ -567,15 +567,23 @@ def encode_record(record: Any) -> bytes:
 
 @dataclasses.dataclass
 class TopicStats:
-    """Counts of one topic: received by the producer, written to the bag, dropped, and frame-counter gaps."""
+    """Counts of one topic: received by the producer, written to the bag, dropped, and frame-counter gaps.
+
+    ``frame_gaps`` counts the frames missing between consecutive messages (lost upstream, e.g. DDS history)
+    and, when the writer expects a frame range (:class:`BagWriter` ``first_frame``, ``last_frame_topic``),
+    also those missing before the first message (``frames_missing_head``: a recorder that matched late) and
+    after the last (``frames_missing_tail``)."""
 
     topic: str
     type: str
     received: int = 0
     written: int = 0
     write_errors: int = 0
-    frame_gaps: int = 0  # frames missing between consecutive messages (lost upstream, e.g. DDS history)
+    frame_gaps: int = 0
     frames_out_of_order: int = 0
+    frames_missing_head: int = 0
+    frames_missing_tail: int = 0
+    first_frame: int | None = None
     last_frame: int | None = None
     first_log_time: int | None = None
     last_log_time: int | None = None
@@ -671,6 +679,11 @@ class BagWriter:
     which the mcap writer uses). ``max_file_size`` [bytes] and ``max_file_duration`` [s] split the bag into
     ``<name>_0.mcap``, ``<name>_1.mcap``, ... like ``ros2 bag record -b / -d``. ``custom_data`` goes into
     ``metadata.yaml`` and into an MCAP metadata record (scenario, flight condition, ...).
+
+    The expected frame range (the recorder's): with ``first_frame`` every frame topic that carried a message
+    is expected from that frame on, so frames missing before its first message count as gaps; with
+    ``last_frame_topic`` (the frame master's state) it is expected up to that topic's last frame, so frames
+    missing after its last message count too. Both are counted when the bag is closed.
     """
 
     def __init__(
@@ -684,6 +697,8 @@ class BagWriter:
         max_file_duration: float | None = None,
         custom_data: dict[str, str] | None = None,
         overwrite: bool = False,
+        first_frame: int | None = None,
+        last_frame_topic: str | None = None,
     ):
         self.path = Path(path)
         if compression not in COMPRESSIONS:
@@ -720,6 +735,7 @@ class BagWriter:
         self.max_file_size = max_file_size
         self.max_file_duration_ns = None if max_file_duration is None else int(max_file_duration * 1e9)
         self.custom_data: dict[str, str] = {str(k): str(v) for k, v in (custom_data or {}).items()}
+        self.first_frame, self.last_frame_topic = first_frame, last_frame_topic
         self._lock = threading.RLock()
         self._topics: dict[str, _TopicDef] = {}
         self._stats: dict[str, TopicStats] = {}
@@ -848,6 +864,8 @@ class BagWriter:
             return
         if frame is None:
             return
+        if stats.first_frame is None or frame < stats.first_frame:
+            stats.first_frame = frame
         if stats.last_frame is not None:
             if frame > stats.last_frame + 1:
                 stats.frame_gaps += frame - stats.last_frame - 1
@@ -984,11 +1002,26 @@ class BagWriter:
         with self._lock:
             return {t: dataclasses.replace(s) for t, s in self._stats.items()}
 
+    def _count_missing_ends(self) -> None:
+        """Frames missing before the first and after the last message of each frame topic that carried one,
+        against the expected range (``first_frame`` to the last frame of ``last_frame_topic``)."""
+        clock = self._stats.get(self.last_frame_topic) if self.last_frame_topic else None
+        last = clock.last_frame if clock is not None else None
+        for t, s in self._stats.items():
+            if not self._topics[t].frame_synchronous or s.first_frame is None:
+                continue
+            if self.first_frame is not None:
+                s.frames_missing_head = max(0, s.first_frame - self.first_frame)
+            if last is not None:
+                s.frames_missing_tail = max(0, last - s.last_frame)
+            s.frame_gaps += s.frames_missing_head + s.frames_missing_tail
+
     def close(self) -> dict[str, TopicStats]:
         """Finish the file (summary, footer), write ``metadata.yaml``; returns the per-topic counts."""
         with self._lock:
             if not self._closed:
                 self._closed = True
+                self._count_missing_ends()
                 if not self.failed:
                     try:
                         self._finish_file()

@@ -3,10 +3,16 @@
 The recorder is an rclpy node with one ``raw=True`` subscription per selected topic (config/patch_panel.yaml,
 QoS per its table), so it writes the CDR bytes exactly as they arrived, with the DDS receive time as the log
 time and the source time as the publish time, as rosbag2 does. It counts every message received and written
-per topic and the frames missing between consecutive messages (every frame-synchronous tifs_msgs message
-carries its frame counter), and prints them at the end. SIGINT and SIGTERM stop it cleanly: the bag is
-closed with its summary and ``metadata.yaml``. After a kill -9, ``tifs record --recover <bag>`` makes the
-bag valid again (see :func:`tifs_vss.bag.recover`).
+per topic and the frames missing (every frame-synchronous tifs_msgs message carries its frame counter): every
+frame from 0 to the last frame of the frame master's state (``/tifs/state``) is expected on every frame topic
+that carried a message, so frames missing before a topic's first message (a recorder that matched late) or
+after its last count as much as a gap between two messages; it prints them at the end. SIGINT and SIGTERM stop
+it cleanly: the bag is closed with its summary and ``metadata.yaml``. After a kill -9,
+``tifs record --recover <bag>`` makes the bag valid again (see :func:`tifs_vss.bag.recover`).
+
+While it records it reports on stdout, each time they change, how many publishers each of its subscriptions
+has matched and which nodes it sees in the graph (``tifs-record-graph: {...}``): the rig flies no frame before
+the recorder has matched every publisher of every recorded topic.
 
 With ``--fdr`` it also writes the flight-data-recorder channel table (report Section VIII;
 :mod:`tifs_vss.core.fdr`) on ``/fdr/channels`` alongside the full-rate topics.
@@ -38,8 +44,11 @@ from .core import signals
 
 HELP = "record patch-panel topics to a crash-safe rosbag2 MCAP bag (optionally with the FDR channel table)"
 SUMMARY_PREFIX = "tifs-record-summary: "
+GRAPH_PREFIX = "tifs-record-graph: "
 READY_LINE = "tifs record: recording"
 RECORDER_DEPTH = 1000  # history depth of the recorder's subscriptions [messages]
+GRAPH_PERIOD = 0.1  # [s] between looks at the matched publishers and the graph's nodes
+FIRST_FRAME = 0  # the first frame of a flight, expected on every frame topic
 
 
 # -- topic selection and QoS --------------------------------------------------------------------------
@@ -235,11 +244,12 @@ class Recorder:
         topics,
         fdr_table: FdrTable | None = None,
         stop: threading.Event | None = None,
+        on_graph=None,
     ):
         self.node, self.writer, self.fdr = node, writer, fdr_table
         self.stop = stop or threading.Event()
         self.errors: dict[str, str] = {}
-        self._subs = []
+        self._subs = {}
         self._classes: dict[str, type] = {}
         for topic, type_name, qos in topics:
             writer.add_topic(topic, type_name, qos)
@@ -248,8 +258,25 @@ class Recorder:
             # the publisher's reliability and durability, but a deep history of our own: a burst while we
             # write is queued, not overwritten (a depth-1 status topic would otherwise lose frames)
             sub_qos = qos_from_profile({**qos, "depth": max(int(qos.get("depth", 10)), RECORDER_DEPTH)})
-            self._subs.append(node.create_subscription(cls, topic, self._callback(topic), sub_qos, raw=True))
+            self._subs[topic] = node.create_subscription(cls, topic, self._callback(topic), sub_qos, raw=True)
         self._timer = node.create_timer(max(0.01, writer.flush_interval / 2), self._tick)
+        self._on_graph, self._graph = on_graph, None
+        if on_graph is not None:
+            self._graph_timer = node.create_timer(GRAPH_PERIOD, self._look_at_graph)
+            self._look_at_graph()
+
+    def graph(self) -> dict:
+        """``{"matched": {topic: publishers matched}, "nodes": [node names in the graph]}``."""
+        return {
+            "matched": {t: sub.get_publisher_count() for t, sub in self._subs.items()},
+            "nodes": sorted(set(self.node.get_node_names())),
+        }
+
+    def _look_at_graph(self) -> None:
+        now = self.graph()
+        if now != self._graph:
+            self._graph = now
+            self._on_graph(now)
 
     def _tick(self) -> None:
         try:
@@ -290,10 +317,17 @@ class Recorder:
 
 
 def summary_table(stats: dict[str, bag.TopicStats]) -> str:
-    """Human-readable counts per topic (received, written, frame gaps, dropped)."""
+    """Human-readable counts per topic (received, written, frame gaps, dropped), where frames went missing,
+    and the topics that carried no message."""
     lines = [f"{'topic':34s} {'received':>9s} {'written':>9s} {'gaps':>6s} {'dropped':>8s}"]
     for t, s in stats.items():
         lines.append(f"{t:34s} {s.received:9d} {s.written:9d} {s.frame_gaps:6d} {s.dropped:8d}")
+    for t, s in stats.items():
+        if s.frames_missing_head or s.frames_missing_tail:
+            lines.append(f"  {t}: {missing_ends(s.as_dict())}")
+    silent = [t for t, s in stats.items() if s.received == 0]
+    if silent:
+        lines.append(f"no message on {', '.join(silent)}")
     total_d = sum(s.dropped for s in stats.values())
     lines.append(
         f"{'total':34s} {sum(s.received for s in stats.values()):9d} "
@@ -302,6 +336,17 @@ def summary_table(stats: dict[str, bag.TopicStats]) -> str:
     )
     lines.append("no drops" if total_d == 0 else f"DROPS: {total_d} messages lost")
     return "\n".join(lines)
+
+
+def missing_ends(s: dict) -> str:
+    """Where the frames missing before a topic's first message and after its last were (TopicStats dict)."""
+    out = []
+    head, tail = s.get("frames_missing_head", 0), s.get("frames_missing_tail", 0)
+    if head:
+        out.append(f"frames {FIRST_FRAME} to {s['first_frame'] - 1} missing before its first message")
+    if tail:
+        out.append(f"frames {s['last_frame'] + 1} to {s['last_frame'] + tail} missing after its last")
+    return "; ".join(out)
 
 
 def record(
@@ -319,13 +364,18 @@ def record(
     frame_rate: float = 100.0,
     stop: threading.Event | None = None,
     ready=None,
+    on_graph=None,
 ) -> dict[str, bag.TopicStats]:
-    """Record until ``stop`` is set, SIGINT/SIGTERM, or ``duration`` [s] passes; returns per-topic counts."""
+    """Record until ``stop`` is set, SIGINT/SIGTERM, or ``duration`` [s] passes; returns per-topic counts.
+
+    ``ready(writer)`` is called once every subscription exists; ``on_graph(report)`` whenever the publishers
+    matched or the graph's nodes change (:meth:`Recorder.graph`)."""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.signals import SignalHandlerOptions
 
     stop = stop or threading.Event()
+    clock = patch_panel_mod.default().topics["tifs"].topic  # the frame master's state: its last frame ends the flight
     writer = bag.BagWriter(
         output,
         compression=compression,
@@ -334,6 +384,8 @@ def record(
         max_file_size=max_file_size,
         max_file_duration=max_file_duration,
         custom_data=custom_data,
+        first_frame=FIRST_FRAME,
+        last_frame_topic=clock if any(t == clock for t, _, _ in topics) else None,
     )
     previous = {}
     if threading.current_thread() is threading.main_thread():
@@ -347,7 +399,7 @@ def record(
         table = None
         if fdr_config is not None:
             table = FdrTable(writer, fdr_config, frame_rate, topics=[t for t, _, _ in topics])
-        recorder = Recorder(node, writer, topics, table, stop)
+        recorder = Recorder(node, writer, topics, table, stop, on_graph)
         executor.add_node(node)
         if ready is not None:
             ready(writer)
@@ -389,39 +441,79 @@ class RecordResult:
     def dropped(self) -> int:
         return sum(s["dropped"] for s in self.stats.values())
 
+    def losses(self) -> list[str]:
+        """One line per way the bag lost data (empty: the bag is complete)."""
+        if self.returncode != 0 or not self.stats:
+            return [
+                f"the recorder ended with {'no counts' if not self.stats else 'an error'} "
+                f"(status {self.returncode}; tifs record --recover {self.bag} makes the bag readable)"
+            ]
+        out = []
+        for t, s in self.stats.items():
+            if s["dropped"]:
+                where = missing_ends(s)
+                out.append(f"{t}: {s['dropped']} lost" + (f" ({where})" if where else ""))
+        return out
+
 
 class RecorderProcess:
-    """A ``tifs record`` child process (started by :func:`start_recorder`)."""
+    """A ``tifs record`` child process (started by :func:`start_recorder`); a thread reads its stdout.
+
+    ``graph`` is its latest report of the publishers each subscription matched and the nodes it sees
+    (:meth:`Recorder.graph`; empty until the first)."""
 
     def __init__(self, popen: subprocess.Popen, output: Path):
         self.popen, self.output = popen, Path(output)
         self._lines: list[str] = []
+        self.graph: dict = {}
+        self._ready = threading.Event()
+        self._ended = threading.Event()
+        self._reader = threading.Thread(target=self._read, name="tifs-record-stdout", daemon=True)
+        self._reader.start()
+
+    def _read(self) -> None:
+        assert self.popen.stdout is not None
+        for line in self.popen.stdout:
+            if line.startswith(GRAPH_PREFIX):
+                self.graph = json.loads(line[len(GRAPH_PREFIX) :])
+                continue
+            self._lines.append(line)
+            if line.startswith(READY_LINE):
+                self._ready.set()
+        self._ended.set()
 
     @property
     def pid(self) -> int:
         return self.popen.pid
 
+    def poll(self) -> int | None:
+        return self.popen.poll()
+
     def wait_ready(self, timeout: float = 30.0) -> None:
         """Block until the recorder's subscriptions exist (its ready line)."""
         t_end = time.monotonic() + timeout
-        assert self.popen.stdout is not None
-        while time.monotonic() < t_end:
-            line = self.popen.stdout.readline()
-            if not line:
+        while not self._ready.is_set() and time.monotonic() < t_end:
+            if self._ended.wait(0.05) and not self._ready.is_set():
                 raise RuntimeError(f"tifs record exited early (status {self.popen.poll()}): {''.join(self._lines)}")
-            self._lines.append(line)
-            if line.startswith(READY_LINE):
-                return
-        raise TimeoutError("tifs record did not become ready")
+        if not self._ready.is_set():
+            raise TimeoutError("tifs record did not become ready")
+
+    def unmatched(self, publishers: dict[str, int], nodes: Iterable[str] = ()) -> list[str]:
+        """What the recorder does not hear yet: topics whose publishers it has not all matched
+        (``publishers``: how many each topic has) and nodes it does not see; empty once it hears them all."""
+        matched = self.graph.get("matched", {})
+        seen = set(self.graph.get("nodes", []))
+        out = [f"{t} ({matched.get(t, 0)} of {n} publishers)" for t, n in publishers.items() if matched.get(t, 0) < n]
+        return out + [f"node {n}" for n in nodes if n not in seen]
 
     def stop(self, timeout: float = 20.0) -> RecordResult:
         """SIGINT, wait, and read the summary it printed."""
         if self.popen.poll() is None:
             self.popen.send_signal(signal.SIGINT)
-        out, _ = self.popen.communicate(timeout=timeout)
-        text = "".join(self._lines) + (out or "")
+        self.popen.wait(timeout=timeout)
+        self._reader.join(timeout=timeout)
         stats = {}
-        for line in text.splitlines():
+        for line in self._lines:
             if line.startswith(SUMMARY_PREFIX):
                 stats = json.loads(line[len(SUMMARY_PREFIX) :])
         return RecordResult(self.output, self.popen.returncode, stats)
@@ -431,6 +523,7 @@ class RecorderProcess:
         if self.popen.poll() is None:
             self.popen.kill()
         self.popen.wait(timeout=10)
+        self._reader.join(timeout=10)
 
 
 def start_recorder(
@@ -546,6 +639,9 @@ def run(args) -> int:
         names = ", ".join(t for t, _, _ in topics)
         print(f"{READY_LINE} {len(topics)} topics to {writer.path}{' with FDR' if config else ''}: {names}", flush=True)
 
+    def on_graph(report: dict) -> None:
+        print(GRAPH_PREFIX + json.dumps(report), flush=True)
+
     try:
         stats = record(
             output,
@@ -560,6 +656,7 @@ def run(args) -> int:
             fdr_config=config,
             frame_rate=args.frame_rate,
             ready=ready,
+            on_graph=on_graph,
         )
     except RecordingStopped as exc:
         print(summary_table(exc.stats), file=sys.stderr)

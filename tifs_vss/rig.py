@@ -7,17 +7,24 @@
    (``<prefix>/lib/tifs_vss/<exe>`` through the ament index), each in a session of its own so that a
    Ctrl-C reaches the rig alone and the rig stops the nodes in order; stdout and stderr go to a log per node;
 3. configures every node, then activates every node, through the standard lifecycle services, in the order
-   of the description (the frame master, the airframe, last; it holds at frame 0 until released);
+   of the description (the frame master, the airframe, last; it holds at frame 0 until released). With a
+   recorder (:mod:`tifs_vss.record`, started and ready before the nodes are brought up) no frame is published
+   before the recorder hears it: the frame master is activated (and publishes frame 0) only once the
+   recorder has matched every publisher of the recorded topics of the other nodes and sees every node, and
+   the graph is released only once it has matched the frame master's publishers too;
 4. waits until the graph is healthy: every node active, OK on ``/diagnostics`` and done with frame 0;
 5. engages (``/vss/engage``, ``at_frame`` from the scenario) -- refused unless every node is active --
    and releases the frame master to fly the scenario, holding at its last frame;
-6. records a bag (:mod:`tifs_vss.record`), prints a following-error summary and the stick-force-to-servo
-   latency, and says where its outputs went;
-7. stops cleanly: disengage, SIGINT to every node, each exits with status 0, none is left behind.
+6. prints a following-error summary and the stick-force-to-servo latency, and says where its outputs went;
+7. stops cleanly: lets every node finish the last frame, disengages, SIGINT to every node, each exits with
+   status 0, none is left behind; then stops the recorder and reads its counts.
 
 If a node dies the rig trips the VSS (a dump from station "rig"), says which node died and how (exit status
 or signal) and exits with status 1; a trip of the safety trip during the run also ends it with status 1.
 Shutdown or any error always ends disengaged: every node leaves the VSS disengaged on its way out.
+A flight whose bag lost data (any frame from 0 to the last missing on a frame topic, or a recorder that
+failed) says so on its last line and ends with status 3 (:data:`DATA_LOST`) where it would have ended with 0,
+unless ``--allow-drops``.
 
 The same description generates ``launch/rig.launch.py`` (:func:`launch_source`) and the graph picture
 ``docs/graph.md`` (:func:`graph_markdown`), so the three cannot drift.
@@ -51,6 +58,7 @@ RIG_FILE = "rig.yaml"
 CLOCKS = ("lockstep", "realtime")
 LAUNCH_FILE = Path("launch") / "rig.launch.py"
 GRAPH_FILE = Path("docs") / "graph.md"
+DATA_LOST = 3  # exit status: flown, but the bag lost data
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -679,8 +687,10 @@ class Rig:
         extra_params: Mapping[str, Mapping[str, Any]] | None = None,
         env: Mapping[str, str] | None = None,
         log: Any = None,
+        allow_drops: bool = False,
     ):
         self.desc, self.scenario, self.clock, self.servos = desc, scenario, clock, servos
+        self.allow_drops = allow_drops
         stamp = time.strftime("%Y%m%d-%H%M%S")
         self.out_dir = Path(out_dir or (repo_root() / desc.record_directory / f"{scenario.name}_{clock}_{stamp}"))
         self.record = record and desc.record_enabled
@@ -778,8 +788,11 @@ class Rig:
             self._wait(
                 f"{name} to answer its lifecycle services", lambda n=name: self.client.get_state(n, 0.5), t["start"]
             )
+        master = self.desc.frame_master.name
         for transition in ("configure", "activate"):
             for name in self.children:
+                if transition == "activate" and name == master:
+                    self.wait_for_recorder([n for n in self.children if n != master])
                 ok = self.client.change_state(name, transition, t["transition"])
                 self.check_children()
                 if not ok:
@@ -787,6 +800,44 @@ class Rig:
                     why = diag.get("message") or "(no diagnostics)"
                     raise RigError(f"{transition} of {name} failed: {why}\n{self.children[name].tail()}", 2)
             self.say(f"every node {'configured' if transition == 'configure' else 'active'}")
+        self.wait_for_recorder(list(self.children))
+
+    def recorded_publishers(self, nodes: list[str]) -> dict[str, int]:
+        """How many publishers of these nodes each recorded topic has (their classes' OUTPUTS)."""
+        from . import record
+
+        recorded = {t for t, _, _ in record.select_topics(self.desc.record_topics)}
+        panel = pp.default()
+        out: dict[str, int] = {}
+        for name in nodes:
+            for prefix in getattr(node_class(self.children[name].spec.executable), "OUTPUTS", ()):
+                topic = panel.topics[prefix].topic
+                if topic in recorded:
+                    out[topic] = out.get(topic, 0) + 1
+        return out
+
+    def wait_for_recorder(self, nodes: list[str]) -> None:
+        """Until the recorder has matched every publisher of every recorded topic of these (active) nodes and
+        sees every node of the graph; a recorder that exits, or does not hear them all in the healthy
+        timeout, stops the run before any frame goes unrecorded."""
+        rec = self.recorder
+        if rec is None:
+            return
+        publishers = self.recorded_publishers(nodes)
+        names = list(self.children)
+
+        def heard() -> bool:
+            if rec.poll() is not None:
+                raise RigError(f"the recorder exited ({describe_exit(rec.poll())}) before the flight")
+            return not rec.unmatched(publishers, names)
+
+        timeout = self.desc.timeouts["healthy"]
+        try:
+            self._wait("the recorder to hear every publisher", heard, timeout)
+        except RigError as exc:
+            raise RigError(f"{exc}; it does not hear {', '.join(rec.unmatched(publishers, names))}") from None
+        n = sum(publishers.values())
+        self.say(f"the recorder hears {n} publishers on {len(publishers)} topics and sees {len(names)} nodes")
 
     def healthy(self) -> bool:
         for name in self.children:
@@ -878,6 +929,20 @@ class Rig:
                 )
             if since > t_prog:
                 raise RigError(f"no new frame for {t_prog:g} s at frame {frame}:\n{self.unhealthy_report()}")
+            time.sleep(0.05)
+
+    def finish_last_frame(self) -> None:
+        """Let every node compute the last frame before the nodes are stopped (on /diagnostics; a node that
+        does not within the frame-progress timeout leaves its last frame out of the bag, and the recorder
+        counts it)."""
+        last = self.scenario.n_frames - 1
+
+        def done() -> bool:
+            return all(int((self.client.diagnostic(n) or {}).get("frame", -1)) >= last for n in self.children)
+
+        end = time.monotonic() + self.desc.timeouts["frame_progress"]
+        while not done() and time.monotonic() < end and not self.stop_requested.is_set():
+            self.check_children()
             time.sleep(0.05)
 
     def wait_for_trip(self) -> None:
@@ -1012,6 +1077,7 @@ class Rig:
             t0 = time.monotonic()
             self.fly()
             summary["wall_time_s"] = time.monotonic() - t0
+            self.finish_last_frame()
             if self.trip is not None:
                 status = 1
         except KeyboardInterrupt:
@@ -1049,7 +1115,7 @@ class Rig:
                 rec = self.stop_recording()
                 if rec is not None:
                     summary["bag"] = str(rec.bag)
-                    summary["recorder"] = {"status": rec.returncode, "dropped": rec.dropped}
+                    summary["recorder"] = {"status": rec.returncode, "dropped": rec.dropped, "losses": rec.losses()}
             finally:
                 signal.signal(signal.SIGINT, old)
                 signal.signal(signal.SIGTERM, old_term)
@@ -1058,6 +1124,11 @@ class Rig:
         if bad and status in (0, 130):
             self.say(f"nodes did not exit cleanly: {bad}")
             status = 1
+        losses = (summary.get("recorder") or {}).get("losses") or []
+        if losses:
+            self.say("the bag lost data:\n" + "\n".join(f"    {x}" for x in losses))
+            if status == 0 and not self.allow_drops:
+                status = DATA_LOST
         summary["status"] = status
         self.report(summary)
         return status
@@ -1092,7 +1163,13 @@ class Rig:
             f"outputs: summary {path}; logs {self.out_dir / 'logs'}"
             + (f"; bag {summary['bag']}" if "bag" in summary else "")
         )
-        self.say(f"exit status {summary['status']}")
+        rec = summary.get("recorder") or {}
+        if rec.get("losses"):
+            what = f"{rec['dropped']} messages on {len(rec['losses'])} topics" if rec["dropped"] else rec["losses"][0]
+            note = ", tolerated (--allow-drops)" if self.allow_drops else ""
+            self.say(f"exit status {summary['status']}: the bag lost data ({what}){note}")
+        else:
+            self.say(f"exit status {summary['status']}")
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -1105,6 +1182,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--rig", default=RIG_FILE, help="rig description (default config/rig.yaml)")
     p.add_argument("--out", help="output directory (default out/rig/<scenario>_<clock>_<time>)")
     p.add_argument("--no-record", action="store_true", help="do not record a bag")
+    p.add_argument(
+        "--allow-drops",
+        action="store_true",
+        help=f"a bag that lost data is reported but does not change the exit status (else {DATA_LOST})",
+    )
     p.add_argument("--duration", type=float, help="fly this long [s] instead of the scenario's duration")
     p.add_argument("--pilot", choices=("scenario", "keyboard", "joystick"), default="scenario", help="who flies")
     p.add_argument(
@@ -1153,6 +1235,7 @@ def run(args: argparse.Namespace) -> int:
         out_dir=Path(args.out) if args.out else None,
         record=not args.no_record,
         extra_params=extra,
+        allow_drops=args.allow_drops,
     )
     return rig.run()
 
