@@ -27,19 +27,34 @@ LONG = os.environ.get("TIFS_LONG_TESTS") == "1"
 
 
 def pytest_collection_modifyitems(config, items):
-    # The slow tests are whole graphs of real processes over real DDS on a shared machine: one that fails is run
-    # once more (pytest-rerunfailures; the report lists every rerun, so a flaky test stays visible). Unit tests
-    # are never rerun.
-    flaky = pytest.mark.flaky(reruns=1, reruns_delay=2)
-    for item in items:
-        if "slow" in item.keywords:
-            item.add_marker(flaky)
     if LONG:
         return
     skip = pytest.mark.skip(reason="long trial: run with TIFS_LONG_TESTS=1 (make test-long)")
     for item in items:
         if "long" in item.keywords:
             item.add_marker(skip)
+
+
+# No test is ever run twice to pass: a flaky test is a race to fix. pyproject.toml disables pytest-rerunfailures
+# (installed as a colcon-core dependency); should any plugin still report a rerun, it is listed and fails the session.
+_RERUNS: list[str] = []
+
+
+def pytest_runtest_logreport(report):
+    if report.outcome == "rerun":
+        _RERUNS.append(f"{report.nodeid} ({report.when})")
+
+
+def pytest_terminal_summary(terminalreporter):
+    if _RERUNS:
+        terminalreporter.section("reruns: not allowed, each one fails the session", red=True)
+        for line in _RERUNS:
+            terminalreporter.line(f"RERUN {line}")
+
+
+def pytest_sessionfinish(session, exitstatus):
+    if _RERUNS and exitstatus == pytest.ExitCode.OK:
+        session.exitstatus = pytest.ExitCode.TESTS_FAILED
 
 
 @pytest.fixture(scope="session")
