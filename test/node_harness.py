@@ -10,7 +10,6 @@ from __future__ import annotations
 import math
 import signal
 import subprocess
-import time
 from typing import Any
 
 from tifs_vss import convert
@@ -47,6 +46,19 @@ def same(a: Any, b: Any) -> list[str]:
     return out
 
 
+def wait_matched(pubs: dict, subs: dict, timeout: float = 30.0, what: str = "the node") -> None:
+    """Until every publisher of ours has matched a subscription and every subscription of ours a publisher (DDS
+    matching, both ends seen from here; the node's own publishers are created at activation, when its
+    participant already knows our subscriptions, so they match at once), or fail saying which did not."""
+
+    def unmatched() -> list[str]:
+        out = [f"our {p} publisher" for p, pub in pubs.items() if pub.get_subscription_count() < 1]
+        return out + [f"our {p} subscription" for p, sub in subs.items() if sub.get_publisher_count() < 1]
+
+    wait_for(lambda: not unmatched(), timeout)
+    assert not unmatched(), f"{what}: not matched after {timeout:g} s: {', '.join(unmatched())}"
+
+
 class NodeUnderTest:
     """One node process, this process publishing its inputs and collecting its outputs."""
 
@@ -56,13 +68,15 @@ class NodeUnderTest:
         self.client = GraphClient(f"test_{executable}")
         self.pubs = {p: self.client.publisher(panel.topics[p].topic, message_type(p), topic_qos(p)) for p in inputs}
         self.received: dict[str, list] = {p: [] for p in outputs}
-        for p in outputs:
-            self.client.subscribe(
+        self.subs = {
+            p: self.client.subscribe(
                 panel.topics[p].topic,
                 message_type(p),
                 lambda m, p=p: self.received[p].append(convert.from_msg(m)),
                 topic_qos(p),
             )
+            for p in outputs
+        }
         args = [ros2_run(executable), "--ros-args", "-p", "diagnostics_period:=0.2"]
         for k, v in (params or {}).items():
             args += ["-p", f"{k}:={v}"]
@@ -74,10 +88,7 @@ class NodeUnderTest:
         assert self.proc.poll() is None, self.proc.stdout.read()
         assert c.change_state(self.name, "configure"), (c.diagnostic(self.name) or {}).get("message")
         assert c.change_state(self.name, "activate")
-        assert wait_for(lambda: all(p.get_subscription_count() >= 1 for p in self.pubs.values()), timeout)
-        panel = patch_panel.default()
-        assert wait_for(lambda: all(c.count_publishers(panel.topics[p].topic) for p in self.received), timeout)
-        time.sleep(0.3)
+        wait_matched(self.pubs, self.subs, timeout, self.name)
 
     def send(self, prefix: str, record: Any) -> None:
         self.pubs[prefix].publish(convert.to_msg(record))

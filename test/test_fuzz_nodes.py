@@ -341,9 +341,14 @@ def run_campaign(env: dict, tmp: Path) -> Campaign:
             assert client.change_state(n, "configure", timeout=120), logs[n].read_text()[-2000:]
         for n in NODES:
             assert client.change_state(n, "activate"), logs[n].read_text()[-2000:]
+        # our publishers existed before the nodes: a node's subscription matches them as it is made (at
+        # configure), before it is announced, so ours having matched every one means both ends are matched
         want = {p: sum(p in ps for ps in inputs.values()) for p in topics}
-        assert wait_for(lambda: all(pubs[p].get_subscription_count() >= want[p] for p in topics), 30)
-        time.sleep(0.3)
+
+        def unmatched() -> dict[str, int]:
+            return {p: n for p in topics if (n := pubs[p].get_subscription_count()) < want[p]}
+
+        assert wait_for(lambda: not unmatched(), 30), f"subscriptions matched, of {want}: {unmatched()}"
         fuzzer = Fuzzer(topics, pubs, base_records())
         t0 = time.monotonic()
 
@@ -380,7 +385,9 @@ def run_campaign(env: dict, tmp: Path) -> Campaign:
             feed()
         wait_taken()
         elapsed = time.monotonic() - t0
-        time.sleep(0.15)
+        seen = {n: client.diagnostics.get(n) for n in NODES}  # the diagnostics read are the ones after the feed
+        fresh = lambda n: client.diagnostics.get(n) is not seen[n] or procs[n].poll() is not None  # noqa: E731
+        wait_for(lambda: all(fresh(n) for n in NODES), 10)
         diags = {n: client.diagnostic(n) or {} for n in NODES}
         for n, proc in procs.items():
             alive[n] = proc.poll() is None

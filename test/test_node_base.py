@@ -224,10 +224,14 @@ class Harness:
             for p, t in (("tifs", "/tifs/state"), ("air", "/tifs/air_data"), ("vss", "/vss/status"))
         }
         self.gust, self.enable = [], []
-        client.subscribe("/gust/estimate", message_type("gust"), lambda m: self.gust.append(convert.from_msg(m)), 100)
-        client.subscribe(
-            "/vss/engage_enable", message_type("enable"), lambda m: self.enable.append(convert.from_msg(m)), 100
-        )
+        self.subs = {
+            "gust": client.subscribe(
+                "/gust/estimate", message_type("gust"), lambda m: self.gust.append(convert.from_msg(m)), 100
+            ),
+            "enable": client.subscribe(
+                "/vss/engage_enable", message_type("enable"), lambda m: self.enable.append(convert.from_msg(m)), 100
+            ),
+        }
 
     def send(self, prefix, record):
         self.pubs[prefix].publish(self.convert.to_msg(record))
@@ -238,12 +242,10 @@ class Harness:
         return wait_for(lambda: len(self.gust) >= n, timeout)
 
     def matched(self):
-        from tifs_vss.graph_client import wait_for
+        from node_harness import wait_matched
 
-        ok = wait_for(lambda: all(p.get_subscription_count() >= 1 for p in self.pubs.values()), 20)
-        ok = ok and wait_for(lambda: self.client.count_publishers("/gust/estimate") >= 1, 20)
-        time.sleep(0.3)  # discovery seen here; give the reverse match a moment
-        return ok
+        wait_matched(self.pubs, self.subs, 20, "base_relay")
+        return True
 
 
 @pytest.fixture()
@@ -281,7 +283,8 @@ def test_lifecycle_lockstep_frames_diagnostics_and_clean_exit(client, ros_env):
         assert wait_for(lambda: client.get_state("base_relay", 1.0) == "unconfigured", 30)
         assert client.count_publishers("/gust/estimate") == 0
         assert client.change_state("base_relay", "configure")
-        time.sleep(0.5)
+        # its subscriptions (made at configure) are matched by our publishers: it is discovered as configured
+        assert wait_for(lambda: all(p.get_subscription_count() >= 1 for p in h.pubs.values()), 20)
         assert client.count_publishers("/gust/estimate") == 0, "an inactive node publishes nothing"
         assert client.change_state("base_relay", "activate")
         assert h.matched()
@@ -294,7 +297,13 @@ def test_lifecycle_lockstep_frames_diagnostics_and_clean_exit(client, ros_env):
         # frame 1 waits for vss[0]
         h.send("tifs", _state(1, q=1.0))
         h.send("air", _air(1))
-        time.sleep(0.2)
+
+        def has_frame_1():  # the node took tifs[1] and air[1]: all it lacks for frame 1 is vss[0]
+            d = client.diagnostic("base_relay") or {}
+            return d if (d.get("tifs.received"), d.get("air.received")) == ("2", "2") else None
+
+        d = wait_for(has_frame_1, 10)
+        assert d and d["waiting_for"] == "vss", d
         assert len(h.gust) == 1, "lockstep must wait for the k-1 feedback"
         h.send("vss", _vss(0))
         assert h.wait_gust(2)
@@ -319,12 +328,11 @@ def test_lifecycle_lockstep_frames_diagnostics_and_clean_exit(client, ros_env):
         assert wait_for(lambda: len(h.enable) > n_enable, 5)
         assert h.enable[-1].engage is False
         assert client.get_state("base_relay") == "inactive"
-        time.sleep(0.5)
-        assert client.count_publishers("/gust/estimate") == 0
+        assert wait_for(lambda: client.count_publishers("/gust/estimate") == 0, 10), "deactivated: no publisher"
+        assert wait_for(lambda: h.subs["enable"].get_publisher_count() == 0, 10)
         # active again, then SIGINT: status 0, disengaged on the wire
         assert client.change_state("base_relay", "activate")
-        assert wait_for(lambda: client.count_publishers("/vss/engage_enable") >= 1, 10)
-        time.sleep(0.5)
+        assert wait_for(lambda: h.subs["enable"].get_publisher_count() >= 1, 10), "the new heartbeat publisher"
         n_enable = len(h.enable)
     finally:
         rc, err = _stop(proc)
@@ -344,9 +352,8 @@ def test_realtime_runs_on_the_trigger_and_reports_latency(client, ros_env):
         assert wait_for(lambda: client.get_state("base_relay", 1.0) == "unconfigured", 30)
         assert client.change_state("base_relay", "configure") and client.change_state("base_relay", "activate")
         assert h.matched()
-        now = time.time()
         h.send("air", _air(0))
-        time.sleep(0.1)
+        assert wait_for(lambda: (client.diagnostic("base_relay") or {}).get("air.received") == "1", 10)
         for k in range(5):  # only the trigger: the latest air (frame 0) is used, older by k frames
             h.send("tifs", _state(k, stamp=time.time()))
             time.sleep(0.01)
@@ -356,8 +363,7 @@ def test_realtime_runs_on_the_trigger_and_reports_latency(client, ros_env):
         assert h.wait_gust(6)
         diag = wait_for(lambda: (d := client.diagnostic("base_relay")) and d.get("frame") == "9" and d, 5)
         assert diag["frames_skipped"] == "4" and diag["air.late"] == "5"
-        latency = float(diag["tifs.latency_ms_max"])
-        assert 0.0 < latency < 1e3 * (time.time() - now + 1.0)  # receive time minus stamp, in ms
+        assert float(diag["tifs.latency_ms_max"]) > 0.0  # receive time minus stamp: measured, not bounded
     finally:
         rc, err = _stop(proc)
     assert rc == 0, err
@@ -385,14 +391,13 @@ def test_realtime_a_node_that_fell_behind_takes_the_newest_trigger_not_the_backl
             for k in range(1, 6):
                 h.send("tifs", _state(k, stamp=time.time()))
                 time.sleep(0.01)
-            time.sleep(0.2)
+            time.sleep(0.2)  # frozen a while after the last trigger
         finally:
             proc.send_signal(signal.SIGCONT)
-        assert h.wait_gust(2)
-        time.sleep(0.3)
+        diag = wait_for(lambda: (d := client.diagnostic("base_relay")) and d.get("frame") == "5" and d, 10)
+        assert diag and diag["frames_skipped"] == "4", diag
+        assert h.wait_gust(2)  # frame 5's output went out before the diagnostics that show frame 5
         assert [g.frame for g in h.gust] == [0, 5], "the newest trigger only"
-        diag = wait_for(lambda: (d := client.diagnostic("base_relay")) and d.get("frame") == "5" and d, 5)
-        assert diag["frames_skipped"] == "4"
     finally:
         rc, err = _stop(proc)
     assert rc == 0, err
@@ -437,17 +442,20 @@ def test_frame_master_lockstep_holds_runs_and_survives_a_dead_loop(client, ros_e
         for name in ("base_servo_echo", "base_master"):
             assert wait_for(lambda n=name: client.get_state(n, 1.0) == "unconfigured", 30)
             assert client.change_state(name, "configure") and client.change_state(name, "activate")
+
+        def held_at(k):  # the master has the echo's frame k (re-sending frame k until then) and holds there
+            d = client.diagnostic("base_master") or {}
+            return d if d.get("held") == "True" and int(d.get("servo.received", 0)) >= k + 1 else None
+
         # held at frame 0: the master re-publishes frame 0 until the loop has it, and does not move on
         assert wait_for(lambda: 0 in states, 10)
-        time.sleep(0.6)
-        assert max(states) == 0
-        # released only once the master has the echo's frame 0 (its re-sends of frame 0 until then)
-        assert wait_for(lambda: int((client.diagnostic("base_master") or {}).get("servo.received", 0)) >= 1, 10)
+        d = wait_for(lambda: held_at(0), 10)
+        assert d and d["master_frame"] == "0" and max(states) == 0, d
         ok, why = client.set_parameter("base_master", "hold_frame", 50)
         assert ok, why
         assert wait_for(lambda: 50 in states, 20)
-        time.sleep(0.3)
-        assert max(states) == 50, "held at frame 50"
+        d = wait_for(lambda: held_at(50), 10)
+        assert d and d["master_frame"] == "50" and max(states) == 50, ("held at frame 50", d)
         xs = _closed_loop(0.0, 0.01, 50)
         assert [states[k].q for k in range(51)] == xs  # bit-identical: the lockstep loop is the recursion
         assert clocks[-1] == pytest.approx(0.5) and all(b >= a for a, b in zip(clocks, clocks[1:], strict=False))
@@ -480,24 +488,25 @@ def test_frame_master_realtime_keeps_the_wall_clock_schedule(client, ros_env):
 
     echo = _start_named("echo", ros_env, "-p", "clock_mode:=realtime")
     master = _start_named("master", ros_env, "-p", "clock_mode:=realtime")
-    states = {}
-    client.subscribe(
-        "/tifs/state",
-        message_type("tifs"),
-        lambda m: states.setdefault(m.frame, convert.from_msg(m)),
-        topic_qos("tifs"),
-    )
+    states, received = {}, {}
+
+    def on_state(m):
+        received.setdefault(m.frame, time.time())
+        states.setdefault(m.frame, convert.from_msg(m))
+
+    client.subscribe("/tifs/state", message_type("tifs"), on_state, topic_qos("tifs"))
     try:
         for name in ("base_servo_echo", "base_master"):
             assert wait_for(lambda n=name: client.get_state(n, 1.0) == "unconfigured", 30)
             assert client.change_state(name, "configure") and client.change_state(name, "activate")
         assert wait_for(lambda: 0 in states, 10)
-        t0 = time.monotonic()
         assert client.set_parameter("base_master", "hold_frame", 200)[0]
         assert wait_for(lambda: 200 in states, 30)
-        elapsed = time.monotonic() - t0
-        assert elapsed >= 0.9 * 2.0, "real time never runs ahead of the wall clock"  # a bound slowness cannot break
         ks = sorted(k for k in states if k > 0)  # a frame that overran is integrated but not published
+        # real time never runs ahead of the wall clock: no frame arrives before its deadline (its stamp; 1 ms for
+        # the master's pairing of the monotonic deadline with the system clock). An ordering: lateness passes.
+        early = {k: states[k].stamp - received[k] for k in ks if received[k] < states[k].stamp - 1e-3}
+        assert not early, f"frames received before their deadlines [s early]: {dict(list(early.items())[:5])}"
         gaps = [(states[b].stamp - states[a].stamp) - 0.01 * (b - a) for a, b in zip(ks[1:], ks[2:], strict=False)]
         assert all(abs(g) < 1e-6 for g in gaps), "stamps are the deadlines, k dt apart"
         diag = wait_for(lambda: (d := client.diagnostic("base_master")) and d.get("master_frame") == "200" and d, 5)

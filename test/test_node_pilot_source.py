@@ -6,10 +6,9 @@ from __future__ import annotations
 import os
 import pty
 import subprocess
-import time
 
 import pytest
-from node_harness import NodeUnderTest, ros2_run, same, trimmed_frame
+from node_harness import NodeUnderTest, ros2_run, same, trimmed_frame, wait_matched
 
 from tifs_vss.core import scenario, turbulence, units
 from tifs_vss.nodes.pilot_source import safety_pilot_positions
@@ -83,15 +82,14 @@ def test_keyboard_pilot_on_a_real_terminal(ros_env):
     os.close(slave)
     client = GraphClient("test_keyboard")
     got = []
-    client.subscribe(
+    sub = client.subscribe(
         "/cockpit/pilot_forces", message_type("pilot"), lambda m: got.append(convert.from_msg(m)), topic_qos("pilot")
     )
     pub = client.publisher("/tifs/state", message_type("tifs"), topic_qos("tifs"))
     try:
         assert wait_for(lambda: client.get_state("pilot_source", 0.5) == "unconfigured", 30)
         assert client.change_state("pilot_source", "configure") and client.change_state("pilot_source", "activate")
-        assert wait_for(lambda: pub.get_subscription_count() >= 1, 20)
-        time.sleep(0.3)
+        wait_matched({"tifs": pub}, {"pilot": sub}, 20, "pilot_source")
         os.write(master, b"ssd")
         assert wait_for(lambda: (d := client.diagnostic("pilot_source")) and d.get("keyboard_presses") == "3", 10)
         pub.publish(convert.to_msg(trimmed_frame(1)["tifs"]))

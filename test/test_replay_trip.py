@@ -73,9 +73,9 @@ def _rerun(tmp_path, ros_env, source, safety_config, name):
         assert client.change_state("safety_trip", "configure"), client.diagnostic("safety_trip")
         assert client.change_state("safety_trip", "activate")
         rec.wait_ready()
-        # the recorder's subscription discovered in the graph before the replay begins: its ready line says only
-        # that the subscription exists (a replay that started first recorded no status at all, fresh4)
-        assert wait_for(lambda: client.count_subscribers("/vss/status") >= 1, 20), "the recorder was not discovered"
+        # the replay begins only once the recorder has matched the safety trip's status publisher (its ready line
+        # says only that its subscription exists): every status from frame 0 on is recorded
+        assert wait_for(lambda: not rec.unmatched({"/vss/status": 1}), 20), f"recorder not matched: {rec.graph}"
         result = replay.replay(
             source,
             topics=INPUTS,
@@ -131,10 +131,8 @@ def test_replayed_safety_trip_reproduces_the_recorded_trip(tmp_path, ros_env):
     # and every status before it, frame for frame (engage at the same frame, the same ready flags)
     frames = [k for k in sorted(recorded) if k <= trip.frame]
     assert frames == list(range(trip.frame + 1))
-    # the recorder may match the safety trip's status writer a frame or two after the replay began (seen on a
-    # fresh clone: frame 0 missing from 499); a gap anywhere else is a failure
     missed = [k for k in frames if k not in replayed]
-    assert missed == list(range(len(missed))) and len(missed) <= 5, f"statuses not recorded: {missed[:10]}"
+    assert missed == [], f"statuses not recorded: {missed[:10]}"
     diffs = {k: d for k in frames if k in replayed and (d := _differences(replayed[k], recorded[k]))}
     assert diffs == {}, dict(list(diffs.items())[:5])
     print(

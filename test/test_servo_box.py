@@ -24,7 +24,7 @@ from pathlib import Path
 
 import pytest
 from conftest import ROOT
-from node_harness import same
+from node_harness import same, wait_matched
 from test_node_servo_emulator import SAFETY, _frame
 from test_zenoh_link import free_port, read_event
 
@@ -60,6 +60,13 @@ def expected_step(block, ins, with_enable: bool):
     )
 
 
+def link_both_ways(diag: dict | None) -> bool:
+    """The bridge hears the box and the box hears the bridge (its heartbeat says so): each side's Zenoh session
+    knows the other's subscribers, so the first frame sent is not lost to an undeclared subscriber."""
+    d = diag or {}
+    return d.get("servo_link") == "up" and d.get("servo_link.box_hears_us") == "True"
+
+
 class Rig:
     """The servo box and the bridge node (child processes), or the graph's own servo_emulator node
     (``servos="emulated"``, the DDS baseline), and this process as the rest of the graph."""
@@ -78,7 +85,9 @@ class Rig:
         }
         self.servo: list = []
         self.servo_wall: list[float] = []
-        self.client.subscribe(panel.topics["servo"].topic, message_type("servo"), self._on_servo, topic_qos("servo"))
+        self.sub = self.client.subscribe(
+            panel.topics["servo"].topic, message_type("servo"), self._on_servo, topic_qos("servo")
+        )
         params = {"clock_mode": clock, "stall_timeout": 0.3, "diagnostics_period": 0.2}
         if servos == "zenoh":
             args = [sys.executable, "-m", "tifs_vss.nodes.zenoh_servo_bridge", "--ros-args"]
@@ -129,10 +138,9 @@ class Rig:
         assert self.bridge.poll() is None, self.bridge.stdout.read()
         assert c.change_state(n, "configure"), (c.diagnostic(n) or {}).get("message")
         assert c.change_state(n, "activate")
-        assert wait_for(lambda: all(p.get_subscription_count() >= 1 for p in self.pubs.values()), 30)
+        wait_matched(self.pubs, {"servo": self.sub}, 30, n)
         if self.box is not None:
-            assert wait_for(lambda: (c.diagnostic(n) or {}).get("servo_link") == "up", 30), c.diagnostic(n)
-        time.sleep(0.3)
+            assert wait_for(lambda: link_both_ways(c.diagnostic(n)), 30), c.diagnostic(n)
 
     def send(self, ins: dict, with_enable: bool = True) -> None:
         for p in ("cmd", "safety_pilot", "tifs"):
@@ -352,14 +360,16 @@ def test_killing_the_box_makes_the_bridge_report_link_loss_and_stop_forwarding(r
     assert len(rig.servo) == n_at_report, "no servo state is forwarded while the link is lost"
     # a new box on the same endpoint: the link comes back and the states flow again
     rig.box = rig.start_box()
-    assert wait_for(lambda: (c.diagnostic(BRIDGE) or {}).get("servo_link") == "up", 20), c.diagnostic(BRIDGE)
-    time.sleep(0.3)
+    assert wait_for(lambda: link_both_ways(c.diagnostic(BRIDGE)), 20), c.diagnostic(BRIDGE)
     before = len(rig.servo)
-    for _ in range(10):
+
+    def flowing():  # the graph goes on sending frames, as it would, until the box's states come back
+        nonlocal k
         rig.send(frame_inputs(k, sequence=k + 1))
         k += 1
-        time.sleep(0.02)
-    assert wait_for(lambda: len(rig.servo) > before, 10)
+        return len(rig.servo) > before
+
+    assert wait_for(flowing, 20, period=0.02), "no servo state after the new box came up"
     assert int(c.diagnostic(BRIDGE)["servo_link.losses"]) == 1
 
 

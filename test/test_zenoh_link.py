@@ -29,6 +29,7 @@ from tifs_vss import convert
 from tifs_vss import zenoh_link as zl
 from tifs_vss.core import msgdef, signals
 from tifs_vss.core.config import ConfigError
+from tifs_vss.graph_client import wait_for
 
 TYPES = msgdef.all_names()
 
@@ -315,14 +316,19 @@ def test_cdr_over_zenoh_with_rclpy_in_the_other_process():
 
         sub = zl.subscribe_records(link.session, zl.key_expr("tifs", "servo/state"), "ServoStates", on_state)
         pub = zl.declare_publisher(link.session, zl.key_expr("tifs", "servo/cmd"))
-        deadline = time.monotonic() + 15
-        k = 0
-        while len(got) < 20 and time.monotonic() < deadline:
-            k += 1
+
+        def send(k):
             pub.put(zl.encode(signals.SurfaceCommands(stamp=0.01 * k, frame=k, elevator=-0.0123 * k, source="t")))
-            event.wait(0.05)
+
+        # matched both ways: our publisher sees the echo's subscriber, and (no API shows the echo's publisher
+        # matching ours) frame 1 is sent until its answer comes back; then every frame is answered
+        assert wait_for(lambda: pub.matching_status.matching, 15), "the echo's subscriber was never matched"
+        assert wait_for(lambda: send(1) or 1 in got, 15, period=0.05), "no answer from the echo"
+        for k in range(2, 21):
+            send(k)
+            event.wait(0.05)  # paced: the echo answers each in turn
             event.clear()
-        assert len(got) >= 20
+        assert wait_for(lambda: len(got) == 20, 15), f"{len(got)} of frames 1 to 20 answered"
         for frame, (record, raw) in got.items():
             assert record.elevator.command == pytest.approx(-0.0123 * frame, abs=0, rel=0)
             assert record.stamp == pytest.approx(0.01 * frame, abs=1e-9)
@@ -352,7 +358,7 @@ def test_watchdog_detects_a_killed_and_a_frozen_peer_within_the_bound():
         events.append((state, detection))
         changed.set()
 
-    def wait_for(state: str, n: int) -> None:
+    def wait_events(state: str, n: int) -> None:
         deadline = time.monotonic() + 15
         while sum(e[0] == state for e in events) < n and time.monotonic() < deadline:
             changed.wait(0.1)
@@ -364,14 +370,14 @@ def test_watchdog_detects_a_killed_and_a_frozen_peer_within_the_bound():
     wd.start()
     box = spawn(link_cmd("heartbeat", "--own", "box", "--listen", f"tcp/127.0.0.1:{port}"))
     try:
-        wait_for("up", 1)
+        wait_events("up", 1)
         box.send_signal(signal.SIGSTOP)  # frozen: the process and its sockets stay, the beats stop
-        wait_for("lost", 1)
+        wait_events("lost", 1)
         box.send_signal(signal.SIGCONT)
-        wait_for("up", 2)
+        wait_events("up", 2)
         box.kill()  # kill -9
         box.wait()
-        wait_for("lost", 2)
+        wait_events("lost", 2)
     finally:
         if box.poll() is None:
             box.send_signal(signal.SIGCONT)
@@ -396,7 +402,6 @@ def test_servo_box_side_watchdog_detects_a_killed_vss(tmp_path):
     try:
         read_event(box, "ready")
         up = read_event(box, "up")
-        time.sleep(0.5)
         vss.kill()
         vss.wait()
         lost = read_event(box, "lost")
