@@ -180,9 +180,8 @@ class RigRun:
     def output(self):
         return "".join(self.lines)
 
-    def node_pids(self):
-        """The rig's node processes by name, read from /proc (ps truncates long command lines)."""
-        out = {}
+    def children(self):
+        """``(pid, argv)`` of the rig's child processes, read from /proc (ps truncates long command lines)."""
         for stat in Path("/proc").glob("[0-9]*/stat"):
             try:
                 if int(stat.read_text().rsplit(")", 1)[1].split()[1]) != self.proc.pid:
@@ -190,23 +189,20 @@ class RigRun:
                 args = [a.decode() for a in stat.with_name("cmdline").read_bytes().split(b"\0") if a]
             except (OSError, ValueError, IndexError):
                 continue  # the process ended while we looked
+            yield int(stat.parent.name), args
+
+    def node_pids(self):
+        """The rig's node processes by name."""
+        out = {}
+        for pid, args in self.children():
             for n in DESC.nodes:
                 if any(a.endswith(f"/lib/tifs_vss/{n.executable}") for a in args):
-                    out[n.name] = int(stat.parent.name)
+                    out[n.name] = pid
         return out
 
     def recorder_pid(self):
         """The rig's recorder process (``tifs record``), or None."""
-        for stat in Path("/proc").glob("[0-9]*/stat"):
-            try:
-                if int(stat.read_text().rsplit(")", 1)[1].split()[1]) != self.proc.pid:
-                    continue
-                args = [a.decode() for a in stat.with_name("cmdline").read_bytes().split(b"\0") if a]
-            except (OSError, ValueError, IndexError):
-                continue
-            if "tifs_vss.cli" in args and "record" in args:
-                return int(stat.parent.name)
-        return None
+        return next((pid for pid, args in self.children() if "tifs_vss.cli" in args and "record" in args), None)
 
     def close(self):
         """Leave nothing running on the test domain, whatever the test did: Ctrl-C, then SIGKILL."""
