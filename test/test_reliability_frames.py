@@ -13,12 +13,25 @@ with the scenario that showed it:
    and restart: the model computer and the safety trip 1000 frames behind, the VSS never resettable).
    One stray far-ahead sample (a corrupt frame counter) makes no jump, and a jump keeps the stall clock.
 4. Samples far beyond any frame the node can wait for are dropped and counted (bounded buffers).
+5. A current input not yet heard from in a flight is never lost by a stall: the first frame after a kill and
+   restart waits for the new endpoints to match instead of computing from initial records (the model computer
+   raised on a missing TIFS state and the next flight never started); a k-1 feedback is still lost as before.
+6. The frame master held at its frame loses nothing and re-sends the frame until the graph answers it, however
+   late a subscriber matches (before, its stall released the held frame after stall_timeout, the re-sends
+   stopped, and a graph whose endpoints matched later never computed frame 0: the next flight after a restart
+   did not start). Checked with a real master process over DDS.
 
 The clock-step rule (timers on the steady clock) is checked with a real clock step in
-test_reliability_faults.py.
+test_reliability_faults.py; the restarts of every node in test_reliability_faults.py as well.
 """
 
 from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+from conftest import ROOT
 
 from tifs_vss.core import signals
 from tifs_vss.nodes.base import LOCKSTEP, FrameSync, Input
@@ -153,3 +166,81 @@ def test_a_healthy_node_never_jumps_back_for_a_lagging_input():
     for k in range(10, 30):  # a stream of old frames (a restarted upstream catching up) while frames go on
         s.offer("air", _air(k), 0.6)
     assert s.resyncs == 0 and s.next_k == 50
+
+
+def test_a_current_input_never_heard_from_is_waited_for_and_a_k_minus_1_feedback_is_lost_as_before():
+    ins = (Input("air", trigger=True), Input("tifs"), Input("vss", previous=True))
+    s = FrameSync(ins, LOCKSTEP, 1.0, {"tifs": None, "vss": signals.VssStatus(frame=0, stamp=0.0)})
+    assert s.offer("air", _air(0), 0.0) == []  # frame 0 begun; tifs not heard from in this flight
+    assert s.poll(30.0) == [] and s.lost == frozenset() and s.stalls == 0, "waits for the first tifs"
+    (f0,) = s.offer("tifs", _state(0), 30.1)
+    assert f0.ages == {"air": 0, "tifs": 0, "vss": 0}  # vss[-1]: the initial record stands in, as always
+    s.offer("air", _air(1), 30.2)
+    s.offer("tifs", _state(1), 30.2)
+    (f1,) = s.poll(31.3)  # vss[0] never came: a k-1 feedback is lost after the stall, as before
+    assert s.lost == {"vss"} and f1.k == 1 and s.stalls == 1
+    s.offer("vss", signals.VssStatus(frame=1, stamp=0.01), 31.4)
+    s.offer("air", _air(2), 31.4)  # tifs[2] never comes: heard from in this flight, so lost after the stall
+    assert s.poll(32.0) == []
+    (f2,) = s.poll(32.5)
+    assert s.lost == {"tifs"} and f2.ages["tifs"] == 1 and s.stalls == 2
+
+
+def _master_diag(client, key):
+    d = client.diagnostic("base_master") or {}
+    return int(d.get(key, -1))
+
+
+@pytest.mark.ros
+def test_a_held_frame_master_resends_its_frame_until_the_graph_answers_however_late_it_matches(ros_env):
+    """The next flight after a kill and restart did not start: the new endpoints matched more than stall_timeout
+    after the frame master's first publish, by then its stall had released the held frame 0 with its servo
+    input lost, and it re-sent frame 0 no more. Here the master is held with no servo source for many stall
+    timeouts; a subscriber that matches only then still receives frame 0, the servo loop that starts only then
+    closes it, and frame 0 is integrated with the servo states (nothing was lost while held)."""
+    from tifs_vss import convert
+    from tifs_vss.graph_client import GraphClient, wait_for
+    from tifs_vss.nodes.base import message_type, topic_qos
+
+    def start(which, *params):
+        args = [sys.executable, str(ROOT / "test" / "base_test_nodes.py"), which, "--ros-args"]
+        args += ["-p", "clock_mode:=lockstep", "-p", "diagnostics_period:=0.2", *params]
+        return subprocess.Popen(args, env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+
+    master = start("master", "-p", "stall_timeout:=0.3", "-p", "resend_period:=0.1")
+    echo = None
+    client = GraphClient("test_held_master")
+    try:
+        assert wait_for(lambda: client.get_state("base_master", 1.0) == "unconfigured", 60)
+        assert client.change_state("base_master", "configure") and client.change_state("base_master", "activate")
+        # ten re-sends at 0.1 s: three stall timeouts and more, held at frame 0 with no servo states
+        resent = wait_for(lambda: _master_diag(client, "resends") >= 10, 30)
+        assert resent, f"the held master stopped re-sending frame 0: {client.diagnostic('base_master')}"
+        assert _master_diag(client, "servo.lost") == 0 and _master_diag(client, "stalls") == 0
+        states = {}
+        client.subscribe(
+            "/tifs/state",
+            message_type("tifs"),
+            lambda m: states.setdefault(m.frame, convert.from_msg(m)),
+            topic_qos("tifs"),
+        )
+        assert wait_for(lambda: 0 in states, 30), "a subscriber that matched late never received the held frame"
+        echo = start("echo")
+        assert wait_for(lambda: client.get_state("base_servo_echo", 1.0) == "unconfigured", 60)
+        assert client.change_state("base_servo_echo", "configure") and client.change_state(
+            "base_servo_echo", "activate"
+        )
+        assert wait_for(lambda: _master_diag(client, "servo.received") >= 1, 30)
+        assert client.set_parameter("base_master", "hold_frame", 5)[0]
+        assert wait_for(lambda: 5 in states, 30)
+        x = 0.0
+        for k in range(1, 6):  # the echo's law u[k] = x[k] + 1 from frame 0 on: frame 0 had its servo states
+            x = x + 0.01 * (x + 1.0)
+            assert states[k].q == x, (k, states[k].q, x)
+        assert _master_diag(client, "servo.lost") == 0 and _master_diag(client, "stalls") == 0
+    finally:
+        for proc in (master, echo):
+            if proc is not None and proc.poll() is None:
+                proc.terminate()
+                proc.wait(timeout=15)
+        client.close()

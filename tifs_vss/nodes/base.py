@@ -619,20 +619,36 @@ class FrameSync:
         return math.nan
 
     def poll(self, now: float | None = None) -> list[Frame]:
-        """Lockstep stall handling, from a wall-clock timer: lose inputs a started frame waits for too long."""
+        """Lockstep stall handling, from a wall-clock timer: lose inputs a started frame waits for too long.
+
+        A current input not yet heard from in this flight is never lost: no sample of it exists to stand in, only
+        the initial record, and a frame computed from that is no frame of this flight (the first frame after a
+        restart, while the new endpoints are still matching, failed or started the flight wrong this way). The
+        node waits for it; the frame master re-sends its frame until the graph has it, and if the source is dead
+        this node's own silence ages its outputs downstream, which trips. A k-1 feedback may be lost as before (a
+        missed one is never sent again, and its wait would close the loop)."""
         now = time.monotonic() if now is None else now
         if self.mode != LOCKSTEP or self.next_k is None or self._started_at is None:
             return []
         if now - self._started_at < self.stall_timeout:
             return self._release(now) if self._lost else []
         k = self.next_k
-        missing = [p for p in self.inputs if not self._available(p, k) and p not in self._lost]
+        missing = [p for p in self.inputs if not self._available(p, k) and p not in self._lost and self._heard(p)]
         if missing:
             for p in missing:
                 self._lost.add(p)
                 self.stats[p].lost += 1
             self.stalls += 1
         return self._release(now)
+
+    def _heard(self, prefix: str) -> bool:
+        """The input delivered a sample in this flight, or is a k-1 feedback (see poll)."""
+        return prefix in self._newest or self.inputs[prefix].previous
+
+    def restart_stall_clock(self, now: float | None = None) -> None:
+        """A started frame's wait begins again now (the frame master held at its frame waits for nothing)."""
+        if self._started_at is not None:
+            self._started_at = time.monotonic() if now is None else now
 
     @property
     def lost(self) -> frozenset[str]:
@@ -1414,15 +1430,29 @@ class FrameMasterNode(VssNode):
     def _lockstep_tick(self) -> None:
         if not self.active or self.sync is None:
             return
+        now = time.monotonic()
         with self._lock:
-            frames = self.sync.poll()
+            if self.held(self.k):
+                # held, frame k waits for nothing: no input of it is lost (its frame would integrate without the
+                # servo states on release), and its stall clock runs from the release
+                self.sync.restart_stall_clock(now)
+                frames = []
+            else:
+                frames = self.sync.poll(now)
         for f in frames:
             if f.k == self.k and not f.resend:
                 self._pending = f
         self._lockstep_release()
-        if self._pending is None and time.monotonic() - self._published_at >= self.params["resend_period"]:
-            self.resends += 1  # frame k is not complete yet: a subscriber may have missed it
+        if not self._complete() and now - self._published_at >= self.params["resend_period"]:
+            # the graph has not answered frame k (servo[k] not in): a subscriber may have missed it, as every
+            # subscriber of a new publisher (an activation, a restarted node) does until the endpoints match
+            self.resends += 1
             self._emit(self.k, self.k * self.dt, self._outputs)
+
+    def _complete(self) -> bool:
+        """Frame k's trigger input (servo[k]) is in: every node upstream of it has computed frame k."""
+        p = self._pending
+        return p is not None and p.k == self.k and p.ages.get(self.sync.trigger) == 0
 
     # -- real time ---------------------------------------------------------------------------------------
     def _realtime_loop(self) -> None:
