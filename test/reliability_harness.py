@@ -175,6 +175,7 @@ class Trial:
     timers_alive: bool | None = None  # clock step: the node's /diagnostics kept their period after the step
     wall_s: float = math.nan  # the whole trial, new flight to re-engagement
     attempts: int = 1  # flights needed to be engaged at the fault frame (engaged_flight)
+    reflown: list[str] = field(default_factory=list)  # why each clean flight before the fault failed (a problem)
     max_input_age: int = -1  # flood / clock step without a disengage: the oldest input any node used [frames]
     notes: list[str] = field(default_factory=list)
     commit: str = ""  # the code flown (git HEAD, "+" if the tree had changes); empty in trials flown before it
@@ -412,7 +413,8 @@ class FaultGraph:
         self.observer: Observer | None = None
         self.bounds = Bounds.from_config()
         self.reference_err: dict[int, tuple] | None = None
-        self.spurious: list[str] = []  # flights flown again: a stall before the fault (engaged_flight)
+        self.reflown: list[str] = []  # every clean flight that failed before its fault, and why (engaged_flight)
+        self.attempts = 3  # flights a trial may take to be engaged at its fault frame (each failure recorded)
 
     # -- bring-up and teardown ------------------------------------------------------------------------
     def up(self) -> None:
@@ -501,9 +503,9 @@ class FaultGraph:
             f.write(struct.pack("q", int(seconds * 1e9)))
 
     # -- flights ---------------------------------------------------------------------------------------
-    def new_flight(self) -> None:
+    def new_flight(self) -> float:
         """Every node deactivated and activated again (same processes; a dead one restarted): the flight
-        restarts at frame 0."""
+        restarts at frame 0. Returns the wait for frame 0 after the frame master's activation [s]."""
         c = self.client
         names = list(self.rig.children)
         for name in names:
@@ -519,13 +521,23 @@ class FaultGraph:
             # a lost service response (a loaded machine) is not a failed activation: ask the state again
             if not c.change_state(name, "activate", 20.0) and c.get_state(name, 5.0) != "active":
                 raise RuntimeError(f"activate {name} failed: {(c.diagnostic(name) or {}).get('message')}")
+        t0 = time.monotonic()
         self.wait_frame0()
+        return time.monotonic() - t0
 
     def wait_frame0(self, timeout: float = 30.0) -> None:
         from tifs_vss.graph_client import wait_for
 
         if not wait_for(lambda: self.observer.frame("servo") == 0 and self.observer.frame("vss") == 0, timeout):
             raise RuntimeError(f"the graph did not compute frame 0:\n{self.rig.unhealthy_report()}")
+
+    def fresh_diagnostic(self, name: str, timeout: float = 5.0) -> dict[str, str]:
+        """The node's next /diagnostics report (not the one cached: a killed process's lingers there)."""
+        from tifs_vss.graph_client import wait_for
+
+        with self.client._lock:
+            self.client.diagnostics.pop(name, None)
+        return wait_for(lambda: self.client.diagnostic(name), timeout) or {}
 
     def engage(self, at_frame: int) -> str:
         from tifs_msgs.srv import Engage
@@ -559,29 +571,35 @@ class FaultGraph:
         if not ok:
             raise RuntimeError(f"not engaged by frame {frame}:\n{self.observer.story()}")
 
-    def engaged_flight(self, frame: int, prepare: Any = None, attempts: int = 3) -> int:
+    def engaged_flight(self, frame: int, prepare: Any = None, attempts: int = 1) -> list[str]:
         """A new flight engaged at ENGAGE_FRAME and flying at ``frame``; ``prepare()`` runs after the new flight's
-        frame 0, before the engage. On this shared VM a node starved of CPU for longer than stall_timeout makes a
-        true stall (an input lost, a refusal or trip by data age) before the fault is injected: such a flight is
-        flown again, up to ``attempts`` times, and counted in ``self.spurious`` (reported). Returns the attempts."""
+        frame 0, before the engage. A clean flight that stalls, is refused or trips before its fault is a false
+        disengage: never hidden. Each one is recorded with its reason and the stalls of every node
+        (``self.reflown``); with ``attempts`` > 1 the flight is flown again (the campaign, so that the trial's fault
+        is still measured), and the trial counts it as a problem. Returns this call's failures."""
+        failures: list[str] = []
         for attempt in range(1, attempts + 1):
             self.new_flight()
             if prepare is not None:
                 prepare()
             try:
                 self.fly_engaged_to(frame)
-                return attempt
+                return failures
             except RuntimeError as exc:
-                self.spurious.append(str(exc))
+                why = (
+                    f"{str(exc).splitlines()[0]} (stalls: {self._stalls() or 'none'}; {self.observer.story().strip()})"
+                )
+                failures.append(why)
+                self.reflown.append(why)
                 if attempt == attempts:
-                    raise
-        return attempts
+                    raise RuntimeError(f"a clean engaged flight failed before the fault: {why}") from exc
+        return failures
 
     def reference_flight(self, frames: int) -> dict[int, tuple]:
         """The following errors of a clean flight (no fault), for the flood and clock-step comparisons."""
         from tifs_vss.graph_client import wait_for
 
-        self.engaged_flight(ENGAGE_FRAME + 1)
+        self.engaged_flight(ENGAGE_FRAME + 1, attempts=self.attempts)
         wait_for(lambda: self.observer.frame("err") >= frames, 120.0)
         with self.observer.lock:
             self.reference_err = dict(self.observer.err)
@@ -594,7 +612,8 @@ class FaultGraph:
         obs = self.observer
         tr = Trial(node, fault, bound_s=self.bounds.for_fault(node, fault))
         fault_at = ENGAGE_FRAME + int(rng.integers(20, 80))
-        tr.attempts = self.engaged_flight(fault_at)
+        tr.reflown = self.engaged_flight(fault_at, attempts=self.attempts)
+        tr.attempts = 1 + len(tr.reflown)
         flood = Flood(self, node) if fault == "flood" else None  # its process up before the fault
         tr.fault_frame = obs.frame("tifs")
         t0 = time.monotonic()
@@ -930,7 +949,7 @@ def _commit() -> str:
 
 def problems(t: Trial) -> list[str]:
     """What a trial got wrong (empty: it kept every promise of issue 11, item 1)."""
-    out = []
+    out = [f"a clean engaged flight failed before the fault, flown again: {why}" for why in t.reflown]
     if t.fault == "clock_step":
         if math.isfinite(t.disengage_s) or t.tripped:
             out.append(f"a clock step disengaged ({t.message})")
@@ -946,12 +965,12 @@ def problems(t: Trial) -> list[str]:
             # frames, inside config/safety.yaml's stale_after_frames): the flight differs, legitimately untripped
             limit = Bounds.from_config().stale_after_frames
             if t.flight_unaffected is False and t.max_input_age > limit:
-                return [
+                out.append(
                     f"the flight changed without a trip, with an input {t.max_input_age} frames old (limit {limit})"
-                ]
-            return []
+                )
+            return out
         what = "and the flight differs from the clean one" if t.fault == "flood" else "within the watch time"
-        return [f"no disengage {what} ({t.notes})"]
+        return [*out, f"no disengage {what} ({t.notes})"]
     # a flood takes CPU the configuration cannot bound (the babbler and every subscriber of the flooded topics
     # on two cores): its time is reported against the bound (``within``), not required to meet it
     if not t.disengage_s <= t.bound_s and t.fault != "flood":
@@ -1007,6 +1026,7 @@ def summarize(results: list[Trial]) -> list[dict[str, Any]]:
                 "unaffected": sum(t.flight_unaffected is True for t in ts),
                 "changed": sum(t.flight_unaffected is False for t in ts),
                 "attempts": sum(t.attempts for t in ts),
+                "reflown": sum(len(t.reflown) for t in ts),
                 "harness_errors": len(every) - len(ts),
                 "kept_every_promise": sum(not problems(t) for t in ts),
                 "causes": causes,
@@ -1019,8 +1039,8 @@ def markdown(rows: list[dict[str, Any]]) -> str:
     """The summary as the table of docs/reliability.md."""
     out = [
         "| node | fault | trials | disengaged | median [s] | max [s] | bound [s] | within | re-engaged w/o reset "
-        "| reset + engage | every promise kept | causes |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| reset + engage | re-flown | every promise kept | causes |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         bound = "none" if math.isinf(r["bound_s"]) else f"{r['bound_s']:.2f}"
@@ -1030,7 +1050,8 @@ def markdown(rows: list[dict[str, Any]]) -> str:
         out.append(
             f"| {r['node']} | {r['fault']} | {r['trials']} | {r['disengaged']} | {r['median_s']:.3f} | "
             f"{r['max_s']:.3f} | {bound} | {r['within_bound']} | {r['reengaged_without_reset']} | "
-            f"{r['reset_and_engage']} | {r['kept_every_promise']} | {', '.join(r['causes']) or '-'}{extra} |"
+            f"{r['reset_and_engage']} | {r.get('reflown', 0)} | {r['kept_every_promise']} | "
+            f"{', '.join(r['causes']) or '-'}{extra} |"
         )
     return "\n".join(out)
 
@@ -1064,7 +1085,8 @@ def main(argv=None) -> int:
             f"[{done[0]}, round {i + 1}] {t.node:16s} {t.fault:10s} disengage {t.disengage_s:7.3f} s "
             f"trip {t.trip_s:7.3f} s "
             f"cause {t.cause} stayed {t.stayed_tripped_frames} reengage {t.reset_and_engage} "
-            f"same {t.flight_unaffected} timers {t.timers_alive} [{t.wall_s:.0f} s] {t.message[:60]} {t.notes}",
+            f"same {t.flight_unaffected} timers {t.timers_alive} re-flown {len(t.reflown)} [{t.wall_s:.0f} s] "
+            f"{t.message[:60]} {t.notes} {t.reflown}",
             flush=True,
         )
 

@@ -16,8 +16,15 @@ an NTP step does; LD_PRELOAD shim built here with the C compiler). For each tria
 * a clock step changes nothing: no disengage, the node's timers run on (steady clock), and the following errors
   are bit-identical to a clean flight.
 
-CI flies one node per fault (the ones whose watchdog each fault exercises); the long mode
-(TIFS_LONG_TESTS=1) flies 20 trials of every node and fault and writes the table of docs/reliability.md.
+Then restarts (test/restart_harness.py): a node killed mid-flight and started again with the rig's command line,
+then the next flight must start, engage and fly bit-identical to a clean flight, without a stall.
+
+A clean engaged flight that stalls, is refused or trips before its fault (a false disengage under load) is
+never hidden: it is recorded with its reason, printed, and a problem of its trial, so these tests fail on one.
+
+CI flies one node per fault (the ones whose watchdog each fault exercises) and three restarts (the frame master
+twice); the long mode (TIFS_LONG_TESTS=1) flies 20 trials of every node and fault and 20 restarts of every node,
+and writes the tables of docs/reliability.md.
 """
 
 from __future__ import annotations
@@ -42,11 +49,14 @@ from reliability_harness import (
     shared_graph,
     summarize,
 )
+from restart_harness import fly_restarts, restart_problems, summarize_restarts
 
 # kill: the safety trip (the heartbeat fail-safe, and a restarted monitor powering up disengaged); stop: the
 # frame master (no frames at all: the frame watchdog); flood: a data node; clock step: the safety trip (its
 # watchdog and graph supervision on the steady clock)
 CI_SET = [("safety_trip", "kill"), ("airframe", "stop"), ("gust_estimator", "flood"), ("safety_trip", "clock_step")]
+# restarts: the frame master (a new participant publishing frame 0) twice, and the first node it feeds
+RESTART_CI = ["airframe", "pilot_source", "airframe"]
 LONG_TRIALS = 20
 
 
@@ -104,8 +114,8 @@ def _fly(ros_env, tmp_path_factory, cases, name):
     table = markdown(summarize(results))
     (out / f"{name}.md").write_text(table + "\n")
     print(table)
-    if g.spurious:
-        print(f"flights flown again after a stall before the fault: {len(g.spurious)}")
+    for why in g.reflown:  # a false disengage of a clean flight: shown here, and a problem of its trial
+        print(f"re-flown: a clean engaged flight failed before the fault: {why}")
     return results
 
 
@@ -113,7 +123,7 @@ def _fly(ros_env, tmp_path_factory, cases, name):
 def test_one_node_per_fault_disengages_within_the_bound_and_stays_tripped(ros_env, tmp_path_factory):
     results = _fly(ros_env, tmp_path_factory, CI_SET, "faults_ci")
     bad = {f"{t.node} {t.fault}": p for t in results if (p := problems(t))}
-    assert not bad, bad
+    assert not bad, bad  # a re-flown clean flight is a problem of its trial
     kill = results[0]
     # the monitor itself is dead: the servos revert on the missing heartbeat, and the restarted safety trip
     # powers up disengaged (no trip latched, engaging takes a request)
@@ -143,6 +153,34 @@ def test_a_dump_no_frame_followed_is_the_cause_when_the_safety_trip_leaves(ros_e
     assert status.cause == status.CAUSE_DUMP and status.signal == "dump", status
     assert "dump from test_engineer" in status.message, status.message  # processed by a frame, or the farewell
     g.new_flight()  # every node active again for the next user
+
+
+@pytest.mark.slow
+def test_a_killed_and_restarted_node_never_stops_the_next_flight(ros_env, tmp_path_factory):
+    """The frame master and a data node killed (SIGKILL) mid-flight and restarted with the rig's command line: the
+    next flight starts, engages and flies bit-identical to a clean flight, without a stall (the README's open
+    limit "a restarted frame master sometimes does not start the next flight", and test_doctor's killed node)."""
+    results = _restarts(ros_env, tmp_path_factory, RESTART_CI, "restarts_ci")
+    bad = [p for t in results for p in restart_problems(t)]
+    assert not bad and len(results) == len(RESTART_CI), bad
+
+
+@pytest.mark.slow
+@pytest.mark.long
+def test_every_node_killed_and_restarted_twenty_times(ros_env, tmp_path_factory):
+    results = _restarts(ros_env, tmp_path_factory, list(NODES) * LONG_TRIALS, "restarts_long")
+    bad = [p for t in results for p in restart_problems(t)]
+    assert not bad and len(results) == len(NODES) * LONG_TRIALS, "\n".join(bad)
+
+
+def _restarts(ros_env, tmp_path_factory, nodes, name):
+    g = shared_graph(ros_env, tmp_path_factory.mktemp("graph"))
+    out = ROOT / "out" / "reliability"
+    results = fly_restarts(g, nodes, np.random.default_rng(13), out / f"{name}.json")
+    table = summarize_restarts(results)
+    (out / f"{name}.md").write_text(table + "\n")
+    print(table)
+    return results
 
 
 @pytest.mark.slow

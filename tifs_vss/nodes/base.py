@@ -40,15 +40,16 @@ accelerations), of frame k-1 (``Input(previous=True)``).
   order, so the graph repeats the batch simulator exactly. A frame that has started (some of its inputs are
   in) but still lacks an input after ``stall_timeout`` seconds of wall time declares that input *lost*: the
   frame is computed with the input's latest sample, its age in frames grows, and the safety trip trips on it.
-  Without this a dead node would freeze the whole graph and nothing downstream could react.
+  Without this a dead node would freeze the whole graph and nothing downstream could react. A current input
+  not yet heard from in the flight is never lost (only its initial record could stand in): it is waited for.
 * **Real time**: a frame is computed on arrival of the node's trigger input with the latest sample of every
   other input that is not newer than the frame needs; an older one counts as late and its age is reported.
 
 Lockstep also needs every frame to reach every subscriber. Subscriptions exist from configure on, and the
-frame master (the airframe) holds at a frame and re-publishes it until released, so a sample published
-before a late subscriber matched is sent again. A node that receives a duplicate of its trigger input for a
-frame it has already computed re-publishes that frame's outputs (bit-identical, from a cache): resends
-travel down the graph one per hop and never multiply.
+frame master (the airframe) re-publishes frame k until the graph answers it (its servo input of frame k is
+in), held or not, so a sample published before a late subscriber matched is sent again. A node that receives
+a duplicate of its trigger input for a frame it has already computed re-publishes that frame's outputs
+(bit-identical, from a cache): resends travel down the graph one per hop and never multiply.
 """
 
 from __future__ import annotations
@@ -1285,10 +1286,11 @@ class FrameMasterNode(VssNode):
     frame k -> k+1 from the inputs of frame k; return the outputs of frame k+1).
 
     * **Lockstep**: publish frame k (and ``/clock`` = t_k = k dt), wait for every input of frame k (the
-      servo states), integrate, publish k+1. While waiting longer than ``resend_period`` (a subscriber that
-      matched late, a message lost before matching) frame k is published again; downstream nodes answer a
-      duplicate by re-sending their own outputs of frame k. An input lost after ``stall_timeout`` is no
-      longer waited for: the frames then advance at the wall-clock frame rate with its latest sample.
+      servo states), integrate, publish k+1. Until the servo states of frame k are in, frame k is published
+      again every ``resend_period`` (a subscriber that matched late, a message lost before matching);
+      downstream nodes answer a duplicate by re-sending their own outputs of frame k. An input lost after
+      ``stall_timeout`` is no longer waited for: the frames then advance at the wall-clock frame rate with its
+      latest sample.
     * **Real time**: a deadline loop in a thread of its own. Frame k is due at t0 + k dt of the monotonic
       clock; the loop sleeps until the next deadline and then integrates every frame that is due with the
       latest inputs it holds (as physics would), so a late wake-up never slows simulated time. The frames of
@@ -1297,7 +1299,8 @@ class FrameMasterNode(VssNode):
       in ``frames_late``. Stamps are wall-clock (system) time of each frame's deadline.
     * **Hold**: the master does not integrate past ``hold_frame`` (>= 0). It starts held at frame 0, so the
       graph can be brought up, checked and engaged before simulated time moves; the rig then sets the hold
-      at the scenario's last frame.
+      at the scenario's last frame. A held frame waits for nothing, so no input of it is lost while held (its
+      stall clock runs from the release) and it is integrated with the servo states that answer it.
     """
 
     @classmethod
