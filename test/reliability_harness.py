@@ -422,8 +422,7 @@ class FaultGraph:
         self.rig.bring_up()
         self.client = self.rig.client
         self.observer = Observer(self.client, self.env)
-        self.rig._wait("a healthy graph", self.rig.healthy, self.desc.timeouts["healthy"])
-        self.wait_frame0()
+        self.wait_frame0(self.desc.timeouts["healthy"])
 
     def down(self) -> None:
         for name in self.rig.children:
@@ -517,6 +516,8 @@ class FaultGraph:
                     raise RuntimeError(f"deactivate {name} failed")
         self.set_hold(0)
         self.observer.clear()
+        with c._lock:  # the last flight's reports (a node's frame 57) must not pass for this one's frame 0
+            c.diagnostics.clear()
         for name in names:  # the rig's order: the frame master last
             # a lost service response (a loaded machine) is not a failed activation: ask the state again
             if not c.change_state(name, "activate", 20.0) and c.get_state(name, 5.0) != "active":
@@ -526,9 +527,13 @@ class FaultGraph:
         return time.monotonic() - t0
 
     def wait_frame0(self, timeout: float = 30.0) -> None:
+        """Every node active, OK and done with frame 0, by its own /diagnostics (the rig's healthy graph). Not by
+        this process's subscriptions: they may match a node's new publisher only after it sent frame 0 (the
+        graph's subscribers answered the frame master's re-sends first), and miss it for good -- a healthy graph
+        reported as one that "did not compute frame 0" (seen at load 50)."""
         from tifs_vss.graph_client import wait_for
 
-        if not wait_for(lambda: self.observer.frame("servo") == 0 and self.observer.frame("vss") == 0, timeout):
+        if not wait_for(self.rig.healthy, timeout):
             raise RuntimeError(f"the graph did not compute frame 0:\n{self.rig.unhealthy_report()}")
 
     def fresh_diagnostic(self, name: str, timeout: float = 5.0) -> dict[str, str]:

@@ -83,8 +83,9 @@ def restart_trial(g: FaultGraph, node: str, rng: Any) -> RestartTrial:
         wait_for(lambda: g.observer.frame("err") >= last, 30.0)
         with g.observer.lock:
             got = dict(g.observer.err)
-        diff = [k for k, v in g.reference_err.items() if k <= last and got.get(k) != v]
-        tr.same_as_clean = not diff
+        # every frame this process received (its subscription may have matched after frame 0 was sent)
+        diff = [k for k, v in g.reference_err.items() if k <= last and k in got and got[k] != v]
+        tr.same_as_clean = not diff and last in got
         if diff:
             tr.error = f"err differs from the clean flight from frame {min(diff)}"
     return tr

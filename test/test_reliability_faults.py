@@ -167,6 +167,7 @@ def test_a_killed_and_restarted_node_never_stops_the_next_flight(ros_env, tmp_pa
 
 @pytest.mark.slow
 @pytest.mark.long
+@pytest.mark.timeout(4 * 3600)  # 160 restarts, 20 to 60 s each on this loaded VM
 def test_every_node_killed_and_restarted_twenty_times(ros_env, tmp_path_factory):
     results = _restarts(ros_env, tmp_path_factory, list(NODES) * LONG_TRIALS, "restarts_long")
     bad = [p for t in results for p in restart_problems(t)]
