@@ -48,6 +48,7 @@ class RestartTrial:
     frame0_s: float = math.nan  # the frame master's activation to frame 0 everywhere [s]
     engaged: bool = False  # the next flight engaged at ENGAGE_FRAME and flew to RESTART_FRAMES
     same_as_clean: bool | None = None  # its following errors bit-identical to a clean flight's (None: no reference)
+    compared_frames: int = 0  # frames of the following errors compared with the clean flight's
     stalls: dict[str, int] = field(default_factory=dict)  # lockstep stalls in the next flight, by node
     master_resends: int = -1  # the frame master's re-sends in the next flight (frames the graph answered late)
     reflown: list[str] = field(default_factory=list)  # the clean flight before the kill failed (a problem)
@@ -83,9 +84,12 @@ def restart_trial(g: FaultGraph, node: str, rng: Any) -> RestartTrial:
         wait_for(lambda: g.observer.frame("err") >= last, 30.0)
         with g.observer.lock:
             got = dict(g.observer.err)
-        # every frame this process received (its subscription may have matched after frame 0 was sent)
-        diff = [k for k, v in g.reference_err.items() if k <= last and k in got and got[k] != v]
-        tr.same_as_clean = not diff and last in got
+        # the frames this process received: its reader may have matched after frame 0 was sent, and on a loaded
+        # machine it drops from a full queue (it takes every topic); the graph's nodes lose none
+        both = [k for k in g.reference_err if k <= last and k in got]
+        diff = [k for k in both if got[k] != g.reference_err[k]]
+        tr.compared_frames = len(both)
+        tr.same_as_clean = not diff if both else None
         if diff:
             tr.error = f"err differs from the clean flight from frame {min(diff)}"
     return tr
@@ -102,6 +106,8 @@ def restart_problems(t: RestartTrial) -> list[str]:
         out.append(f"stalls in the next flight after the restart of {t.node}: {t.stalls}")
     if t.same_as_clean is False:
         out.append(f"the next flight after the restart of {t.node}: {t.error}")
+    elif t.engaged and t.same_as_clean is None:
+        out.append(f"the next flight after the restart of {t.node}: no frame compared with a clean flight")
     return out
 
 
