@@ -207,16 +207,28 @@ class Observer:
         self.kept_tifs: dict[int, float] = {}  # frame -> receive time of the frame master's tifs
         self.kept: dict[str, dict[int, Any]] = {}
         self.probed: dict[str, dict[int, dict]] = {}  # the probe's tifs and servo lines by frame (first of each)
+        self.begun: set[str] = set()  # topics whose samples of the present flight have begun (_begun)
         for prefix, t in self.panel.topics.items():
             if t.source == "patch":
                 continue
             client.subscribe(t.topic, message_type(prefix), lambda m, p=prefix: self._on(p, m), topic_qos(prefix))
         self.probe = Probe(self, env if env is not None else dict(os.environ))
 
+    def _begun(self, key: str, k: int) -> bool:
+        """After :meth:`clear` (a new flight) a topic counts again only from a sample of one of the new flight's
+        first frames (before ENGAGE_FRAME). Samples of the last flight still queued in this process (which lags
+        on a loaded machine) are later frames of that flight: frame 620 read after the clear passed for the new
+        flight's, and a fault meant for frame 80 was injected at frame 21."""
+        if key not in self.begun and k < ENGAGE_FRAME:
+            self.begun.add(key)
+        return key in self.begun
+
     def _on(self, prefix: str, msg: Any) -> None:
         now = time.monotonic()
         k = int(msg.frame)
         with self.lock:
+            if not self._begun(prefix, k):
+                return
             self.latest_msg[prefix] = msg
             if prefix in self.keep:
                 self.kept.setdefault(prefix, {}).setdefault(k, msg)
@@ -232,6 +244,8 @@ class Observer:
 
         t, k, p = float(d["t"]), int(d["k"]), d["p"]
         with self.lock:
+            if not self._begun(f"probe {p}", k):
+                return
             if p == "tifs":
                 self.kept_tifs.setdefault(k, t)
                 self.probed.setdefault("tifs", {}).setdefault(k, d)
@@ -252,6 +266,7 @@ class Observer:
 
     def clear(self) -> None:
         with self.lock:
+            self.begun.clear()
             self.last.clear()
             self.status.clear()
             self.servo.clear()
@@ -703,7 +718,8 @@ class FaultGraph:
 
     def _timers_alive(self, node: str, t0: float) -> bool:
         """After a clock step the node's wall-clock timers (stall watchdog, /diagnostics) must keep running:
-        watch its /diagnostics for four periods."""
+        four /diagnostics reports in a row, each within 10 periods of the last (a timer on the system clock stepped
+        back 600 s would stop for 600 s; 3 periods failed at load 50, this process's own lag)."""
         from tifs_vss.graph_client import wait_for
 
         period = float(Section.open("nodes.yaml").raw("/**")["ros__parameters"]["diagnostics_period"])
@@ -711,7 +727,7 @@ class FaultGraph:
         with self.client._lock:
             self.client.diagnostics.pop(node, None)
         for _ in range(4):
-            got = wait_for(lambda: self.client.diagnostic(node), 3 * period)
+            got = wait_for(lambda: self.client.diagnostic(node), 10 * period)
             seen.append(bool(got))
             with self.client._lock:
                 self.client.diagnostics.pop(node, None)
