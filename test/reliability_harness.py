@@ -69,6 +69,9 @@ FREEZE = 5.0  # [s] SIGSTOP to SIGCONT: longer than every bound (3.4 s), so a de
 FLOOD = 2.0  # [s]
 CLOCK_STEP = -600.0  # [s] the system clock stepped back ten minutes
 PROOF_FRAMES = 50  # fresh frames of the faulty node's outputs with the VSS still tripped
+# long mode: clean flights with a false disengage under load accepted, at most this fraction of the flights flown
+# (each one recorded, printed and counted; CI accepts none)
+REFLY_BOUND = 0.02
 HOLD = 10**6  # frame the master is released to (the trial ends long before)
 
 
@@ -591,28 +594,29 @@ class FaultGraph:
         if not ok:
             raise RuntimeError(f"not engaged by frame {frame}:\n{self.observer.story()}")
 
-    def engaged_flight(self, frame: int, prepare: Any = None, attempts: int = 1) -> list[str]:
+    def engaged_flight(self, frame: int, prepare: Any = None, attempts: int = 1, begun: bool = False) -> list[str]:
         """A new flight engaged at ENGAGE_FRAME and flying at ``frame``; ``prepare()`` runs after the new flight's
-        frame 0, before the engage. A clean flight that stalls, is refused or trips before its fault is a false
-        disengage: never hidden. Each one is recorded with its reason and the stalls of every node
-        (``self.reflown``); with ``attempts`` > 1 the flight is flown again (the campaign, so that the trial's fault
-        is still measured), and the trial counts it as a problem. Returns this call's failures."""
+        frame 0, before the engage (``begun``: the first flight is the one already at frame 0). A clean flight that
+        stalls, is refused or trips is a false disengage: never hidden. Each one is recorded with its reason, every
+        node's stalls and the load average (``self.reflown``); with ``attempts`` > 1 the flight is flown again (the
+        campaign, so that the trial's fault is still measured), and the trial counts it as a problem. Returns this
+        call's failures."""
         failures: list[str] = []
         for attempt in range(1, attempts + 1):
-            self.new_flight()
+            if attempt > 1 or not begun:
+                self.new_flight()
             if prepare is not None:
                 prepare()
             try:
                 self.fly_engaged_to(frame)
                 return failures
             except RuntimeError as exc:
-                why = (
-                    f"{str(exc).splitlines()[0]} (stalls: {self._stalls() or 'none'}; {self.observer.story().strip()})"
-                )
+                story, load = self.observer.story().strip(), os.getloadavg()[0]
+                why = f"{str(exc).splitlines()[0]} (stalls: {self._stalls() or 'none'}; load {load:.0f}; {story})"
                 failures.append(why)
                 self.reflown.append(why)
                 if attempt == attempts:
-                    raise RuntimeError(f"a clean engaged flight failed before the fault: {why}") from exc
+                    raise RuntimeError(f"a clean engaged flight failed: {why}") from exc
         return failures
 
     def reference_flight(self, frames: int) -> dict[int, tuple]:

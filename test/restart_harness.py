@@ -51,7 +51,7 @@ class RestartTrial:
     compared_frames: int = 0  # frames of the following errors compared with the clean flight's
     stalls: dict[str, int] = field(default_factory=dict)  # lockstep stalls in the next flight, by node
     master_resends: int = -1  # the frame master's re-sends in the next flight (frames the graph answered late)
-    reflown: list[str] = field(default_factory=list)  # the clean flight before the kill failed (a problem)
+    reflown: list[str] = field(default_factory=list)  # clean flights that failed, before the kill or after (a problem)
     error: str = ""
     wall_s: float = math.nan
     commit: str = ""
@@ -72,7 +72,8 @@ def restart_trial(g: FaultGraph, node: str, rng: Any) -> RestartTrial:
     try:
         tr.frame0_s = g.new_flight()
         tr.started = True
-        g.fly_engaged_to(RESTART_FRAMES)
+        # a false disengage of this flight under load is recorded and the flight flown again (a problem, counted)
+        tr.reflown += [f"after the restart: {why}" for why in g.engaged_flight(RESTART_FRAMES, None, g.attempts, True)]
         tr.engaged = True
     except RuntimeError as exc:
         tr.error = str(exc)
@@ -97,7 +98,7 @@ def restart_trial(g: FaultGraph, node: str, rng: Any) -> RestartTrial:
 
 def restart_problems(t: RestartTrial) -> list[str]:
     """What a restart trial got wrong (empty: the next flight started and flew as a clean one)."""
-    out = [f"a clean engaged flight failed before the kill, flown again: {why}" for why in t.reflown]
+    out = [f"a clean engaged flight failed, flown again: {why}" for why in t.reflown]
     if not t.started:
         out.append(f"the next flight after the restart of {t.node} did not start: {t.error}")
     elif not t.engaged:

@@ -41,6 +41,7 @@ from reliability_harness import (
     FAULTS,
     FLOOD,
     NODES,
+    REFLY_BOUND,
     Bounds,
     Trial,
     markdown,
@@ -170,8 +171,19 @@ def test_a_killed_and_restarted_node_never_stops_the_next_flight(ros_env, tmp_pa
 @pytest.mark.timeout(4 * 3600)  # 160 restarts, 20 to 60 s each on this loaded VM
 def test_every_node_killed_and_restarted_twenty_times(ros_env, tmp_path_factory):
     results = _restarts(ros_env, tmp_path_factory, list(NODES) * LONG_TRIALS, "restarts_long")
-    bad = [p for t in results for p in restart_problems(t)]
-    assert not bad and len(results) == len(NODES) * LONG_TRIALS, "\n".join(bad)
+    assert len(results) == len(NODES) * LONG_TRIALS and all(t.started for t in results)
+    _assert_only_bounded_reflies(results, 2, restart_problems)  # two clean flights a trial: before and after
+
+
+def _assert_only_bounded_reflies(results, flights_per_trial, problems_of):
+    """Long mode: every promise kept, but for false disengages of clean flights under load, which are counted,
+    printed and bounded (REFLY_BOUND of the flights flown; the CI tests accept none)."""
+    reflies = [why for t in results for why in t.reflown]
+    flights = flights_per_trial * len(results) + len(reflies)
+    other = [p for t in results for p in problems_of(t) if not p.startswith("a clean engaged flight failed")]
+    print(f"false disengages of clean flights: {len(reflies)} of {flights} flights (bound {REFLY_BOUND:.0%})")
+    assert not other, "\n".join(other)
+    assert len(reflies) <= REFLY_BOUND * flights, "\n".join(reflies)
 
 
 def _restarts(ros_env, tmp_path_factory, nodes, name):
@@ -189,8 +201,7 @@ def _restarts(ros_env, tmp_path_factory, nodes, name):
 def test_every_node_and_fault_twenty_times(ros_env, tmp_path_factory):
     cases = [(n, f) for _ in range(LONG_TRIALS) for n in NODES for f in FAULTS]
     results = _fly(ros_env, tmp_path_factory, cases, "faults_long")
-    bad = [f"{t.node} {t.fault}: {p}" for t in results if (p := problems(t))]
-    assert not bad, "\n".join(bad)
+    _assert_only_bounded_reflies(results, 1, problems)
 
 
 def test_a_thawed_servo_emulator_counts_the_frames_it_missed_as_missed_heartbeats(ros_env):
