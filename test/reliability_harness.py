@@ -496,10 +496,9 @@ class FaultGraph:
         self.rig.children[name].started = True
         if name == "airframe":
             self.set_hold(0)
-        if not c.change_state(name, "configure", 30.0):
-            raise RuntimeError(f"restarted {name}: configure failed")
-        if activate and not c.change_state(name, "activate", 30.0):
-            raise RuntimeError(f"restarted {name}: activate failed")
+        self.transition(name, "configure", "unconfigured", "inactive")
+        if activate:
+            self.transition(name, "activate", "inactive", "active")
 
     def set_hold(self, frame: int, patience: float = 20.0) -> None:
         """The frame master's hold_frame; asked again while unanswered: after a restart of the airframe the
@@ -529,20 +528,40 @@ class FaultGraph:
             if not self.alive(name):
                 self.restart(name, activate=False)
         for name in ["airframe", *[n for n in names if n != "airframe"]]:
-            if c.get_state(name, 5.0) == "active" and not c.change_state(name, "deactivate", 20.0):
-                if c.get_state(name, 5.0) != "inactive":
-                    raise RuntimeError(f"deactivate {name} failed")
+            self.transition(name, "deactivate", "active", "inactive")
         self.set_hold(0)
         self.observer.clear()
         with c._lock:  # the last flight's reports (a node's frame 57) must not pass for this one's frame 0
             c.diagnostics.clear()
         for name in names:  # the rig's order: the frame master last
-            # a lost service response (a loaded machine) is not a failed activation: ask the state again
-            if not c.change_state(name, "activate", 20.0) and c.get_state(name, 5.0) != "active":
-                raise RuntimeError(f"activate {name} failed: {(c.diagnostic(name) or {}).get('message')}")
+            self.transition(name, "activate", "inactive", "active")
         t0 = time.monotonic()
         self.wait_frame0()
         return time.monotonic() - t0
+
+    def transition(self, name: str, transition: str, source: str, target: str, patience: float = 90.0) -> None:
+        """Bring a node from ``source`` to ``target`` by ``transition``, by its lifecycle state: a request or an
+        answer lost on a loaded machine (no answer in 20 s at load 66) is asked again while the node says it is
+        still in ``source``; a refused transition or another state fails at once."""
+        from lifecycle_msgs.msg import Transition
+        from lifecycle_msgs.srv import ChangeState
+
+        from tifs_vss.graph_client import TRANSITIONS
+
+        end = time.monotonic() + patience
+        req = ChangeState.Request(transition=Transition(id=TRANSITIONS[transition][0]))
+        while time.monotonic() < end:
+            state = self.client.get_state(name, 5.0)
+            if state == target:
+                return
+            if state is not None and state != source and not state.endswith("ing"):  # "configuring": in progress
+                raise RuntimeError(f"{transition} {name}: it is {state}, expected {source} or {target}")
+            if state == source:
+                resp = self.client.call(ChangeState, f"/{name}/change_state", req, 20.0)
+                if resp is not None and not resp.success:
+                    why = (self.client.diagnostic(name) or {}).get("message")
+                    raise RuntimeError(f"{transition} {name} failed: {why}")
+        raise RuntimeError(f"{transition} {name}: no answer from its lifecycle services for {patience:g} s")
 
     def wait_frame0(self, timeout: float = 30.0) -> None:
         """Every node active, OK and done with frame 0, by its own /diagnostics (the rig's healthy graph). Not by

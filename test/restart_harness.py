@@ -45,7 +45,7 @@ class RestartTrial:
     kill_frame: int = -1  # the frame master's frame at the kill
     restart_s: float = math.nan  # kill to the new process configured [s]
     started: bool = False  # the next flight computed frame 0 on every node
-    frame0_s: float = math.nan  # the frame master's activation to frame 0 everywhere [s]
+    frame0_s: float = math.nan  # the master's activation answered to every node reporting frame 0 (diagnostics) [s]
     engaged: bool = False  # the next flight engaged at ENGAGE_FRAME and flew to RESTART_FRAMES
     same_as_clean: bool | None = None  # its following errors bit-identical to a clean flight's (None: no reference)
     compared_frames: int = 0  # frames of the following errors compared with the clean flight's
@@ -114,12 +114,13 @@ def restart_problems(t: RestartTrial) -> list[str]:
 
 def summarize_restarts(results: list[RestartTrial]) -> str:
     """Per node: restarts, next flights started, engaged, bit-identical to a clean flight, with a stall, re-flown,
-    the wait for frame 0 (median, max) and the frame master's re-sends in a next flight (max): markdown."""
+    the wait until every node reported frame 0 (median, max; /diagnostics come once a second) and the frame
+    master's re-sends in the next flights (total, max; each one is resend_period of waiting for an answer)."""
     import numpy as np
 
     out = [
         "| node | restarts | next flight started | engaged | same as a clean flight | with a stall | re-flown "
-        "| frame 0 after [s] median / max | master re-sends max |",
+        "| frame 0 reported after [s] median / max | master re-sends total / max |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
     for node in [n for n in NODES if any(t.node == n for t in results)]:
@@ -129,7 +130,8 @@ def summarize_restarts(results: list[RestartTrial]) -> str:
         out.append(
             f"| {node} | {len(ts)} | {sum(t.started for t in ts)} | {sum(t.engaged for t in ts)} | "
             f"{sum(t.same_as_clean is True for t in ts)} | {sum(bool(t.stalls) for t in ts)} | "
-            f"{sum(len(t.reflown) for t in ts)} | {span} | {max(t.master_resends for t in ts)} |"
+            f"{sum(len(t.reflown) for t in ts)} | {span} | {sum(max(0, t.master_resends) for t in ts)} / "
+            f"{max(t.master_resends for t in ts)} |"
         )
     return "\n".join(out)
 
