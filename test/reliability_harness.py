@@ -69,6 +69,9 @@ FREEZE = 5.0  # [s] SIGSTOP to SIGCONT: longer than every bound (3.4 s), so a de
 FLOOD = 2.0  # [s]
 CLOCK_STEP = -600.0  # [s] the system clock stepped back ten minutes
 PROOF_FRAMES = 50  # fresh frames of the faulty node's outputs with the VSS still tripped
+# long mode: clean flights with a false disengage under load accepted, at most this fraction of the flights flown
+# (each one recorded, printed and counted; CI accepts none)
+REFLY_BOUND = 0.02
 HOLD = 10**6  # frame the master is released to (the trial ends long before)
 
 
@@ -175,6 +178,7 @@ class Trial:
     timers_alive: bool | None = None  # clock step: the node's /diagnostics kept their period after the step
     wall_s: float = math.nan  # the whole trial, new flight to re-engagement
     attempts: int = 1  # flights needed to be engaged at the fault frame (engaged_flight)
+    reflown: list[str] = field(default_factory=list)  # why each clean flight before the fault failed (a problem)
     max_input_age: int = -1  # flood / clock step without a disengage: the oldest input any node used [frames]
     notes: list[str] = field(default_factory=list)
     commit: str = ""  # the code flown (git HEAD, "+" if the tree had changes); empty in trials flown before it
@@ -206,16 +210,28 @@ class Observer:
         self.kept_tifs: dict[int, float] = {}  # frame -> receive time of the frame master's tifs
         self.kept: dict[str, dict[int, Any]] = {}
         self.probed: dict[str, dict[int, dict]] = {}  # the probe's tifs and servo lines by frame (first of each)
+        self.begun: set[str] = set()  # topics whose samples of the present flight have begun (_begun)
         for prefix, t in self.panel.topics.items():
             if t.source == "patch":
                 continue
             client.subscribe(t.topic, message_type(prefix), lambda m, p=prefix: self._on(p, m), topic_qos(prefix))
         self.probe = Probe(self, env if env is not None else dict(os.environ))
 
+    def _begun(self, key: str, k: int) -> bool:
+        """After :meth:`clear` (a new flight) a topic counts again only from a sample of one of the new flight's
+        first frames (before ENGAGE_FRAME). Samples of the last flight still queued in this process (which lags
+        on a loaded machine) are later frames of that flight: frame 620 read after the clear passed for the new
+        flight's, and a fault meant for frame 80 was injected at frame 21."""
+        if key not in self.begun and k < ENGAGE_FRAME:
+            self.begun.add(key)
+        return key in self.begun
+
     def _on(self, prefix: str, msg: Any) -> None:
         now = time.monotonic()
         k = int(msg.frame)
         with self.lock:
+            if not self._begun(prefix, k):
+                return
             self.latest_msg[prefix] = msg
             if prefix in self.keep:
                 self.kept.setdefault(prefix, {}).setdefault(k, msg)
@@ -231,6 +247,8 @@ class Observer:
 
         t, k, p = float(d["t"]), int(d["k"]), d["p"]
         with self.lock:
+            if not self._begun(f"probe {p}", k):
+                return
             if p == "tifs":
                 self.kept_tifs.setdefault(k, t)
                 self.probed.setdefault("tifs", {}).setdefault(k, d)
@@ -251,6 +269,7 @@ class Observer:
 
     def clear(self) -> None:
         with self.lock:
+            self.begun.clear()
             self.last.clear()
             self.status.clear()
             self.servo.clear()
@@ -412,7 +431,8 @@ class FaultGraph:
         self.observer: Observer | None = None
         self.bounds = Bounds.from_config()
         self.reference_err: dict[int, tuple] | None = None
-        self.spurious: list[str] = []  # flights flown again: a stall before the fault (engaged_flight)
+        self.reflown: list[str] = []  # every clean flight that failed before its fault, and why (engaged_flight)
+        self.attempts = 3  # flights a trial may take to be engaged at its fault frame (each failure recorded)
 
     # -- bring-up and teardown ------------------------------------------------------------------------
     def up(self) -> None:
@@ -420,8 +440,7 @@ class FaultGraph:
         self.rig.bring_up()
         self.client = self.rig.client
         self.observer = Observer(self.client, self.env)
-        self.rig._wait("a healthy graph", self.rig.healthy, self.desc.timeouts["healthy"])
-        self.wait_frame0()
+        self.wait_frame0(self.desc.timeouts["healthy"])
 
     def down(self) -> None:
         for name in self.rig.children:
@@ -477,10 +496,9 @@ class FaultGraph:
         self.rig.children[name].started = True
         if name == "airframe":
             self.set_hold(0)
-        if not c.change_state(name, "configure", 30.0):
-            raise RuntimeError(f"restarted {name}: configure failed")
-        if activate and not c.change_state(name, "activate", 30.0):
-            raise RuntimeError(f"restarted {name}: activate failed")
+        self.transition(name, "configure", "unconfigured", "inactive")
+        if activate:
+            self.transition(name, "activate", "inactive", "active")
 
     def set_hold(self, frame: int, patience: float = 20.0) -> None:
         """The frame master's hold_frame; asked again while unanswered: after a restart of the airframe the
@@ -501,31 +519,67 @@ class FaultGraph:
             f.write(struct.pack("q", int(seconds * 1e9)))
 
     # -- flights ---------------------------------------------------------------------------------------
-    def new_flight(self) -> None:
+    def new_flight(self) -> float:
         """Every node deactivated and activated again (same processes; a dead one restarted): the flight
-        restarts at frame 0."""
+        restarts at frame 0. Returns the wait for frame 0 after the frame master's activation [s]."""
         c = self.client
         names = list(self.rig.children)
         for name in names:
             if not self.alive(name):
                 self.restart(name, activate=False)
         for name in ["airframe", *[n for n in names if n != "airframe"]]:
-            if c.get_state(name, 5.0) == "active" and not c.change_state(name, "deactivate", 20.0):
-                if c.get_state(name, 5.0) != "inactive":
-                    raise RuntimeError(f"deactivate {name} failed")
+            self.transition(name, "deactivate", "active", "inactive")
         self.set_hold(0)
         self.observer.clear()
+        with c._lock:  # the last flight's reports (a node's frame 57) must not pass for this one's frame 0
+            c.diagnostics.clear()
         for name in names:  # the rig's order: the frame master last
-            # a lost service response (a loaded machine) is not a failed activation: ask the state again
-            if not c.change_state(name, "activate", 20.0) and c.get_state(name, 5.0) != "active":
-                raise RuntimeError(f"activate {name} failed: {(c.diagnostic(name) or {}).get('message')}")
+            self.transition(name, "activate", "inactive", "active")
+        t0 = time.monotonic()
         self.wait_frame0()
+        return time.monotonic() - t0
+
+    def transition(self, name: str, transition: str, source: str, target: str, patience: float = 90.0) -> None:
+        """Bring a node from ``source`` to ``target`` by ``transition``, by its lifecycle state: a request or an
+        answer lost on a loaded machine (no answer in 20 s at load 66) is asked again while the node says it is
+        still in ``source``; a refused transition or another state fails at once."""
+        from lifecycle_msgs.msg import Transition
+        from lifecycle_msgs.srv import ChangeState
+
+        from tifs_vss.graph_client import TRANSITIONS
+
+        end = time.monotonic() + patience
+        req = ChangeState.Request(transition=Transition(id=TRANSITIONS[transition][0]))
+        while time.monotonic() < end:
+            state = self.client.get_state(name, 5.0)
+            if state == target:
+                return
+            if state is not None and state != source and not state.endswith("ing"):  # "configuring": in progress
+                raise RuntimeError(f"{transition} {name}: it is {state}, expected {source} or {target}")
+            if state == source:
+                resp = self.client.call(ChangeState, f"/{name}/change_state", req, 20.0)
+                if resp is not None and not resp.success:
+                    why = (self.client.diagnostic(name) or {}).get("message")
+                    raise RuntimeError(f"{transition} {name} failed: {why}")
+        raise RuntimeError(f"{transition} {name}: no answer from its lifecycle services for {patience:g} s")
 
     def wait_frame0(self, timeout: float = 30.0) -> None:
+        """Every node active, OK and done with frame 0, by its own /diagnostics (the rig's healthy graph). Not by
+        this process's subscriptions: they may match a node's new publisher only after it sent frame 0 (the
+        graph's subscribers answered the frame master's re-sends first), and miss it for good -- a healthy graph
+        reported as one that "did not compute frame 0" (seen at load 50)."""
         from tifs_vss.graph_client import wait_for
 
-        if not wait_for(lambda: self.observer.frame("servo") == 0 and self.observer.frame("vss") == 0, timeout):
+        if not wait_for(self.rig.healthy, timeout):
             raise RuntimeError(f"the graph did not compute frame 0:\n{self.rig.unhealthy_report()}")
+
+    def fresh_diagnostic(self, name: str, timeout: float = 5.0) -> dict[str, str]:
+        """The node's next /diagnostics report (not the one cached: a killed process's lingers there)."""
+        from tifs_vss.graph_client import wait_for
+
+        with self.client._lock:
+            self.client.diagnostics.pop(name, None)
+        return wait_for(lambda: self.client.diagnostic(name), timeout) or {}
 
     def engage(self, at_frame: int) -> str:
         from tifs_msgs.srv import Engage
@@ -559,29 +613,36 @@ class FaultGraph:
         if not ok:
             raise RuntimeError(f"not engaged by frame {frame}:\n{self.observer.story()}")
 
-    def engaged_flight(self, frame: int, prepare: Any = None, attempts: int = 3) -> int:
+    def engaged_flight(self, frame: int, prepare: Any = None, attempts: int = 1, begun: bool = False) -> list[str]:
         """A new flight engaged at ENGAGE_FRAME and flying at ``frame``; ``prepare()`` runs after the new flight's
-        frame 0, before the engage. On this shared VM a node starved of CPU for longer than stall_timeout makes a
-        true stall (an input lost, a refusal or trip by data age) before the fault is injected: such a flight is
-        flown again, up to ``attempts`` times, and counted in ``self.spurious`` (reported). Returns the attempts."""
+        frame 0, before the engage (``begun``: the first flight is the one already at frame 0). A clean flight that
+        stalls, is refused or trips is a false disengage: never hidden. Each one is recorded with its reason, every
+        node's stalls and the load average (``self.reflown``); with ``attempts`` > 1 the flight is flown again (the
+        campaign, so that the trial's fault is still measured), and the trial counts it as a problem. Returns this
+        call's failures."""
+        failures: list[str] = []
         for attempt in range(1, attempts + 1):
-            self.new_flight()
+            if attempt > 1 or not begun:
+                self.new_flight()
             if prepare is not None:
                 prepare()
             try:
                 self.fly_engaged_to(frame)
-                return attempt
+                return failures
             except RuntimeError as exc:
-                self.spurious.append(str(exc))
+                story, load = self.observer.story().strip(), os.getloadavg()[0]
+                why = f"{str(exc).splitlines()[0]} (stalls: {self._stalls() or 'none'}; load {load:.0f}; {story})"
+                failures.append(why)
+                self.reflown.append(why)
                 if attempt == attempts:
-                    raise
-        return attempts
+                    raise RuntimeError(f"a clean engaged flight failed: {why}") from exc
+        return failures
 
     def reference_flight(self, frames: int) -> dict[int, tuple]:
         """The following errors of a clean flight (no fault), for the flood and clock-step comparisons."""
         from tifs_vss.graph_client import wait_for
 
-        self.engaged_flight(ENGAGE_FRAME + 1)
+        self.engaged_flight(ENGAGE_FRAME + 1, attempts=self.attempts)
         wait_for(lambda: self.observer.frame("err") >= frames, 120.0)
         with self.observer.lock:
             self.reference_err = dict(self.observer.err)
@@ -594,7 +655,8 @@ class FaultGraph:
         obs = self.observer
         tr = Trial(node, fault, bound_s=self.bounds.for_fault(node, fault))
         fault_at = ENGAGE_FRAME + int(rng.integers(20, 80))
-        tr.attempts = self.engaged_flight(fault_at)
+        tr.reflown = self.engaged_flight(fault_at, attempts=self.attempts)
+        tr.attempts = 1 + len(tr.reflown)
         flood = Flood(self, node) if fault == "flood" else None  # its process up before the fault
         tr.fault_frame = obs.frame("tifs")
         t0 = time.monotonic()
@@ -679,7 +741,8 @@ class FaultGraph:
 
     def _timers_alive(self, node: str, t0: float) -> bool:
         """After a clock step the node's wall-clock timers (stall watchdog, /diagnostics) must keep running:
-        watch its /diagnostics for four periods."""
+        four /diagnostics reports in a row, each within 10 periods of the last (a timer on the system clock stepped
+        back 600 s would stop for 600 s; 3 periods failed at load 50, this process's own lag)."""
         from tifs_vss.graph_client import wait_for
 
         period = float(Section.open("nodes.yaml").raw("/**")["ros__parameters"]["diagnostics_period"])
@@ -687,7 +750,7 @@ class FaultGraph:
         with self.client._lock:
             self.client.diagnostics.pop(node, None)
         for _ in range(4):
-            got = wait_for(lambda: self.client.diagnostic(node), 3 * period)
+            got = wait_for(lambda: self.client.diagnostic(node), 10 * period)
             seen.append(bool(got))
             with self.client._lock:
                 self.client.diagnostics.pop(node, None)
@@ -930,7 +993,7 @@ def _commit() -> str:
 
 def problems(t: Trial) -> list[str]:
     """What a trial got wrong (empty: it kept every promise of issue 11, item 1)."""
-    out = []
+    out = [f"a clean engaged flight failed before the fault, flown again: {why}" for why in t.reflown]
     if t.fault == "clock_step":
         if math.isfinite(t.disengage_s) or t.tripped:
             out.append(f"a clock step disengaged ({t.message})")
@@ -946,12 +1009,12 @@ def problems(t: Trial) -> list[str]:
             # frames, inside config/safety.yaml's stale_after_frames): the flight differs, legitimately untripped
             limit = Bounds.from_config().stale_after_frames
             if t.flight_unaffected is False and t.max_input_age > limit:
-                return [
+                out.append(
                     f"the flight changed without a trip, with an input {t.max_input_age} frames old (limit {limit})"
-                ]
-            return []
+                )
+            return out
         what = "and the flight differs from the clean one" if t.fault == "flood" else "within the watch time"
-        return [f"no disengage {what} ({t.notes})"]
+        return [*out, f"no disengage {what} ({t.notes})"]
     # a flood takes CPU the configuration cannot bound (the babbler and every subscriber of the flooded topics
     # on two cores): its time is reported against the bound (``within``), not required to meet it
     if not t.disengage_s <= t.bound_s and t.fault != "flood":
@@ -1007,6 +1070,7 @@ def summarize(results: list[Trial]) -> list[dict[str, Any]]:
                 "unaffected": sum(t.flight_unaffected is True for t in ts),
                 "changed": sum(t.flight_unaffected is False for t in ts),
                 "attempts": sum(t.attempts for t in ts),
+                "reflown": sum(len(t.reflown) for t in ts),
                 "harness_errors": len(every) - len(ts),
                 "kept_every_promise": sum(not problems(t) for t in ts),
                 "causes": causes,
@@ -1019,8 +1083,8 @@ def markdown(rows: list[dict[str, Any]]) -> str:
     """The summary as the table of docs/reliability.md."""
     out = [
         "| node | fault | trials | disengaged | median [s] | max [s] | bound [s] | within | re-engaged w/o reset "
-        "| reset + engage | every promise kept | causes |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| reset + engage | re-flown | every promise kept | causes |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         bound = "none" if math.isinf(r["bound_s"]) else f"{r['bound_s']:.2f}"
@@ -1030,7 +1094,8 @@ def markdown(rows: list[dict[str, Any]]) -> str:
         out.append(
             f"| {r['node']} | {r['fault']} | {r['trials']} | {r['disengaged']} | {r['median_s']:.3f} | "
             f"{r['max_s']:.3f} | {bound} | {r['within_bound']} | {r['reengaged_without_reset']} | "
-            f"{r['reset_and_engage']} | {r['kept_every_promise']} | {', '.join(r['causes']) or '-'}{extra} |"
+            f"{r['reset_and_engage']} | {r.get('reflown', 0)} | {r['kept_every_promise']} | "
+            f"{', '.join(r['causes']) or '-'}{extra} |"
         )
     return "\n".join(out)
 
@@ -1064,7 +1129,8 @@ def main(argv=None) -> int:
             f"[{done[0]}, round {i + 1}] {t.node:16s} {t.fault:10s} disengage {t.disengage_s:7.3f} s "
             f"trip {t.trip_s:7.3f} s "
             f"cause {t.cause} stayed {t.stayed_tripped_frames} reengage {t.reset_and_engage} "
-            f"same {t.flight_unaffected} timers {t.timers_alive} [{t.wall_s:.0f} s] {t.message[:60]} {t.notes}",
+            f"same {t.flight_unaffected} timers {t.timers_alive} re-flown {len(t.reflown)} [{t.wall_s:.0f} s] "
+            f"{t.message[:60]} {t.notes} {t.reflown}",
             flush=True,
         )
 

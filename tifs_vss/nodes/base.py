@@ -40,15 +40,16 @@ accelerations), of frame k-1 (``Input(previous=True)``).
   order, so the graph repeats the batch simulator exactly. A frame that has started (some of its inputs are
   in) but still lacks an input after ``stall_timeout`` seconds of wall time declares that input *lost*: the
   frame is computed with the input's latest sample, its age in frames grows, and the safety trip trips on it.
-  Without this a dead node would freeze the whole graph and nothing downstream could react.
+  Without this a dead node would freeze the whole graph and nothing downstream could react. A current input
+  not yet heard from in the flight is never lost (only its initial record could stand in): it is waited for.
 * **Real time**: a frame is computed on arrival of the node's trigger input with the latest sample of every
   other input that is not newer than the frame needs; an older one counts as late and its age is reported.
 
 Lockstep also needs every frame to reach every subscriber. Subscriptions exist from configure on, and the
-frame master (the airframe) holds at a frame and re-publishes it until released, so a sample published
-before a late subscriber matched is sent again. A node that receives a duplicate of its trigger input for a
-frame it has already computed re-publishes that frame's outputs (bit-identical, from a cache): resends
-travel down the graph one per hop and never multiply.
+frame master (the airframe) re-publishes frame k until the graph answers it (its servo input of frame k is
+in), held or not, so a sample published before a late subscriber matched is sent again. A node that receives
+a duplicate of its trigger input for a frame it has already computed re-publishes that frame's outputs
+(bit-identical, from a cache): resends travel down the graph one per hop and never multiply.
 """
 
 from __future__ import annotations
@@ -639,20 +640,36 @@ class FrameSync:
         return math.nan
 
     def poll(self, now: float | None = None) -> list[Frame]:
-        """Lockstep stall handling, from a wall-clock timer: lose inputs a started frame waits for too long."""
+        """Lockstep stall handling, from a wall-clock timer: lose inputs a started frame waits for too long.
+
+        A current input not yet heard from in this flight is never lost: no sample of it exists to stand in, only
+        the initial record, and a frame computed from that is no frame of this flight (the first frame after a
+        restart, while the new endpoints are still matching, failed or started the flight wrong this way). The
+        node waits for it; the frame master re-sends its frame until the graph has it, and if the source is dead
+        this node's own silence ages its outputs downstream, which trips. A k-1 feedback may be lost as before (a
+        missed one is never sent again, and its wait would close the loop)."""
         now = time.monotonic() if now is None else now
         if self.mode != LOCKSTEP or self.next_k is None or self._started_at is None:
             return []
         if now - self._started_at < self.stall_timeout:
             return self._release(now) if self._lost else []
         k = self.next_k
-        missing = [p for p in self.inputs if not self._available(p, k) and p not in self._lost]
+        missing = [p for p in self.inputs if not self._available(p, k) and p not in self._lost and self._heard(p)]
         if missing:
             for p in missing:
                 self._lost.add(p)
                 self.stats[p].lost += 1
             self.stalls += 1
         return self._release(now)
+
+    def _heard(self, prefix: str) -> bool:
+        """The input delivered a sample in this flight, or is a k-1 feedback (see poll)."""
+        return prefix in self._newest or self.inputs[prefix].previous
+
+    def restart_stall_clock(self, now: float | None = None) -> None:
+        """A started frame's wait begins again now (the frame master held at its frame waits for nothing)."""
+        if self._started_at is not None:
+            self._started_at = time.monotonic() if now is None else now
 
     @property
     def lost(self) -> frozenset[str]:
@@ -1297,10 +1314,11 @@ class FrameMasterNode(VssNode):
     frame k -> k+1 from the inputs of frame k; return the outputs of frame k+1).
 
     * **Lockstep**: publish frame k (and ``/clock`` = t_k = k dt), wait for every input of frame k (the
-      servo states), integrate, publish k+1. While waiting longer than ``resend_period`` (a subscriber that
-      matched late, a message lost before matching) frame k is published again; downstream nodes answer a
-      duplicate by re-sending their own outputs of frame k. An input lost after ``stall_timeout`` is no
-      longer waited for: the frames then advance at the wall-clock frame rate with its latest sample.
+      servo states), integrate, publish k+1. Until the servo states of frame k are in, frame k is published
+      again every ``resend_period`` (a subscriber that matched late, a message lost before matching);
+      downstream nodes answer a duplicate by re-sending their own outputs of frame k. An input lost after
+      ``stall_timeout`` is no longer waited for: the frames then advance at the wall-clock frame rate with its
+      latest sample.
     * **Real time**: a deadline loop in a thread of its own. Frame k is due at t0 + k dt of the monotonic
       clock; the loop sleeps until the next deadline and then integrates every frame that is due with the
       latest inputs it holds (as physics would), so a late wake-up never slows simulated time. The frames of
@@ -1309,7 +1327,8 @@ class FrameMasterNode(VssNode):
       in ``frames_late``. Stamps are wall-clock (system) time of each frame's deadline.
     * **Hold**: the master does not integrate past ``hold_frame`` (>= 0). It starts held at frame 0, so the
       graph can be brought up, checked and engaged before simulated time moves; the rig then sets the hold
-      at the scenario's last frame.
+      at the scenario's last frame. A held frame waits for nothing, so no input of it is lost while held (its
+      stall clock runs from the release) and it is integrated with the servo states that answer it.
     """
 
     @classmethod
@@ -1442,15 +1461,29 @@ class FrameMasterNode(VssNode):
     def _lockstep_tick(self) -> None:
         if not self.active or self.sync is None:
             return
+        now = time.monotonic()
         with self._lock:
-            frames = self.sync.poll()
+            if self.held(self.k):
+                # held, frame k waits for nothing: no input of it is lost (its frame would integrate without the
+                # servo states on release), and its stall clock runs from the release
+                self.sync.restart_stall_clock(now)
+                frames = []
+            else:
+                frames = self.sync.poll(now)
         for f in frames:
             if f.k == self.k and not f.resend:
                 self._pending = f
         self._lockstep_release()
-        if self._pending is None and time.monotonic() - self._published_at >= self.params["resend_period"]:
-            self.resends += 1  # frame k is not complete yet: a subscriber may have missed it
+        if not self._complete() and now - self._published_at >= self.params["resend_period"]:
+            # the graph has not answered frame k (servo[k] not in): a subscriber may have missed it, as every
+            # subscriber of a new publisher (an activation, a restarted node) does until the endpoints match
+            self.resends += 1
             self._emit(self.k, self.k * self.dt, self._outputs)
+
+    def _complete(self) -> bool:
+        """Frame k's trigger input (servo[k]) is in: every node upstream of it has computed frame k."""
+        p = self._pending
+        return p is not None and p.k == self.k and p.ages.get(self.sync.trigger) == 0
 
     # -- real time ---------------------------------------------------------------------------------------
     def _realtime_loop(self) -> None:
