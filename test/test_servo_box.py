@@ -527,3 +527,20 @@ def test_the_rig_flies_the_elevator_step_through_the_servo_box(tmp_path, ros_env
     names = [e["event"] for e in events]
     engaged = [e for e in events if e["event"] == "engaged"]
     assert engaged and engaged[0]["frame"] == sc.engage_frame and "reverted" not in names, names
+
+
+def test_the_box_s_own_frames_during_a_long_lockstep_hold_never_reach_the_graph(rig):
+    """A lockstep VSS holds frame 0 longer than ``lockstep_silence`` (the rig's pre-flight check and engage on a
+    loaded machine: 3.6 s, seen between network namespaces), so the box steps on its own clock meanwhile. Its
+    free frames are not frames of the graph: the bridge drops them (a lockstep airframe took their numbers
+    for frames of its own and jumped ahead), and the graph's next frame is answered as usual."""
+    with BoxWatcher(rig.endpoint) as seen:
+        rig.send(frame_inputs(0, sequence=1))
+        rig.wait_servo(1)
+        assert "free_running" in _box_events(rig.box, {"free_running"}, 20.0)
+        assert wait_for(lambda: any(s.frame > 5 for s in seen), 10), "the box's own frames are on the link"
+        rig.send(frame_inputs(1, sequence=2))
+        assert wait_for(lambda: any(s.frame == 1 for s in rig.servo), 15), rig.client.diagnostic(BRIDGE)
+    assert [s.frame for s in rig.servo] == [0, 1]
+    diag = wait_for(lambda: (d := rig.client.diagnostic(BRIDGE)) and int(d["servo_link.states_dropped_unasked"]), 5)
+    assert diag, rig.client.diagnostic(BRIDGE)

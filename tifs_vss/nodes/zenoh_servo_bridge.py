@@ -15,7 +15,10 @@ block counts it towards the fail-safe. Leaving the active state it sends one eng
 ``engage = false`` (fresh), so the box disengages at once rather than after the silence.
 
 Up: each ``servo/state`` is checked (strict CDR decoding) and published unchanged (the same bytes) while the
-link is up and the state is at most ``max_state_lag`` frames behind the newest frame sent down. On link loss
+link is up and the state is of a frame sent down, at most ``max_state_lag`` frames behind the newest. The
+states of frames the bridge never sent are the box stepping on its own clock (a lockstep graph that held a
+frame longer than ``lockstep_silence``, a silent real-time graph): they are dropped and counted, because a
+lockstep graph would take their frame numbers for frames of its own. On link loss
 (the box's heartbeat silent for the timeout, :class:`tifs_vss.zenoh_link.LinkWatchdog`) the bridge stops
 publishing servo states and says so on ``/diagnostics`` (ERROR "servo link lost", at once, not at the next
 report). It does not trip anything itself: the safety trip trips on the age of the servo states it no
@@ -80,7 +83,7 @@ class ZenohServoBridgeNode(VssNode):
         self.last_enable: Any = None  # the last fresh engage-enable of the safety trip
         self.sent_at: dict[int, float] = {}
         self.round_trip = RingStats()
-        self.forwarded = self.dropped_stale = self.dropped_link_down = 0
+        self.forwarded = self.dropped_stale = self.dropped_link_down = self.dropped_unasked = 0
         self.counters = zl.DecodeCounters()
         s = self.link.session
         self._zpubs = {key: zl.declare_publisher(s, zl.key_expr(self.rig, key)) for _, key in DOWN}
@@ -183,6 +186,9 @@ class ZenohServoBridgeNode(VssNode):
             if not self.link_up:
                 self.dropped_link_down += 1
                 return
+            if k > self.newest_k:  # a frame the VSS never sent: the box stepping on its own clock
+                self.dropped_unasked += 1
+                return
             if k < self.newest_k - self.settings.max_state_lag:
                 self.dropped_stale += 1
                 return
@@ -230,6 +236,7 @@ class ZenohServoBridgeNode(VssNode):
             "servo_link.states_forwarded": self.forwarded,
             "servo_link.states_dropped_stale": self.dropped_stale,
             "servo_link.states_dropped_link_down": self.dropped_link_down,
+            "servo_link.states_dropped_unasked": self.dropped_unasked,
             "servo_link.payloads_refused": self.counters.refused,
         }
         if wd.detections:
