@@ -1,0 +1,494 @@
+"""The README's two-host set-up flown between the network namespaces of :mod:`helpers.netns`: the servo box on
+host B, the rig and the telemetry downlink on host A, the ground station on host C, over mutual TLS with a
+certificate set of ``tifs certs`` naming the hosts' addresses, each station holding only its own pair.
+
+:class:`TwoHostFlight` starts the stations with the README's commands (endpoints given as addresses), flies
+one rig run, lets a test put faults on the links meanwhile, stops everything and collects what each station
+said: the rig's summary and bag, the box's events, the downlink's counters, the ground station's report and
+its bag. Nothing here asserts; the tests and the long trials do.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from helpers.netns import Lab
+
+ROOT = Path(__file__).resolve().parents[2]
+SERVO_PORT, DOWNLINK_PORT, RELAY_PORT = 7447, 7448, 7449
+# the README's downlink channels (docs/zenoh.md, step 6)
+CHANNELS = (
+    "tifs.q,model_tcg.q,tifs.n_z,model_tcg.n_z,tifs.alpha,tifs.airspeed,"
+    "servo.elevator.position,servo.direct_lift_flap.position"
+)
+STATION_FILES = {
+    "vss": ("vss.pem", "vss.key"),
+    "box": ("servo_box.pem", "servo_box.key"),
+    "ground": ("ground.pem", "ground.key"),
+}
+
+
+def make_certificates(out: Path) -> dict[str, Path]:
+    """``tifs certs`` with the hosts' addresses, then one directory per station holding ``ca.pem`` and that
+    station's own pair only (README, step 1); returns role -> directory."""
+    issued = out / "issued"
+    subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "tifs_vss.cli",
+            "certs",
+            "--out",
+            str(issued),
+            "--vss-host",
+            Lab.address("vss", "s0"),
+            "--vss-host",
+            Lab.address("vss", "g0"),
+            "--servo-box-host",
+            Lab.address("box"),
+            "--ground-host",
+            Lab.address("ground"),
+        ],
+        cwd=ROOT,
+        check=True,
+        capture_output=True,
+        text=True,
+    )
+    dirs = {}
+    for role, files in STATION_FILES.items():
+        d = out / role
+        d.mkdir(parents=True)
+        for name in ("ca.pem", *files):
+            shutil.copy2(issued / name, d / name)
+        dirs[role] = d
+    return dirs
+
+
+class Proc:
+    """A station's process in its namespace, its output read line by line (JSON lines parsed) with the
+    monotonic time each line was read."""
+
+    def __init__(self, lab: Lab, role: str, name: str, argv: list[str], env: dict, log: Path, stdin: bool = False):
+        self.name = name
+        self.log_path = log
+        self.lines: list[tuple[float, Any]] = []
+        self._cond = threading.Condition()
+        self.popen = lab.popen(
+            role,
+            argv,
+            cwd=ROOT,
+            env=env,
+            text=True,
+            bufsize=1,
+            stdin=subprocess.PIPE if stdin else subprocess.DEVNULL,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+        )
+        self._reader = threading.Thread(target=self._read, name=f"read-{name}", daemon=True)
+        self._reader.start()
+
+    def _read(self) -> None:
+        with open(self.log_path, "w") as log:
+            for line in self.popen.stdout:
+                log.write(line)
+                log.flush()
+                try:
+                    item: Any = json.loads(line)
+                except ValueError:
+                    item = line.rstrip("\n")
+                with self._cond:
+                    self.lines.append((time.monotonic(), item))
+                    self._cond.notify_all()
+
+    def events(self, name: str | None = None) -> list[dict]:
+        with self._cond:
+            out = [x for _, x in self.lines if isinstance(x, dict)]
+        return [e for e in out if name is None or e.get("event") == name]
+
+    def wait_event(self, name: str, timeout: float, after: int = 0) -> dict:
+        """The first event ``name`` after the first ``after`` such events; RuntimeError if it does not come."""
+        end = time.monotonic() + timeout
+        with self._cond:
+            while True:
+                found = [x for _, x in self.lines if isinstance(x, dict) and x.get("event") == name]
+                if len(found) > after:
+                    return found[after]
+                if self.popen.poll() is not None and not self._reader.is_alive():
+                    raise RuntimeError(f"{self.name} exited ({self.popen.returncode}) before {name}:\n{self.tail()}")
+                if time.monotonic() > end:
+                    raise RuntimeError(f"{self.name}: no {name} within {timeout:g} s:\n{self.tail()}")
+                self._cond.wait(0.2)
+
+    def wait_text(self, fragment: str, timeout: float) -> float:
+        """The time the first output line containing ``fragment`` was read."""
+        end = time.monotonic() + timeout
+        with self._cond:
+            while True:
+                for t, x in self.lines:
+                    if isinstance(x, str) and fragment in x:
+                        return t
+                if self.popen.poll() is not None and not self._reader.is_alive():
+                    raise RuntimeError(f"{self.name} exited before {fragment!r}:\n{self.tail()}")
+                if time.monotonic() > end:
+                    raise RuntimeError(f"{self.name}: no {fragment!r} within {timeout:g} s:\n{self.tail()}")
+                self._cond.wait(0.2)
+
+    def tail(self, n: int = 30) -> str:
+        with self._cond:
+            return "\n".join(str(x) for _, x in self.lines[-n:])
+
+    def request(self, line: str) -> None:
+        self.popen.stdin.write(line + "\n")
+        self.popen.stdin.flush()
+
+    def stop(self, sig: int = signal.SIGINT, timeout: float = 30.0) -> int:
+        if self.popen.poll() is None:
+            self.popen.send_signal(sig)
+        try:
+            self.popen.wait(timeout)
+        except subprocess.TimeoutExpired:
+            self.popen.kill()
+            self.popen.wait(10)
+        self._reader.join(10)
+        return self.popen.returncode
+
+
+@dataclass
+class FlightResult:
+    rig_status: int
+    summary: dict
+    rig_output: str
+    box_events: list[dict]
+    ground_stopped: dict
+    ground_frames: list[int]
+    ground_values: dict[int, list[float]]
+    ground_times: dict[int, float]
+    downlink: dict
+    rig_bag: RigBag
+    relay: dict | None = None
+    phases: list[dict] = field(default_factory=list)
+
+    def box(self, name: str) -> list[dict]:
+        return [e for e in self.box_events if e.get("event") == name]
+
+    def trips(self) -> list[dict]:
+        """The rig's /vss/status history entries in the tripped state."""
+        return [s for s in self.summary.get("status_history", []) if s["state"] == 2]
+
+    def bridge(self) -> dict:
+        return (self.summary.get("diagnostics") or {}).get("zenoh_servo_bridge") or {}
+
+
+class TwoHostFlight:
+    """One flight of the three stations. ``relay_delay``: the bridge dials a delay relay on host B instead of
+    the box itself (50 ms one way: :mod:`helpers.delay_relay`)."""
+
+    def __init__(
+        self,
+        lab: Lab,
+        certs: dict[str, Path],
+        out: Path,
+        *,
+        duration: float = 6.0,
+        relay_delay: float | None = None,
+        relay_off: bool = False,
+        scenario: str = "elevator_step",
+    ):
+        self.lab, self.certs, self.out = lab, certs, out
+        self.duration, self.scenario = duration, scenario
+        self.relay_delay, self.relay_off = relay_delay, relay_off
+        self.phases: list[dict] = []
+        out.mkdir(parents=True, exist_ok=True)
+        self.procs: dict[str, Proc] = {}
+
+    def env(self, role: str) -> dict:
+        env = dict(os.environ)
+        env["TIFS_ZENOH_CERTS"] = str(self.certs[role])
+        env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+        env["PYTHONUNBUFFERED"] = "1"
+        return env
+
+    def _start(self, role: str, name: str, argv: list[str], stdin: bool = False) -> Proc:
+        p = Proc(self.lab, role, name, argv, self.env(role), self.out / f"{name}.log", stdin)
+        self.procs[name] = p
+        return p
+
+    @property
+    def servo_endpoint(self) -> str:
+        port = RELAY_PORT if self.relay_delay is not None else SERVO_PORT
+        return f"tls/{Lab.address('box')}:{port}"
+
+    def start_stations(self) -> None:
+        """Host B's box (and relay), host A's downlink (up through its lifecycle), host C's ground station,
+        in the README's order; returns once the ground station is subscribed to the downlink."""
+        from node_harness import ros2_run
+
+        py = sys.executable
+        box = self._start(
+            "box",
+            "servo_box",
+            [
+                py,
+                "-m",
+                "tifs_vss.cli",
+                "servo-box",
+                "--listen",
+                f"tls/0.0.0.0:{SERVO_PORT}",
+                "--json",
+                "--status-period",
+                "0.2",
+            ],
+        )
+        box.wait_event("ready", 60)
+        if self.relay_delay is not None:
+            relay = self._start(
+                "box",
+                "delay_relay",
+                [
+                    py,
+                    str(ROOT / "test" / "helpers" / "delay_relay.py"),
+                    "--listen",
+                    f"{Lab.address('box')}:{RELAY_PORT}",
+                    "--to",
+                    f"127.0.0.1:{SERVO_PORT}",
+                    "--delay",
+                    str(self.relay_delay),
+                    *(["--off"] if self.relay_off else []),
+                ],
+            )
+            relay.wait_event("ready", 30)
+        self._start(
+            "vss",
+            "telemetry_downlink",
+            [
+                ros2_run("telemetry_downlink"),
+                "--ros-args",
+                "-p",
+                f"listen:=tls/0.0.0.0:{DOWNLINK_PORT}",
+                "-p",
+                f"channels:={CHANNELS}",
+            ],
+        )
+        console = self._start(
+            "vss",
+            "console",
+            [py, str(ROOT / "test" / "helpers" / "lifecycle_console.py"), "telemetry_downlink"],
+            stdin=True,
+        )
+        console.wait_event("active", 120)
+        ground = self._start(
+            "ground",
+            "ground",
+            [
+                py,
+                "-m",
+                "tifs_vss.cli",
+                "ground",
+                "--connect",
+                f"tls/{Lab.address('vss', 'g0')}:{DOWNLINK_PORT}",
+                "--record",
+                str(self.out / "ground_bag"),
+                "--web",
+                "--json",
+            ],
+        )
+        ground.wait_event("ready", 60)
+        console.request("diag downlink.ground_subscribed=True")
+        diag = console.wait_event("diag", 90)
+        if diag["values"].get("downlink.ground_subscribed") != "True":
+            raise RuntimeError(f"the ground station did not subscribe to the downlink: {diag}")
+
+    def start_rig(self) -> Proc:
+        return self._start(
+            "vss",
+            "rig",
+            [
+                sys.executable,
+                "-m",
+                "tifs_vss.cli",
+                "rig",
+                "--scenario",
+                self.scenario,
+                "--duration",
+                f"{self.duration:g}",
+                "--servos",
+                f"zenoh:{self.servo_endpoint}",
+                "--out",
+                str(self.out / "rig"),
+            ],
+        )
+
+    # -- faults while flying ------------------------------------------------------------------------------
+    def box_frame(self) -> int:
+        """The newest frame the box reported (its status line, every 0.2 s)."""
+        status = self.procs["servo_box"].events("status")
+        return -1 if not status or status[-1]["frame"] is None else int(status[-1]["frame"])
+
+    def rig_done(self) -> bool:
+        return self.procs["rig"].popen.poll() is not None
+
+    def wait_frame(self, k: int, timeout: float = 300.0) -> bool:
+        """Until the box has stepped frame ``k`` (False if the rig ended first)."""
+        end = time.monotonic() + timeout
+        while self.box_frame() < k:
+            if self.rig_done() or time.monotonic() > end:
+                return False
+            time.sleep(0.05)
+        return True
+
+    def phase(self, name: str, apply, remove, *, frames: int = 0, seconds: float = 0.0, **counters) -> dict:
+        """Fly with a fault: ``apply()``, hold for ``seconds`` of wall time and ``frames`` frames of the box
+        (whichever is later; the rig may end first), ``remove()``. Kept with its wall-clock span and the
+        servo link's bytes, for :func:`phase_table`."""
+        link0 = self.lab.link_bytes("box", "s0")
+        k0 = self.box_frame()
+        t0, m0 = time.time(), time.monotonic()
+        apply()
+        end = time.monotonic() + seconds
+        while time.monotonic() < end and not self.rig_done():
+            time.sleep(0.02)
+        if frames:
+            self.wait_frame(k0 + frames, timeout=max(60.0, 2.0 * frames))
+        extra = {key: f() for key, f in counters.items()}  # before the fault is removed (its counters)
+        remove()
+        t1, m1 = time.time(), time.monotonic()
+        link1 = self.lab.link_bytes("box", "s0")
+        ph = {
+            "name": name,
+            "t0": t0,
+            "t1": t1,
+            "m0": m0,
+            "m1": m1,
+            "box_frame0": k0,
+            "box_frame1": self.box_frame(),
+            "box_rx_bytes": link1["rx_bytes"] - link0["rx_bytes"],
+            "box_tx_bytes": link1["tx_bytes"] - link0["tx_bytes"],
+            **extra,
+        }
+        self.phases.append(ph)
+        return ph
+
+    def wait_box_event(self, name: str, since: float, timeout: float = 60.0) -> dict | None:
+        """The box's first event ``name`` after monotonic time ``since``, while the rig flies (None if not)."""
+        end = time.monotonic() + timeout
+        while time.monotonic() < end and not self.rig_done():
+            found = [e for e in self.procs["servo_box"].events(name) if e["t"] > since]
+            if found:
+                return found[0]
+            time.sleep(0.05)
+        return None
+
+    def relay_signal(self, on: bool) -> None:
+        self.procs["delay_relay"].popen.send_signal(signal.SIGUSR2 if on else signal.SIGUSR1)
+
+    def finish(self, rig_timeout: float = 400.0) -> FlightResult:
+        """Wait for the rig to end, then stop the ground station, the downlink (its counters first), the
+        relay and the box, and collect what each said."""
+        rig = self.procs["rig"]
+        try:
+            rig.popen.wait(rig_timeout)
+        except subprocess.TimeoutExpired:
+            rig.stop(signal.SIGINT, 60)
+        rig.stop()
+        ground = self.procs["ground"]
+        ground.stop(signal.SIGINT)
+        console = self.procs["console"]
+        asked = len(console.events("diag"))
+        console.request("diag")
+        downlink = console.wait_event("diag", 30, after=asked)["values"] or {}
+        console.popen.stdin.close()
+        console.stop(signal.SIGTERM)
+        self.procs["telemetry_downlink"].stop(signal.SIGINT)
+        relay = None
+        if "delay_relay" in self.procs:
+            self.procs["delay_relay"].stop(signal.SIGTERM)
+            relay = (self.procs["delay_relay"].events("stopped") or [None])[0]
+        box = self.procs["servo_box"]
+        box.stop(signal.SIGTERM)
+        summary_path = self.out / "rig" / "summary.json"
+        summary = json.loads(summary_path.read_text()) if summary_path.exists() else {}
+        frames, values, times = read_ground_bag(self.out / "ground_bag")
+        return FlightResult(
+            rig_status=rig.popen.returncode,
+            summary=summary,
+            rig_output=rig.tail(200),
+            box_events=box.events(),
+            ground_stopped=(ground.events("stopped") or [{}])[0],
+            ground_frames=frames,
+            ground_values=values,
+            ground_times=times,
+            downlink=downlink,
+            rig_bag=read_rig_bag(summary.get("bag")),
+            relay=relay,
+            phases=list(self.phases),
+        )
+
+    def close(self) -> None:
+        for p in reversed(list(self.procs.values())):
+            if p.popen.poll() is None:
+                p.stop(signal.SIGKILL, 10)
+
+
+def read_ground_bag(path: Path) -> tuple[list[int], dict[int, list[float]], dict[int, float]]:
+    """Frames (in the order recorded), values and receive times [s, wall clock] of the ground station's bag,
+    read by rosbags."""
+    from rosbags.highlevel import AnyReader
+
+    frames, values, times = [], {}, {}
+    if not path.exists():
+        return frames, values, times
+    with AnyReader([path]) as reader:
+        for c, t, raw in reader.messages():
+            m = reader.deserialize(raw, c.msgtype)
+            frames.append(int(m.frame))
+            values[int(m.frame)] = [float(v) for v in m.values]
+            times[int(m.frame)] = t * 1e-9
+    return frames, values, times
+
+
+@dataclass
+class RigBag:
+    """What the rig's own bag recorded: frames of each topic with their log (receive) times [s, wall clock],
+    and the pitch rate q of /tifs/state (the downlink's first channel) by frame."""
+
+    times: dict[str, dict[int, float]]
+    q: dict[int, float]
+
+    def frames(self, topic: str) -> set[int]:
+        return set(self.times.get(topic, {}))
+
+    def servo_round_trips(self, t0: float = -1.0, t1: float = 1e300) -> list[float]:
+        """Engage-enable[k] recorded to servo[k] recorded [s], for the frames whose enable was recorded in
+        [t0, t1]: the servo path, bridge + link + box + the DDS hops (what the airframe waits for)."""
+        en, sv = self.times.get("/vss/engage_enable", {}), self.times.get("/vss/servo_states", {})
+        return sorted(sv[k] - t for k, t in en.items() if k in sv and t0 <= t <= t1)
+
+    def frames_in(self, t0: float, t1: float, topic: str = "/tifs/state") -> int:
+        return sum(1 for t in self.times.get(topic, {}).values() if t0 <= t <= t1)
+
+
+def read_rig_bag(bag_path: str | None) -> RigBag:
+    from rosbags.highlevel import AnyReader
+
+    times: dict[str, dict[int, float]] = {}
+    q: dict[int, float] = {}
+    if not bag_path or not Path(bag_path).exists():
+        return RigBag(times, q)
+    with AnyReader([Path(bag_path)]) as reader:
+        for c, t, raw in reader.messages():
+            m = reader.deserialize(raw, c.msgtype)
+            k = int(m.frame)
+            times.setdefault(c.topic, {}).setdefault(k, t * 1e-9)  # a lockstep resend keeps the first
+            if c.topic == "/tifs/state":
+                q.setdefault(k, float(m.q))
+    return RigBag(times, q)

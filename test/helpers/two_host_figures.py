@@ -1,0 +1,140 @@
+"""Figures of a two-host flight (:class:`helpers.two_host.FlightResult`): what the ground station lost and
+why, what the servo box did, and what each fault phase cost. The CI test asserts on them, the long trials
+collect them (docs/zenoh.md gives the tables).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from helpers.two_host import CHANNELS, FlightResult
+
+# the downlink's input topics: the prefixes of its channels (config/patch_panel.yaml)
+DOWNLINK_TOPICS = {"tifs": "/tifs/state", "model_tcg": "/model/state_tcg", "servo": "/vss/servo_states"}
+assert {c.split(".")[0] for c in CHANNELS.split(",")} == set(DOWNLINK_TOPICS)
+OUTAGE_LEAD = 1.0  # [s] a sample made this long before a ground-link outage may still be queued when it starts
+
+
+def ground_accounting(r: FlightResult, outages: list[dict] = ()) -> dict:
+    """Every telemetry sample the ground station should have, against what its bag holds.
+
+    Expected: every even frame (decimation 2) from 0 to the rig's last frame. A missing sample is explained
+    when the graph never made one of its inputs (the rig's bag lacks that frame of the topic: a frame the
+    servo link's partition ate from the lockstep graph, which the downlink cannot sample), or when its frame
+    was made while a ground-link outage in ``outages`` (phases) kept the link down: from OUTAGE_LEAD before
+    the outage began to the first sample the station received after it ended.
+    """
+    frames = r.ground_frames
+    made_tifs = r.rig_bag.frames("/tifs/state")
+    last = max(made_tifs, default=-1)
+    expected = set(range(0, last + 1, 2))
+    got = set(frames)
+    missing = sorted(expected - got)
+    made_all = set.intersection(*(r.rig_bag.frames(t) for t in DOWNLINK_TOPICS.values())) if made_tifs else set()
+    made_at = r.rig_bag.times.get("/tifs/state", {})
+    windows = []
+    for ph in outages:
+        resumed = min((t for t in r.ground_times.values() if t > ph["t1"]), default=math.inf)
+        windows.append((ph["t0"] - OUTAGE_LEAD, resumed))
+    ungraphed = [k for k in missing if k not in made_all]
+    link = [k for k in missing if k in made_all and any(a <= made_at.get(k, -1) <= b for a, b in windows)]
+    unexplained = sorted(set(missing) - set(ungraphed) - set(link))
+    mismatched = [k for k in frames if k in r.rig_bag.q and r.ground_values[k][0] != r.rig_bag.q[k]]
+    return {
+        "expected": len(expected),
+        "received": len(frames),
+        "recorded": r.ground_stopped.get("recorded"),
+        "reported_samples": r.ground_stopped.get("samples"),
+        "reported_gaps": r.ground_stopped.get("gaps"),
+        "missing": len(missing),
+        "missing_head_or_tail": sum(1 for k in missing if not frames or k < min(frames) or k > max(frames)),
+        "missing_ungraphed": len(ungraphed),
+        "missing_ground_link": len(link),
+        "unexplained": unexplained,
+        "in_order": frames == sorted(frames) and len(set(frames)) == len(frames),
+        "value_mismatches": mismatched,
+        "first": min(frames, default=None),
+        "last": max(frames, default=None),
+        "last_expected": max(expected, default=None),
+    }
+
+
+def in_span(e: dict, ph: dict, after: float = 0.0) -> bool:
+    """A box event (monotonic ``t``) within a phase's span, or up to ``after`` seconds past its end."""
+    return ph["m0"] <= e["t"] <= ph["m1"] + after
+
+
+def box_outcome(r: FlightResult) -> dict:
+    """What the servo box did: the hand-overs to the safety pilot and the VSS link's losses."""
+    ready = (r.box("ready") or [{}])[0]
+    reverts = [
+        {k: e[k] for k in ("t", "reason", "since_last_s", "since_last_frame_s", "own_delay_s", "frame", "free_frames")}
+        for e in r.box("reverted")
+    ]
+    return {
+        "bound_s": ready.get("fail_safe_bound_s"),
+        "silence_bound_s": ready.get("silence_bound_s"),
+        "engaged_at": [e["frame"] for e in r.box("engaged")],
+        "reverts": reverts,
+        "link_losses": [
+            {k: e[k] for k in ("t", "detection_s", "own_delay_s")} for e in r.box("vss_link_lost") if e["t"] < r_end(r)
+        ],
+        "link_ups": [e["t"] for e in r.box("vss_link_up")],
+    }
+
+
+def r_end(r: FlightResult) -> float:
+    """Monotonic time the rig stopped its nodes (the box's last driven frame): link losses after it are the
+    end of the flight, not faults."""
+    driven = [e["t"] for e in r.box_events if e.get("event") == "status" and e.get("vss_link")]
+    return max(driven, default=math.inf)
+
+
+def revert_within_bound(revert: dict, bound: float, margin: float = 0.002) -> bool:
+    """The box's documented fail-safe bound (docs/zenoh.md): the surfaces go to the safety pilot at most
+    ``bound`` after the VSS's last heartbeat (last frame, for silence), plus the box's own measured
+    scheduling delay, plus ``margin`` for the rounding of the event's figures."""
+    return revert["since_last_s"] <= bound + revert["own_delay_s"] + margin
+
+
+def _pct(x: list[float]) -> dict:
+    a = np.asarray(x) * 1e3
+    if not a.size:
+        return {"n": 0}
+    return {
+        "n": int(a.size),
+        "p50_ms": round(float(np.median(a)), 1),
+        "p99_ms": round(float(np.percentile(a, 99)), 1),
+        "max_ms": round(float(a.max()), 1),
+    }
+
+
+_PHASE_KEYS = ("name", "t0", "t1", "m0", "m1", "box_rx_bytes", "box_tx_bytes")
+
+
+def phase_table(r: FlightResult) -> list[dict]:
+    """Per fault phase: wall time, frames the graph flew, the servo path's round trips, the servo link's bytes,
+    and the box's link losses and hand-overs during it (and the second after it)."""
+    rows = []
+    for i, ph in enumerate(r.phases):
+        wall = ph["t1"] - ph["t0"]
+        # events of the second after a phase are its own, unless the next phase began
+        after = min(1.0, r.phases[i + 1]["m0"] - ph["m1"]) if i + 1 < len(r.phases) else 1.0
+        frames = r.rig_bag.frames_in(ph["t0"], ph["t1"])
+        rows.append(
+            {
+                "phase": ph["name"],
+                "wall_s": round(wall, 2),
+                "frames": frames,
+                "frames_per_s": round(frames / wall, 1) if wall > 0 else math.nan,
+                "servo_round_trip": _pct(r.rig_bag.servo_round_trips(ph["t0"], ph["t1"])),
+                "link_kbit_s_down": round(8e-3 * ph["box_rx_bytes"] / wall, 1) if wall > 0 else math.nan,
+                "link_kbit_s_up": round(8e-3 * ph["box_tx_bytes"] / wall, 1) if wall > 0 else math.nan,
+                "box_link_losses": sum(1 for e in r.box("vss_link_lost") if in_span(e, ph, after)),
+                "box_reverts": sum(1 for e in r.box("reverted") if in_span(e, ph, after)),
+                **{k: v for k, v in ph.items() if k not in _PHASE_KEYS},
+            }
+        )
+    return rows
