@@ -544,3 +544,48 @@ def test_the_box_s_own_frames_during_a_long_lockstep_hold_never_reach_the_graph(
     assert [s.frame for s in rig.servo] == [0, 1]
     diag = wait_for(lambda: (d := rig.client.diagnostic(BRIDGE)) and int(d["servo_link.states_dropped_unasked"]), 5)
     assert diag, rig.client.diagnostic(BRIDGE)
+
+
+def test_a_link_back_before_the_hand_over_lets_a_slow_lockstep_vss_drive_the_box_again():
+    """Seen at 5 % packet loss between network namespaces: a TCP retransmission held the VSS's heartbeats for
+    215 ms, so the box began its free run; the link was back 19 ms later, but the box ran on by its own clock
+    and handed the surfaces to the safety pilot 66 ms after that, before the lockstep VSS (10 frames/s there)
+    sent its next frame. The box's own logic, in this process: the link comes back as the free run begins,
+    and the box waits for the VSS's next frame again, still engaged, instead of handing over."""
+    from tifs_vss.zenoh_servo_box import ServoBox
+
+    events: list[str] = []
+    out: list = []
+    box: ServoBox | None = None
+
+    def event(name: str, **values) -> None:
+        events.append(name)
+        if name == "free_running":
+            box.set_link(True)  # back before the first free frame is stepped
+
+    box = ServoBox(servo.ServoEmulator(servo.load_config("servos.yaml")), dt=0.01, silence=0.2,
+                   lockstep_silence=60.0, publish=out.append, event=event)  # fmt: skip
+    box.set_vss_clock("lockstep")
+    runner = threading.Thread(target=box.run, daemon=True)
+    runner.start()
+
+    def fly(k: int) -> None:
+        ins = frame_inputs(k, sequence=k + 1)
+        for prefix, name in (("cmd", "cmd"), ("safety_pilot", "safety_pilot"), ("flight_condition", "tifs")):
+            box.offer(prefix, ins[name])
+        box.trigger(ins["enable"])
+        assert wait_for(lambda: out and out[-1].frame == k, 10), (k, events)
+
+    try:
+        for k in range(30):
+            fly(k)
+        assert out[-1].vss_engaged
+        now = time.monotonic()
+        box.set_link(False, zl.Detection(now - 0.2, now, 0.0))  # the watchdog: heartbeats 200 ms late
+        assert wait_for(lambda: {"waiting", "reverted"} & set(events), 10), events
+        assert "reverted" not in events and events[-1] == "waiting", events
+        fly(30)
+        assert out[-1].vss_engaged and box.stats.reverts == [], events
+    finally:
+        box.stop()
+        runner.join(5)

@@ -16,7 +16,9 @@ cannot drift):
    an older one is dropped and counted. The first frame starts the surfaces at the safety pilot's positions.
 2. **On its own when the VSS is gone.** When the VSS link is lost, or no frame has come for the link's
    heartbeat timeout from a VSS running in real time (``config/zenoh_link.yaml``), the box steps on its own
-   clock at its frame rate with *no* engage-enable, exactly as the node does with a missing heartbeat. After
+   clock at its frame rate with *no* engage-enable, exactly as the node does with a missing heartbeat. A
+   link that comes back before the hand-over ends a free run for a lost link, unless the VSS's silence
+   rule has run out meanwhile: the box waits for the VSS's next frame again (event ``waiting``). After
    ``heartbeat_timeout_frames`` such frames (``config/servos.yaml``) the block's own heartbeat logic hands
    the surfaces to the safety pilot (moving there under the servo rate limits) and disarms: a VSS that
    comes back must send ``engage = false`` before it can engage again. The box adds no fail-safe logic of
@@ -181,7 +183,8 @@ class ServoBox:
         return deadline, reason
 
     def run(self) -> None:
-        next_free = math.nan
+        next_free = first_due = math.nan
+        link_delay = 0.0
         while not self._stop.is_set():
             with self._cond:
                 now = time.monotonic()
@@ -193,6 +196,8 @@ class ServoBox:
                         continue
                     wait = 0.0
                 elif self.free_running:
+                    if self._link_back(now):
+                        continue
                     wait = next_free - now
                 else:
                     deadline, reason = self.free_deadline()
@@ -213,17 +218,36 @@ class ServoBox:
                 self.free_running = True
                 self.stats.free_runs += 1
                 next_free, _ = self.free_deadline()  # when this first free frame was due
-                self._free_delay = self.link_delay if reason == "vss link lost" else 0.0
+                first_due = next_free
+                link_delay = self.link_delay if reason == "vss link lost" else 0.0
                 self._reason = reason
                 self._free_frames_before = self.stats.frames_free
                 self.event(
                     "free_running", reason=reason, since_last_frame_s=now - self.last_vss_frame, frame=self.last_k
                 )
-            self._free_delay += max(0.0, now - next_free)
+            # own delay: behind the nominal schedule of this free run (scheduling and starved computing alike)
+            i = self.stats.frames_free - self._free_frames_before
+            self._free_delay = link_delay + max(0.0, now - (first_due + i * self.dt))
             self._free(now)
             next_free += self.dt
             if next_free < time.monotonic() - self.dt:  # far behind (stalled): do not burst
                 next_free = time.monotonic() + self.dt
+
+    def _link_back(self, now: float) -> bool:
+        """End a free run for a lost link when the link is back before the hand-over and the VSS's own silence
+        rule has not run out (a lockstep VSS may be slow while alive): the box waits for the VSS's next frame
+        again, its block still counting the frames it stepped without an engage-enable. After the hand-over
+        the box runs on, so that the surfaces finish their travel to the safety pilot's positions.
+        Called with the lock held."""
+        if self._reason != "vss link lost" or self.link_lost_at is not None or not self.engaged:
+            return False
+        deadline, _ = self.free_deadline()
+        if not deadline > now:
+            return False
+        self.free_running = False
+        frames = self.stats.frames_free - self._free_frames_before
+        self.event("waiting", reason="vss link back", free_frames=frames, frame=self.last_k)
+        return True
 
     def _inputs_for(self, enable: Any, wanted: dict | None) -> dict[str, Any]:
         out = {}

@@ -15,10 +15,10 @@ block counts it towards the fail-safe. Leaving the active state it sends one eng
 ``engage = false`` (fresh), so the box disengages at once rather than after the silence.
 
 Up: each ``servo/state`` is checked (strict CDR decoding) and published unchanged (the same bytes) while the
-link is up and the state is of a frame sent down, at most ``max_state_lag`` frames behind the newest. The
-states of frames the bridge never sent are the box stepping on its own clock (a lockstep graph that held a
-frame longer than ``lockstep_silence``, a silent real-time graph): they are dropped and counted, because a
-lockstep graph would take their frame numbers for frames of its own. On link loss
+link is up and the state is at most ``max_state_lag`` frames behind the newest frame sent down. In lockstep
+the states of frames the bridge never sent (the box stepping on its own clock after a hold longer than
+``lockstep_silence``) are dropped and counted, because the graph would take their frame numbers for frames
+of its own; in real time they are the servos' present states and pass. On link loss
 (the box's heartbeat silent for the timeout, :class:`tifs_vss.zenoh_link.LinkWatchdog`) the bridge stops
 publishing servo states and says so on ``/diagnostics`` (ERROR "servo link lost", at once, not at the next
 report). It does not trip anything itself: the safety trip trips on the age of the servo states it no
@@ -186,7 +186,7 @@ class ZenohServoBridgeNode(VssNode):
             if not self.link_up:
                 self.dropped_link_down += 1
                 return
-            if k > self.newest_k:  # a frame the VSS never sent: the box stepping on its own clock
+            if k > self.newest_k and self.lockstep:  # the box's own clock ran: not a frame of the graph
                 self.dropped_unasked += 1
                 return
             if k < self.newest_k - self.settings.max_state_lag:
