@@ -40,7 +40,14 @@ import pytest
 from conftest import ROOT
 from helpers import netns
 from helpers.two_host import TwoHostFlight, make_certificates
-from helpers.two_host_figures import box_outcome, ground_accounting, in_span, phase_table, revert_within_bound
+from helpers.two_host_figures import (
+    box_outcome,
+    ground_accounting,
+    in_span,
+    long_summary,
+    phase_table,
+    revert_within_bound,
+)
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 SERVO_RATE = "128kbit"  # below what the lockstep servo link carries here (about 170 kbit/s down, docs/zenoh.md)
@@ -183,6 +190,7 @@ def _fly_the_faults(lab, flight: TwoHostFlight) -> None:
     flight.wait_box_event("vss_link_up", since=cut["m1"])
 
 
+@pytest.mark.timeout(1200)  # one flight of the rig with four stations, on a loaded 2-core machine
 def test_the_two_host_rig_flies_through_link_faults(lab, certs, tmp_path):
     flight = TwoHostFlight(lab, certs, tmp_path / "flight", duration=8.0, relay_delay=0.05, relay_off=True)
     try:
@@ -208,7 +216,8 @@ def test_the_two_host_rig_flies_through_link_faults(lab, certs, tmp_path):
     # every hand-over to the safety pilot within the fail-safe bound, and the VSS tripped
     assert box["reverts"], "the servo partition hands the surfaces to the safety pilot, if nothing did before"
     for rev in box["reverts"]:
-        assert rev["reason"] in ("vss link lost", "silence") and rev["free_frames"] == 3, rev
+        # the block's third frame without an engage-enable (fewer in this run if a link back paused an earlier one)
+        assert rev["reason"] in ("vss link lost", "silence") and 1 <= rev["free_frames"] <= 3, rev
         bound = box["bound_s"] if rev["reason"] == "vss link lost" else box["silence_bound_s"]
         assert revert_within_bound(rev, bound), (rev, bound)
     assert r.trips() and r.rig_status == 1 and "error" not in r.summary, out
@@ -238,7 +247,7 @@ FAULTS = ("servo partition", "ground partition", "loss 5 %", "rate 128kbit", "ra
 def _one_fault(lab, flight: TwoHostFlight, fault: str) -> None:
     both = {"box": "s0", "vss": "s0"}
     flight.procs["servo_box"].wait_event("engaged", 600)
-    flight.wait_frame(150)
+    flight.phase("clean", lambda: None, lambda: None, frames=40)
     if fault == "servo partition":
         flight.phase(
             fault,
@@ -278,6 +287,7 @@ def _one_fault(lab, flight: TwoHostFlight, fault: str) -> None:
 
 
 @pytest.mark.long
+@pytest.mark.timeout(1200 * TRIALS)
 @pytest.mark.parametrize("fault", FAULTS)
 def test_long_trials_of_each_link_fault(lab, certs, tmp_path, fault):
     results = []
@@ -322,3 +332,4 @@ def test_long_trials_of_each_link_fault(lab, certs, tmp_path, fault):
             assert revert_within_bound(rev, bound), (rev, bound)
         assert not box["reverts"] or r.trips(), "a hand-over to the safety pilot trips the VSS"
         assert ground["unexplained"] == [] and ground["reported_gaps"] == ground["missing"], ground
+    print(json.dumps(long_summary(results)), flush=True)

@@ -26,6 +26,7 @@ that is not one of the Zenoh links (:meth:`Lab.stray_packets`).
 
 from __future__ import annotations
 
+import atexit
 import json
 import os
 import re
@@ -124,6 +125,7 @@ class Lab:
         first = _ip("netns", "add", self.names["vss"], check=False)
         if first.returncode != 0:
             raise NetnsUnavailableError(f"ip netns add is not permitted here: {first.stderr.strip()}")
+        atexit.register(self.down)  # also when the session is interrupted before its fixtures tear down
         try:
             for role in ROLES[1:]:
                 _ip("netns", "add", self.names[role])
@@ -159,6 +161,15 @@ class Lab:
     def down(self) -> list[str]:
         """Stop every process still in the namespaces (they are this lab's), then delete the namespaces;
         returns what was left behind (empty on success)."""
+        self.stop_all()
+        for name in self.names.values():
+            _ip("netns", "del", name, check=False)
+        listing = _ip("netns", "list", check=False).stdout.split()
+        return [n for n in self.names.values() if n in listing]
+
+    def stop_all(self) -> None:
+        """SIGTERM, then SIGKILL, every process in the lab's namespaces: all of them were started here (a
+        child a station left behind, like a killed rig's recorder, included)."""
         for sig, grace in ((signal.SIGTERM, 5.0), (signal.SIGKILL, 5.0)):
             pids = self.pids()
             for pid in pids:
@@ -170,10 +181,6 @@ class Lab:
             while pids and time.monotonic() < end:
                 pids = [p for p in pids if _alive(p)]
                 time.sleep(0.05)
-        for name in self.names.values():
-            _ip("netns", "del", name, check=False)
-        listing = _ip("netns", "list", check=False).stdout.split()
-        return [n for n in self.names.values() if n in listing]
 
     def pids(self) -> list[int]:
         out: list[int] = []
@@ -264,9 +271,11 @@ add rule inet {TABLE} fault_out oifname "{iface}" {verdict} counter name {name} 
         return next(c["counter"]["packets"] for c in data["nftables"] if "counter" in c)
 
     def heal(self, role: str) -> None:
-        """Remove the drop rules of ``role`` (the counters stay readable until the lab goes down)."""
+        """Remove the drop rules of ``role`` and zero their counters (read them before: :meth:`dropped`)."""
         self.sh(role, "nft", "flush", "chain", "inet", TABLE, "fault_in", check=False)
         self.sh(role, "nft", "flush", "chain", "inet", TABLE, "fault_out", check=False)
+        for name in self.faults.pop(role, []):
+            self.sh(role, "nft", "reset", "counter", "inet", TABLE, name, check=False)
 
     def rate_limit(self, iface_of: dict[str, str], rate: str, burst: str = "4kb", latency: str = "200ms") -> None:
         """A token-bucket queue (``tc tbf``) on the egress of each ``role: iface`` given: both ends of a link."""

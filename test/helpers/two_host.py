@@ -25,6 +25,7 @@ from typing import Any
 from helpers.netns import Lab
 
 ROOT = Path(__file__).resolve().parents[2]
+TIFS = str(Path(sys.executable).parent / "tifs")  # the `tifs` command of this venv, as a user types it
 SERVO_PORT, DOWNLINK_PORT, RELAY_PORT = 7447, 7448, 7449
 # the README's downlink channels (docs/zenoh.md, step 6)
 CHANNELS = (
@@ -42,28 +43,9 @@ def make_certificates(out: Path) -> dict[str, Path]:
     """``tifs certs`` with the hosts' addresses, then one directory per station holding ``ca.pem`` and that
     station's own pair only (README, step 1); returns role -> directory."""
     issued = out / "issued"
-    subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "tifs_vss.cli",
-            "certs",
-            "--out",
-            str(issued),
-            "--vss-host",
-            Lab.address("vss", "s0"),
-            "--vss-host",
-            Lab.address("vss", "g0"),
-            "--servo-box-host",
-            Lab.address("box"),
-            "--ground-host",
-            Lab.address("ground"),
-        ],
-        cwd=ROOT,
-        check=True,
-        capture_output=True,
-        text=True,
-    )
+    hosts = ["--vss-host", Lab.address("vss", "s0"), "--vss-host", Lab.address("vss", "g0"),
+             "--servo-box-host", Lab.address("box"), "--ground-host", Lab.address("ground")]  # fmt: skip
+    subprocess.run([TIFS, "certs", "--out", str(issued), *hosts], cwd=ROOT, check=True, capture_output=True, text=True)
     dirs = {}
     for role, files in STATION_FILES.items():
         d = out / role
@@ -234,51 +216,19 @@ class TwoHostFlight:
         from node_harness import ros2_run
 
         py = sys.executable
-        box = self._start(
-            "box",
-            "servo_box",
-            [
-                py,
-                "-m",
-                "tifs_vss.cli",
-                "servo-box",
-                "--listen",
-                f"tls/0.0.0.0:{SERVO_PORT}",
-                "--json",
-                "--status-period",
-                "0.2",
-            ],
-        )
+        box_cmd = [TIFS, "servo-box", "--listen", f"tls/0.0.0.0:{SERVO_PORT}", "--json", "--status-period", "0.2"]
+        box = self._start("box", "servo_box", box_cmd)
         box.wait_event("ready", 60)
         if self.relay_delay is not None:
-            relay = self._start(
-                "box",
-                "delay_relay",
-                [
-                    py,
-                    str(ROOT / "test" / "helpers" / "delay_relay.py"),
-                    "--listen",
-                    f"{Lab.address('box')}:{RELAY_PORT}",
-                    "--to",
-                    f"127.0.0.1:{SERVO_PORT}",
-                    "--delay",
-                    str(self.relay_delay),
-                    *(["--off"] if self.relay_off else []),
-                ],
-            )
+            relay_cmd = [py, str(ROOT / "test" / "helpers" / "delay_relay.py"), "--listen",
+                         f"{Lab.address('box')}:{RELAY_PORT}", "--to", f"127.0.0.1:{SERVO_PORT}",
+                         "--delay", str(self.relay_delay), *(["--off"] if self.relay_off else [])]  # fmt: skip
+            relay = self._start("box", "delay_relay", relay_cmd)
             relay.wait_event("ready", 30)
-        self._start(
-            "vss",
-            "telemetry_downlink",
-            [
-                ros2_run("telemetry_downlink"),
-                "--ros-args",
-                "-p",
-                f"listen:=tls/0.0.0.0:{DOWNLINK_PORT}",
-                "-p",
-                f"channels:={CHANNELS}",
-            ],
-        )
+        # README step 6: `ros2 run tifs_vss telemetry_downlink` runs this executable
+        downlink = [ros2_run("telemetry_downlink"), "--ros-args", "-p", f"listen:=tls/0.0.0.0:{DOWNLINK_PORT}",
+                    "-p", f"channels:={CHANNELS}"]  # fmt: skip
+        self._start("vss", "telemetry_downlink", downlink)
         console = self._start(
             "vss",
             "console",
@@ -286,22 +236,9 @@ class TwoHostFlight:
             stdin=True,
         )
         console.wait_event("active", 120)
-        ground = self._start(
-            "ground",
-            "ground",
-            [
-                py,
-                "-m",
-                "tifs_vss.cli",
-                "ground",
-                "--connect",
-                f"tls/{Lab.address('vss', 'g0')}:{DOWNLINK_PORT}",
-                "--record",
-                str(self.out / "ground_bag"),
-                "--web",
-                "--json",
-            ],
-        )
+        ground_cmd = [TIFS, "ground", "--connect", f"tls/{Lab.address('vss', 'g0')}:{DOWNLINK_PORT}",
+                      "--record", str(self.out / "ground_bag"), "--web", "--json"]  # fmt: skip
+        ground = self._start("ground", "ground", ground_cmd)
         ground.wait_event("ready", 60)
         console.request("diag downlink.ground_subscribed=True")
         diag = console.wait_event("diag", 90)
@@ -309,24 +246,9 @@ class TwoHostFlight:
             raise RuntimeError(f"the ground station did not subscribe to the downlink: {diag}")
 
     def start_rig(self) -> Proc:
-        return self._start(
-            "vss",
-            "rig",
-            [
-                sys.executable,
-                "-m",
-                "tifs_vss.cli",
-                "rig",
-                "--scenario",
-                self.scenario,
-                "--duration",
-                f"{self.duration:g}",
-                "--servos",
-                f"zenoh:{self.servo_endpoint}",
-                "--out",
-                str(self.out / "rig"),
-            ],
-        )
+        rig_cmd = [TIFS, "rig", "--scenario", self.scenario, "--duration", f"{self.duration:g}",
+                   "--servos", f"zenoh:{self.servo_endpoint}", "--out", str(self.out / "rig")]  # fmt: skip
+        return self._start("vss", "rig", rig_cmd)
 
     # -- faults while flying ------------------------------------------------------------------------------
     def box_frame(self) -> int:
@@ -434,9 +356,11 @@ class TwoHostFlight:
         )
 
     def close(self) -> None:
+        """Kill what is left of the flight: its stations and anything they left in the namespaces."""
         for p in reversed(list(self.procs.values())):
             if p.popen.poll() is None:
                 p.stop(signal.SIGKILL, 10)
+        self.lab.stop_all()
 
 
 def read_ground_bag(path: Path) -> tuple[list[int], dict[int, list[float]], dict[int, float]]:

@@ -138,3 +138,46 @@ def phase_table(r: FlightResult) -> list[dict]:
             }
         )
     return rows
+
+
+def _range(xs: list[float], scale: float = 1e3, digits: int = 0) -> str:
+    xs = [x for x in xs if x is not None and math.isfinite(x)]
+    if not xs:
+        return "-"
+    lo, hi = round(scale * min(xs), digits), round(scale * max(xs), digits)
+    fmt = f"{{:.{digits}f}}"
+    return fmt.format(lo) if lo == hi else f"{fmt.format(lo)} to {fmt.format(hi)}"
+
+
+def long_summary(rows: list[dict]) -> dict:
+    """One line of the long trials' table for one fault: outcomes, hand-over times, the fault phase's
+    figures (medians over the trials) and the ground station's accounting."""
+    fault_phases = [ph for r in rows for ph in r["phases"] if ph["phase"] == r["fault"]]
+    reverts = [rev for r in rows for rev in r["box"]["reverts"]]
+    tripped = sum(1 for r in rows if r["trips"])
+    handed = sum(1 for r in rows if r["box"]["reverts"])
+
+    def med(key: str, sub: str | None = None) -> float:
+        xs = [ph[key][sub] if sub else ph[key] for ph in fault_phases if (ph[key].get(sub) if sub else ph[key])]
+        return round(float(np.median(xs)), 1) if xs else math.nan
+
+    ground = [r["ground"] for r in rows]
+    return {
+        "fault": rows[0]["fault"] if rows else "",
+        "trials": len(rows),
+        "handed_over_and_tripped": f"{handed} of {len(rows)} (tripped {tripped})",
+        "hand_over_ms_after_last_heartbeat": _range([rev["since_last_s"] for rev in reverts]),
+        "box_own_delay_ms": _range([rev["own_delay_s"] for rev in reverts]),
+        "link_losses_in_phase": [ph["box_link_losses"] for ph in fault_phases],
+        "phase_frames_per_s": med("frames_per_s"),
+        "servo_round_trip_p50_ms": med("servo_round_trip", "p50_ms"),
+        "servo_round_trip_p99_ms": med("servo_round_trip", "p99_ms"),
+        "link_kbit_s_down": med("link_kbit_s_down"),
+        "packets_dropped": [ph.get("dropped") for ph in fault_phases if "dropped" in ph],
+        "tbf_overlimits": [ph["tbf_vss"]["overlimits"] for ph in fault_phases if "tbf_vss" in ph],
+        "ground_missing": [g["missing"] for g in ground],
+        "ground_missing_ungraphed": [g["missing_ungraphed"] for g in ground],
+        "ground_missing_ground_link": [g["missing_ground_link"] for g in ground],
+        "ground_reported_every_loss": all(g["reported_gaps"] == g["missing"] for g in ground),
+        "ground_unexplained": sum(len(g["unexplained"]) for g in ground),
+    }
