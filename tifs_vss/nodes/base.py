@@ -807,6 +807,7 @@ class VssNode(_LifecycleNode):  # type: ignore[misc,valid-type]
         self.error_message = ""
         self.sync: FrameSync | None = None
         self._subs: list = []
+        self._intake: dict[str, tuple[Any, str | None, type]] = {}  # prefix -> (wire codec, frame id, class)
         self._pubs: dict[str, Any] = {}
         self._last_outputs: tuple[int, dict[str, Any]] | None = None
         self._resent: tuple[int, float] | None = None  # (frame, monotonic time) of the last re-send
@@ -956,16 +957,22 @@ class VssNode(_LifecycleNode):  # type: ignore[misc,valid-type]
             trigger_timeout=self.params["trigger_timeout_frames"],
             rejoin_rate=self.REJOIN_SPEEDUP * self.params["frame_rate"],
         )
+        from .. import convert
+        from . import wire
+
         for i in inputs:
             t = self.panel.topics[i.prefix]
             qos = topic_qos(i.prefix, self.panel)
             if not self.lockstep and not self.EVERY_FRAME:  # no backlog: a late frame is skipped (FrameSync.skipped)
                 qos.depth = min(qos.depth, self.params["realtime_queue_depth"])
-            sub = self.create_subscription(
+            codec = wire.codec(t.type)
+            self._intake[i.prefix] = (codec, convert.expected_frame_id(i.prefix), message_type(i.prefix, self.panel))
+            sub = self.create_subscription(  # raw: the CDR bytes, decoded by the compiled codec (nodes/wire.py)
                 message_type(i.prefix, self.panel),
                 t.topic,
                 lambda msg, p=i.prefix: self._on_input(p, msg),
                 qos,
+                raw=codec is not None,
             )
             self._subs.append(sub)
         self.configure_extra()
@@ -1041,13 +1048,20 @@ class VssNode(_LifecycleNode):  # type: ignore[misc,valid-type]
 
     # -- frames ------------------------------------------------------------------------------------------
     def _receive(self, prefix: str, msg: Any) -> Any | None:
-        """The checked record of a message, or None: refused (counted per input, the last reason on /diagnostics).
-        An unusable message never reaches the block: the frame goes on without it (its age grows, and the safety
-        trip trips on the age), so bad input is neither a crash nor silent."""
+        """The checked record of a message (its CDR bytes, or an rclpy message), or None: refused (counted per
+        input, the last reason on /diagnostics). An unusable message never reaches the block: the frame goes on
+        without it (its age grows, and the safety trip trips on the age), so bad input is neither a crash nor
+        silent. Bytes the compiled codec refuses take rclpy's path, which gives the reason."""
         from .. import convert
 
+        codec, frame_id, cls = self._intake[prefix]
         try:
-            return convert.received(msg, convert.expected_frame_id(prefix))
+            if isinstance(msg, bytes):
+                record = codec.decode(msg, frame_id)
+                if record is not None:
+                    return record
+                msg = _deserialize(msg, cls)
+            return convert.received(msg, frame_id)
         except convert.InputRejectedError as exc:
             st = self.sync.stats[prefix]
             st.rejected += 1
@@ -1137,6 +1151,7 @@ class VssNode(_LifecycleNode):  # type: ignore[misc,valid-type]
     def _publish_records(self, outputs: Mapping[str, Any]) -> None:
         """Publish in the order of OUTPUTS: a downstream node triggers on the last one (real time)."""
         from .. import convert
+        from . import wire
 
         order = [p for p in self.OUTPUTS if p in outputs] + [p for p in outputs if p not in self.OUTPUTS]
         for prefix in order:
@@ -1144,10 +1159,14 @@ class VssNode(_LifecycleNode):  # type: ignore[misc,valid-type]
             pub = self._pubs.get(prefix)
             if pub is None:
                 continue
+            codec = wire.codec(type(rec).__name__)
             try:
-                msg = convert.to_msg(rec)
-            except (TypeError, AssertionError, ValueError):
-                msg = convert.to_msg(plain_record(rec))
+                msg = codec.encode(rec)  # CDR bytes (nodes/wire.py)
+            except wire.ENCODE_ERRORS:
+                try:
+                    msg = convert.to_msg(rec)
+                except (TypeError, AssertionError, ValueError):
+                    msg = convert.to_msg(plain_record(rec))
             pub.publish(msg)
 
     def publish(self, prefix: str, record: Any) -> None:
@@ -1236,6 +1255,18 @@ class VssNode(_LifecycleNode):  # type: ignore[misc,valid-type]
             self._diag_pub.publish(arr)
         except Exception:  # the context may be shutting down
             self.publish_errors += 1
+
+
+def _deserialize(data: bytes, cls: type) -> Any:
+    """rclpy's message of CDR bytes; InputRejectedError if they are not one."""
+    from rclpy.serialization import deserialize_message
+
+    from .. import convert
+
+    try:
+        return deserialize_message(data, cls)
+    except Exception as exc:  # rclpy raises its own error types for bytes that are no message of the type
+        raise convert.InputRejectedError(f"{len(data)} bytes that are no {cls.__name__} message ({exc})") from None
 
 
 def _ms(x: float) -> float | str:

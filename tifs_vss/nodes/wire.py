@@ -1,0 +1,225 @@
+"""The nodes' wire path: signal records to CDR bytes and back, without rclpy's Python message objects.
+
+rclpy publishes a message by converting the Python object field by field into its C struct and serializing that,
+and takes one by deserializing into a C struct and building a Python object field by field (each field a
+checked property), which the node then copies into its record (:mod:`tifs_vss.convert`): four conversions of
+every field of every message, tens of microseconds each. Here each tifs_msgs type is compiled once, from its
+``.msg`` definition, into the source of two plain functions over :mod:`struct`:
+
+* ``encode(record) -> bytes``: the CDR of the record (XCDR1 little endian, as rmw_fastrtps writes it), published
+  through ``Publisher.publish(bytes)``; the bytes are those rclpy would write but for the padding (zeros here);
+* ``decode(data, frame_id) -> record | None``: the record of a raw subscription's bytes, with every intake check
+  of :func:`tifs_vss.convert.received` on the way (no Inf in a float, a stamp that is a time, a frame counter
+  below ``MAX_FRAME``, strings of at most ``MAX_STRING`` characters, the topic's header frame id); ``None`` when a
+  check fails or the bytes do not parse, and the caller takes the message through ``convert.received`` to get the
+  exact reason (the slow path runs only for messages that are refused anyway).
+
+Float64 values pass as the same 8 bytes both ways and stamps are converted by the same formulas as
+``convert``, so a record crosses a topic bit for bit, as before (``test_lockstep_equals_batch``). Types with
+sequences (only ``SignalSample``, which no node reads) are not compiled: :func:`codec` returns None and the
+node keeps rclpy's path for them.
+"""
+
+from __future__ import annotations
+
+import math
+import struct
+from functools import cache
+from typing import Any
+
+from .. import convert
+from ..core import msgdef, signals
+
+_CODES = {
+    "float64": "d",
+    "float32": "f",
+    "int8": "b",
+    "uint8": "B",
+    "byte": "B",
+    "char": "B",
+    "int16": "h",
+    "uint16": "H",
+    "int32": "i",
+    "uint32": "I",
+    "int64": "q",
+    "uint64": "Q",
+    "bool": "?",
+}
+_FLOAT_CODES = {"d", "f"}
+
+
+class _UnsupportedError(Exception):
+    pass
+
+
+def _leaves(name: str, path: str) -> list[tuple[str, str]]:
+    """(kind, record path) in CDR order: a struct code, ``time`` (sec, nanosec) or ``string``."""
+    out: list[tuple[str, str]] = []
+    for f in msgdef.load(name).fields:
+        if f.array:
+            raise _UnsupportedError(f"{name}.{f.name}: a sequence")
+        if f.type == "std_msgs/Header":
+            out += [("time", f"{path}stamp"), ("string", f"{path}frame_id")]
+        elif f.type == "builtin_interfaces/Time":
+            out.append(("time", f"{path}{f.name}"))
+        elif f.type == "string":
+            out.append(("string", f"{path}{f.name}"))
+        elif f.type in _CODES:
+            out.append((_CODES[f.type], f"{path}{f.name}"))
+        elif "/" not in f.type:
+            out += _leaves(f.type, f"{path}{f.name}.")
+        else:
+            raise _UnsupportedError(f"{name}.{f.name}: {f.type}")
+    return out
+
+
+def _variants(codes: str) -> list[struct.Struct]:
+    """One Struct per start offset modulo 8 (CDR aligns each primitive to its size, from the body's start)."""
+    out = []
+    for start in range(8):
+        fmt, o = "<", start
+        for c in codes:
+            size = struct.calcsize("<" + c)
+            pad = (-o) % size
+            fmt += "x" * pad + c
+            o += pad + size
+        out.append(struct.Struct(fmt))
+    return out
+
+
+class _Source:
+    """The generated encode and decode functions of one record type."""
+
+    def __init__(self, name: str):
+        self.name = name
+        self.env: dict[str, Any] = {"_math": math, "_INF": math.inf, "_NINF": -math.inf}
+        self.runs: list[list[tuple[str, str]]] = [[]]  # fixed-size leaves between strings
+        self.strings: list[str] = []  # the string after each run but the last
+        for kind, path in _leaves(name, ""):
+            if kind == "string":
+                self.runs[-1].append(("I", path + "#len"))
+                self.strings.append(path)
+                self.runs.append([])
+            else:
+                self.runs[-1].append((kind, path))
+
+    @staticmethod
+    def _codes(run: list[tuple[str, str]]) -> str:
+        return "".join("iI" if k == "time" else k for k, _ in run)
+
+    def encode_source(self) -> str:
+        lines = ["def encode(r):", "    out = [b'\\x00\\x01\\x00\\x00']", "    p = 0"]
+        for i, run in enumerate(self.runs):
+            if i < len(self.strings):
+                lines.append(f"    s{i} = r.{self.strings[i]}.encode()")
+            args = []
+            for kind, path in run:
+                if kind == "time":
+                    lines.append(f"    t = _time(r.{path})")
+                    lines.append(f"    sec{len(args)}, nsec{len(args)} = t")
+                    args += [f"sec{len(args)}", f"nsec{len(args)}"]
+                elif path.endswith("#len"):
+                    args.append(f"len(s{i}) + 1")
+                else:
+                    args.append(f"r.{path}")
+            if not run:
+                continue
+            self.env[f"_R{i}"] = _variants(self._codes(run))
+            lines.append(f"    st = _R{i}[p & 7]")
+            lines.append(f"    out.append(st.pack({', '.join(args)}))")
+            lines.append("    p += st.size")
+            if i < len(self.strings):
+                lines.append(f"    out.append(s{i} + b'\\x00')")
+                lines.append(f"    p += len(s{i}) + 1")
+        lines.append("    return b''.join(out)")
+        return "\n".join(lines) + "\n"
+
+    def decode_source(self) -> str:
+        """Unpack every run, check, then build the record (nested records positionally, in field order)."""
+        lines = ["def decode(d, fid):", "    if d[1] != 1: return None", "    p = 4"]
+        where: dict[str, str] = {}
+        for i, run in enumerate(self.runs):
+            if run:
+                lines.append(f"    st = _R{i}[(p - 4) & 7]")
+                lines.append(f"    v{i} = st.unpack_from(d, p)")
+                lines.append("    p += st.size")
+                j = 0
+                for kind, path in run:
+                    if kind == "time":
+                        where[path] = f"(v{i}[{j}] + v{i}[{j + 1}] * 1e-9)"
+                        if path == "stamp":
+                            lines.append(f"    if v{i}[{j + 1}] >= 1000000000 or v{i}[{j}] < 0: return None")
+                        j += 2
+                    else:
+                        where[path] = f"v{i}[{j}]"
+                        j += 1
+                if any(k in _FLOAT_CODES for k, _ in run):
+                    lines.append(f"    if _INF in v{i} or _NINF in v{i}: return None")
+            if i < len(self.strings):
+                path = self.strings[i]
+                n = where[path + "#len"]
+                lines.append(f"    s{i} = d[p:p + {n} - 1].decode()")
+                lines.append(f"    p += {n}")
+                lines.append(f"    if len(s{i}) > {convert.MAX_STRING}: return None")
+                where[path] = f"s{i}"
+        if "frame_id" in where:
+            lines.append(f"    if fid is not None and {where['frame_id']} != fid: return None")
+        if "frame" in where:
+            lines.append(f"    if {where['frame']} > {convert.MAX_FRAME}: return None")
+        lines.append(f"    return {self._construct(self.name, '', where)}")
+        return "\n".join(lines) + "\n"
+
+    def _construct(self, name: str, prefix: str, where: dict[str, str]) -> str:
+        cls = signals.RECORDS[name]
+        self.env[f"_C_{name}"] = cls
+        args = []
+        nested = {f.name: f.type for f in msgdef.load(name).fields}
+        for field in cls.__dataclass_fields__:
+            path = prefix + field
+            if path in where:
+                args.append(where[path])
+            else:  # a nested record of this package
+                args.append(self._construct(nested[field], path + ".", where))
+        return f"_C_{name}({', '.join(args)})"
+
+
+def _time(t: float) -> tuple[int, int]:
+    """(sec, nanosec) of a stamp, as :func:`tifs_vss.convert._time_to_msg` writes it (non-finite: 0, 0)."""
+    if t is None or not math.isfinite(t):
+        return 0, 0
+    return divmod(int(round(t * 1e9)), 1_000_000_000)
+
+
+class Codec:
+    """The compiled encode/decode of one record type (see the module docstring)."""
+
+    def __init__(self, name: str):
+        src = _Source(name)
+        src.env["_time"] = _time
+        self.name = name
+        self.encode_text, self.decode_text = src.encode_source(), src.decode_source()
+        exec(compile(self.encode_text + self.decode_text, f"<wire {name}>", "exec"), src.env)
+        self._encode, self._decode = src.env["encode"], src.env["decode"]
+
+    def encode(self, record: Any) -> bytes:
+        """CDR bytes; raises TypeError/struct.error/AttributeError/OverflowError on a value that does not fit."""
+        return self._encode(record)
+
+    def decode(self, data: bytes, frame_id: str | None = None) -> Any | None:
+        """The checked record, or None (refused or unparsable: take the slow path for the reason)."""
+        try:
+            return self._decode(data, frame_id)
+        except (struct.error, IndexError, UnicodeDecodeError, TypeError, ValueError):
+            return None
+
+
+@cache
+def codec(name: str) -> Codec | None:
+    """The codec of a record type name (``"AircraftState"``), None if the type is not compiled (sequences)."""
+    try:
+        return Codec(name)
+    except _UnsupportedError:
+        return None
+
+
+ENCODE_ERRORS = (TypeError, struct.error, AttributeError, OverflowError, ValueError)
