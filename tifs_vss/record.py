@@ -24,7 +24,7 @@ import subprocess
 import sys
 import threading
 import time
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -40,6 +40,7 @@ HELP = "record patch-panel topics to a crash-safe rosbag2 MCAP bag (optionally w
 SUMMARY_PREFIX = "tifs-record-summary: "
 READY_LINE = "tifs record: recording"
 RECORDER_DEPTH = 1000  # history depth of the recorder's subscriptions [messages]
+RECORDER_BATCH = 0.002  # [s] after a message wakes it, the recorder waits this long, then takes all that waits
 
 
 # -- topic selection and QoS --------------------------------------------------------------------------
@@ -241,6 +242,8 @@ class Recorder:
         self.errors: dict[str, str] = {}
         self._subs = []
         self._classes: dict[str, type] = {}
+        self._handlers: list[tuple[Any, type, Callable[[bytes, dict], None]]] = []  # (subscription, class, handler)
+        self._draining = False
         for topic, type_name, qos in topics:
             writer.add_topic(topic, type_name, qos)
             cls = bag.message_class(type_name)
@@ -248,8 +251,42 @@ class Recorder:
             # the publisher's reliability and durability, but a deep history of our own: a burst while we
             # write is queued, not overwritten (a depth-1 status topic would otherwise lose frames)
             sub_qos = qos_from_profile({**qos, "depth": max(int(qos.get("depth", 10)), RECORDER_DEPTH)})
-            self._subs.append(node.create_subscription(cls, topic, self._callback(topic), sub_qos, raw=True))
+            handler = self._callback(topic)
+            sub = node.create_subscription(cls, topic, self._drained(handler), sub_qos, raw=True)
+            self._subs.append(sub)
+            self._handlers.append((sub, cls, handler))
         self._timer = node.create_timer(max(0.01, writer.flush_interval / 2), self._tick)
+
+    def _drained(self, handler: Callable[[bytes, dict], None]) -> Callable[[bytes, dict], None]:
+        """The executor's callback: this message, then every message waiting on any topic. The executor builds
+        its wait set anew for every callback (most of the recorder's CPU, about 70 us a message, went there);
+        taken in one pass, RECORDER_BATCH after the first, a frame's fifteen messages cost one wait, not fifteen."""
+
+        def on_message(data: bytes, info: dict) -> None:
+            handler(data, info)
+            if not self._draining:
+                self._draining = True
+                try:
+                    time.sleep(RECORDER_BATCH)  # the rest of the frame's messages arrive meanwhile
+                    self.drain()
+                finally:
+                    self._draining = False
+
+        return on_message
+
+    def drain(self) -> int:
+        """Take and write every message already waiting on the subscriptions; returns how many."""
+        n, more = 0, True
+        while more and not self.stop.is_set():
+            more = False
+            for sub, cls, handler in self._handlers:
+                with sub.handle:  # rclpy's own take, as its executor calls it (raw: the CDR bytes and their info)
+                    taken = sub.handle.take_message(cls, True)
+                if taken is not None:
+                    handler(*taken)
+                    n += 1
+                    more = True
+        return n
 
     def _tick(self) -> None:
         try:
@@ -541,7 +578,6 @@ def run(args) -> int:
         print(f"{output}: FDR table of {len(config.channels)} channels, {result['samples']} samples")
         return 0
     topics = select_topics(args.topics, args.exclude)
-
     def ready(writer: bag.BagWriter) -> None:
         names = ", ".join(t for t, _, _ in topics)
         print(f"{READY_LINE} {len(topics)} topics to {writer.path}{' with FDR' if config else ''}: {names}", flush=True)
