@@ -558,112 +558,6 @@ ERROR_DISPLAY = {  # FollowingErrors field -> (display unit, factor from SI)
 }
 
 
-class Monitor:
-    """The rig's own listening: VSS status, following errors, frames, and the stick-to-servo latency."""
-
-    def __init__(self, client: Any):
-        from . import convert
-        from .nodes.base import message_type, topic_qos
-
-        self.convert = convert
-        self.lock = threading.Lock()
-        self.status: Any = None
-        self.status_history: list[Any] = []
-        self.errors: dict[int, Any] = {}
-        self.engaged_frames: set[int] = set()
-        self.last_frame = -1
-        self.last_frame_wall = time.monotonic()
-        self.pilot_wall: dict[int, float] = {}
-        self.latency_cmd: list[float] = []
-        self.latency_servo: list[float] = []
-        for prefix, cb in (
-            ("vss", self._on_vss),
-            ("err", self._on_err),
-            ("tifs", self._on_tifs),
-            ("pilot", self._on_pilot),
-            ("cmd", self._on_cmd),
-            ("servo", self._on_servo),
-        ):
-            panel = pp.default()
-            client.subscribe(panel.topics[prefix].topic, message_type(prefix), cb, topic_qos(prefix))
-
-    def _on_vss(self, msg: Any) -> None:
-        rec = self.convert.from_msg(msg)
-        with self.lock:
-            self.status = rec
-            if not self.status_history or (self.status_history[-1].state, self.status_history[-1].cause) != (
-                rec.state,
-                rec.cause,
-            ):
-                self.status_history.append(rec)
-            if rec.state == signals.VssStatus.STATE_ENGAGED:
-                self.engaged_frames.add(int(rec.frame))
-
-    def _on_err(self, msg: Any) -> None:
-        rec = self.convert.from_msg(msg)
-        with self.lock:
-            self.errors[int(rec.frame)] = rec
-
-    def _on_tifs(self, msg: Any) -> None:
-        with self.lock:
-            if msg.frame > self.last_frame or self.last_frame < 0:
-                self.last_frame = int(msg.frame)
-                self.last_frame_wall = time.monotonic()
-
-    def _on_pilot(self, msg: Any) -> None:
-        with self.lock:
-            self.pilot_wall.setdefault(int(msg.frame), time.monotonic())
-
-    def _latency(self, msg: Any, out: list[float]) -> None:
-        now = time.monotonic()
-        with self.lock:
-            t0 = self.pilot_wall.get(int(msg.frame))
-            if t0 is not None:
-                out.append(now - t0)
-
-    def _on_cmd(self, msg: Any) -> None:
-        self._latency(msg, self.latency_cmd)
-
-    def _on_servo(self, msg: Any) -> None:
-        self._latency(msg, self.latency_servo)
-        with self.lock:
-            for k in [k for k in self.pilot_wall if k < msg.frame - 200]:
-                del self.pilot_wall[k]
-
-    def following_summary(self) -> dict[str, dict[str, float]]:
-        """RMS and max |error| of every following error over the engaged frames, in display units."""
-        import numpy as np
-
-        with self.lock:
-            frames = sorted(k for k in self.errors if k in self.engaged_frames)
-            recs = [self.errors[k] for k in frames]
-        out = {}
-        for name, (unit, factor) in ERROR_DISPLAY.items():
-            v = np.array([getattr(r, name) for r in recs], dtype=float) * factor
-            v = v[np.isfinite(v)]
-            if v.size:
-                out[name] = {"unit": unit, "rms": float(np.sqrt(np.mean(v**2))), "max_abs": float(np.max(np.abs(v)))}
-        out["_frames"] = {"engaged": len(frames)}
-        return out
-
-    def latency_summary(self) -> dict[str, dict[str, float]]:
-        import numpy as np
-
-        out = {}
-        with self.lock:
-            data = {"pilot_to_cmd": list(self.latency_cmd), "pilot_to_servo": list(self.latency_servo)}
-        for name, values in data.items():
-            v = np.array(values) * 1e3
-            if v.size:
-                out[name] = {
-                    "n": int(v.size),
-                    "p50_ms": float(np.percentile(v, 50)),
-                    "p99_ms": float(np.percentile(v, 99)),
-                    "max_ms": float(v.max()),
-                }
-        return out
-
-
 class Rig:
     """One run of the rig. :meth:`run` returns the exit status."""
 
@@ -691,7 +585,7 @@ class Rig:
         self.servo_box: Child | None = None  # --servos zenoh: the rig's own servo box process
         self._servo_plan: Any = None
         self.client: Any = None
-        self.monitor: Monitor | None = None
+        self.monitor: Any = None  # rig_monitor.Monitor, from bring-up
         self.recorder: Any = None
         self.stop_requested = threading.Event()
         self.trip: Any = None
@@ -770,6 +664,7 @@ class Rig:
 
     def bring_up(self) -> None:
         from .graph_client import GraphClient
+        from .rig_monitor import Monitor
 
         self.client = GraphClient("tifs_rig")
         self.monitor = Monitor(self.client)
@@ -951,6 +846,8 @@ class Rig:
             self.exit_codes["servo_box"] = box.popen.returncode
             box.close()
             self.servo_box = None
+        if self.monitor is not None:
+            self.monitor.close()
         if self.client is not None:
             self.client.close()
             self.client = None

@@ -1,0 +1,187 @@
+"""The rig's own listening: VSS status, following errors, frames, and the stick-to-servo latency.
+
+A node of its own (``tifs_rig_monitor``) on the rig's client context, with rclpy's EventsExecutor in a thread
+of its own, and raw subscriptions decoded by the nodes' compiled codec (:mod:`tifs_vss.nodes.wire`): the
+monitor reads six topics every frame, and through the client's single-threaded executor and rclpy's message
+objects it was the costliest process of the real-time rig (14 CPU-seconds in a 72-s flight, more than any
+node). It keeps what the rig needs: the status history, the following errors of the engaged frames, the
+frame master's progress, and the receive times of pilot[k], cmd[k] and servo[k].
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from typing import Any
+
+from .core import patch_panel as pp
+from .core import signals
+
+
+class Monitor:
+    """The rig's own listening: VSS status, following errors, frames, and the stick-to-servo latency."""
+
+    def __init__(self, client: Any):
+        import rclpy
+        from rclpy.experimental import EventsExecutor
+
+        from .nodes.base import message_type, topic_qos
+
+        self.lock = threading.Lock()
+        self.status: Any = None
+        self.status_history: list[Any] = []
+        self.errors: dict[int, Any] = {}
+        self.engaged_frames: set[int] = set()
+        self.last_frame = -1
+        self.last_frame_wall = time.monotonic()
+        self.pilot_wall: dict[int, float] = {}
+        self.latency_cmd: dict[int, float] = {}  # frame -> receive time of cmd[k] minus that of pilot[k] [s]
+        self.latency_servo: dict[int, float] = {}  # the same for servo[k]; a re-sent frame counts once
+        self.node = rclpy.create_node("tifs_rig_monitor", context=client.context)
+        self.executor = EventsExecutor(context=client.context)
+        panel = pp.default()
+        for prefix, cb in (
+            ("vss", self._on_vss),
+            ("err", self._on_err),
+            ("tifs", self._on_tifs),
+            ("pilot", self._on_pilot),
+            ("cmd", self._on_cmd),
+            ("servo", self._on_servo),
+        ):
+            decode = _decoder(prefix)
+            self.node.create_subscription(
+                message_type(prefix),
+                panel.topics[prefix].topic,
+                lambda data, cb=cb, decode=decode: _call(cb, decode(data)),
+                topic_qos(prefix),
+                raw=True,
+            )
+        self.executor.add_node(self.node)
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._spin, name="tifs-rig-monitor", daemon=True)
+        self._thread.start()
+
+    def _spin(self) -> None:
+        while not self._stop.is_set():
+            try:
+                self.executor.spin_once(timeout_sec=0.1)
+            except Exception:  # the context shut down under us: stop quietly
+                if self._stop.is_set() or not self.node.context.ok():
+                    return
+                raise
+
+    def close(self) -> None:
+        if self._stop.is_set():
+            return
+        self._stop.set()
+        self._thread.join(timeout=2.0)
+        self.executor.shutdown(timeout_sec=1.0)
+        self.node.destroy_node()
+
+    # -- callbacks ---------------------------------------------------------------------------------------
+    def _on_vss(self, rec: Any) -> None:
+        with self.lock:
+            self.status = rec
+            last = self.status_history[-1] if self.status_history else None
+            if last is None or (last.state, last.cause) != (rec.state, rec.cause):
+                self.status_history.append(rec)
+            if rec.state == signals.VssStatus.STATE_ENGAGED:
+                self.engaged_frames.add(int(rec.frame))
+
+    def _on_err(self, rec: Any) -> None:
+        with self.lock:
+            self.errors[int(rec.frame)] = rec
+
+    def _on_tifs(self, rec: Any) -> None:
+        with self.lock:
+            if rec.frame > self.last_frame or self.last_frame < 0:
+                self.last_frame = int(rec.frame)
+                self.last_frame_wall = time.monotonic()
+
+    def _on_pilot(self, rec: Any) -> None:
+        with self.lock:
+            self.pilot_wall.setdefault(int(rec.frame), time.monotonic())
+
+    def _latency(self, rec: Any, out: dict[int, float]) -> None:
+        now = time.monotonic()
+        k = int(rec.frame)
+        with self.lock:
+            t0 = self.pilot_wall.get(k)
+            if t0 is not None:
+                out.setdefault(k, now - t0)
+
+    def _on_cmd(self, rec: Any) -> None:
+        self._latency(rec, self.latency_cmd)
+
+    def _on_servo(self, rec: Any) -> None:
+        self._latency(rec, self.latency_servo)
+        with self.lock:
+            for k in [k for k in self.pilot_wall if k < rec.frame - 200]:
+                del self.pilot_wall[k]
+
+    # -- summaries ---------------------------------------------------------------------------------------
+    def following_summary(self) -> dict[str, dict[str, float]]:
+        """RMS and max |error| of every following error over the engaged frames, in display units."""
+        import numpy as np
+
+        from .rig import ERROR_DISPLAY
+
+        with self.lock:
+            frames = sorted(k for k in self.errors if k in self.engaged_frames)
+            recs = [self.errors[k] for k in frames]
+        out = {}
+        for name, (unit, factor) in ERROR_DISPLAY.items():
+            v = np.array([getattr(r, name) for r in recs], dtype=float) * factor
+            v = v[np.isfinite(v)]
+            if v.size:
+                out[name] = {"unit": unit, "rms": float(np.sqrt(np.mean(v**2))), "max_abs": float(np.max(np.abs(v)))}
+        out["_frames"] = {"engaged": len(frames)}
+        return out
+
+    def latency_summary(self) -> dict[str, dict[str, float]]:
+        import numpy as np
+
+        out = {}
+        with self.lock:
+            data = {"pilot_to_cmd": list(self.latency_cmd.values())}
+            data["pilot_to_servo"] = list(self.latency_servo.values())
+        for name, values in data.items():
+            v = np.array(values) * 1e3
+            if v.size:
+                out[name] = {
+                    "n": int(v.size),
+                    "p50_ms": float(np.percentile(v, 50)),
+                    "p99_ms": float(np.percentile(v, 99)),
+                    "max_ms": float(v.max()),
+                }
+        return out
+
+
+def _decoder(prefix: str):
+    """bytes -> record: the compiled codec, else rclpy's deserialization (a value the codec refuses, e.g. Inf,
+    still reaches the rig's summary as sent)."""
+    from rclpy.serialization import deserialize_message
+
+    from . import convert
+    from .nodes import wire
+    from .nodes.base import message_type
+
+    panel = pp.default()
+    codec = wire.codec(panel.topics[prefix].type)
+    cls = message_type(prefix)
+
+    def decode(data: bytes) -> Any | None:
+        rec = codec.decode(data) if codec is not None else None
+        if rec is None:
+            try:
+                rec = convert.from_msg(deserialize_message(data, cls))
+            except Exception:  # not a message of the type: nothing the rig can use
+                return None
+        return rec
+
+    return decode
+
+
+def _call(cb, rec: Any) -> None:
+    if rec is not None:
+        cb(rec)
