@@ -23,6 +23,8 @@ NODES = {
     # Zenoh links (docs/zenoh.md): the VSS side of the remote servo box, and the ground telemetry downlink
     "zenoh_servo_bridge": "tifs_vss.nodes.zenoh_servo_bridge:main",
     "telemetry_downlink": "tifs_vss.nodes.telemetry_downlink:main",
+    # several nodes in one process on one executor (composition; config/rig.yaml layouts)
+    "vss_container": "tifs_vss.nodes.container:main",
 }
 
 setup(

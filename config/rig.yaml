@@ -2,9 +2,11 @@
 # generated from it (`tifs rig --write-launch`) and docs/graph.md draws it (`tifs rig --write-graph`), so the
 # three cannot drift; test/test_rig.py checks that the generated files are in sync.
 #
-# Every node is its own OS process running the executable `ros2 run tifs_vss <executable>` runs. Nodes are
-# configured in this order and then activated in this order; the frame master (the airframe) comes last, so
-# every subscriber exists before the first frame is published.
+# Nodes are configured in this order and then activated in this order; the frame master (the airframe) comes
+# last, so every subscriber exists before the first frame is published. Which nodes share an OS process is the
+# layout's (below): a node alone runs the executable `ros2 run tifs_vss <executable>` runs; several nodes run in
+# one `vss_container` process, on one executor, each still its own node (name, parameters, lifecycle, topics,
+# diagnostics).
 package: tifs_vss
 default_scenario: elevator_step
 clock: lockstep                 # lockstep | realtime (tifs rig --clock)
@@ -21,6 +23,31 @@ nodes:
   - {name: feel_system, executable: feel_system}
   - {name: pilot_source, executable: pilot_source}
   - {name: airframe, executable: airframe, frame_master: true}
+
+# Processes (composition). `tifs rig --layout <name>`; `separate` (every node a process of its own) is always
+# there. The safety trip and the servo emulation keep processes of their own in every layout: the fail-safe chain
+# must not share a fate with what it watches (a killed or frozen process takes every node it hosts with it).
+layouts:
+  composed:                     # the frame chain in one process (docs/performance.md: what it bought)
+    vss: [airframe, pilot_source, feel_system, gust_estimator, model_computer, model_following]
+    safety_trip: [safety_trip]
+    servo_emulator: [servo_emulator]
+layout: composed                # the default layout
+
+# Real-time scheduling of `tifs rig --clock realtime` (never in lockstep: a FIFO process that is always busy would
+# take a core from everything else). Applied where the user may (root, CAP_SYS_NICE, an rtprio limit); where not,
+# the rig says in one line what is missing and flies at normal priority. SCHED_FIFO priorities [1, 99]: a process
+# runs at the highest of its nodes'; the frame master's deadline loop runs on its own thread at frame_master.
+realtime:
+  scheduling: {value: fifo, description: "fifo (SCHED_FIFO, as chrt -f) or none"}
+  lock_memory: {value: true, description: "mlockall(MCL_CURRENT | MCL_FUTURE | MCL_ONFAULT) in every process: no page faults in a frame"}
+  priorities:
+    frame_master: {value: 60, unit: "1", min: 1, max: 99, description: "the airframe's deadline loop: the graph's clock, above all"}
+    servos: {value: 58, unit: "1", min: 1, max: 99, description: "servo emulation, servo-box bridge and box: the fail-safe's end"}
+    safety_trip: {value: 56, unit: "1", min: 1, max: 99, description: "the safety trip: runs before the chain it watches"}
+    nodes: {value: 50, unit: "1", min: 1, max: 99, description: "every other node's process (the frame chain)"}
+    recorder: {value: 30, unit: "1", min: 1, max: 99, description: "below the chain, above any normal process: still loses nothing"}
+    monitor: {value: 20, unit: "1", min: 1, max: 99, description: "the rig's own process (its monitor and client)"}
 
 record:
   enabled: true

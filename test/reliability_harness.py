@@ -408,6 +408,7 @@ class FaultGraph:
             extra_params=extra_params or {},
             env=self.env,
             log=self.log,
+            layout=rig_mod.SEPARATE,  # every node a process of its own: a fault hits one node
         )
         self.observer: Observer | None = None
         self.bounds = Bounds.from_config()
@@ -468,7 +469,7 @@ class FaultGraph:
         spec = self.desc.node(name)
         cmd = rig_mod.node_command(self.desc, spec, scenario=self.sc, clock="lockstep")
         log = self.out_dir / "rig" / "logs" / f"{name}.restarted.log"
-        self.rig.children[name] = rig_mod.Child(spec, cmd, log, self.env)
+        self.rig.children[name] = rig_mod.Child(name, [name], cmd, log, self.env)
         c = self.client
         deadline = time.monotonic() + self.desc.timeouts["start"]
         while c.get_state(name, 0.5) != "unconfigured":

@@ -29,11 +29,13 @@ pytestmark = [
 DURATION = 4.0  # [s]: engaged at 1 s, the elevator step at 3 s
 
 
-def test_lockstep_graph_equals_the_batch_simulator_frame_for_frame(tmp_path, ros_env):
+@pytest.mark.parametrize("layout", [DESC.layout, rig.SEPARATE] if DESC.layout != rig.SEPARATE else [rig.SEPARATE])
+def test_lockstep_graph_equals_the_batch_simulator_frame_for_frame(tmp_path, ros_env, layout):
+    """In the default layout (nodes composed into processes) and with every node a process of its own."""
     out = tmp_path / "run"
     proc = subprocess.run(
         [sys.executable, "-m", "tifs_vss.cli", "rig", "--scenario", "elevator_step", "--duration", str(DURATION),
-         "--out", str(out)],
+         "--out", str(out), "--layout", layout],
         env=ros_env, capture_output=True, text=True, timeout=600,
     )  # fmt: skip
     assert proc.returncode == 0, proc.stdout + proc.stderr

@@ -140,11 +140,15 @@ def test_a_node_refusing_its_parameter_stops_the_rig_with_status_2(tmp_path, ros
     out = tmp_path / "run"
     proc = _tifs_rig(["--no-record", "--out", str(out), "--param", "feel_system:stall_timeout=0.0"], ros_env)
     assert proc.returncode == 2, proc.stdout + proc.stderr
-    assert "node feel_system stopped at start-up (exit status 2)" in proc.stdout
-    assert "parameter 'stall_timeout': got 0.0, expected a value in [0.05, 600] s" in proc.stdout
+    # the default layout hosts feel_system in the composed process: that process stops, and says why
+    hosts = DESC.processes()
+    host = next(p for p, nodes in hosts.items() if "feel_system" in nodes)
+    what = "node feel_system" if hosts[host] == ("feel_system",) else f"process {host} ({', '.join(hosts[host])})"
+    assert f"{what} stopped at start-up (exit status 2)" in proc.stdout, proc.stdout
+    assert "feel_system: parameter 'stall_timeout': got 0.0, expected a value in [0.05, 600] s" in proc.stdout
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == 2
-    assert all(rc == 0 for n, rc in summary["exit_codes"].items() if n != "feel_system")
+    assert all(rc == 0 for n, rc in summary["exit_codes"].items() if n not in hosts[host])
 
 
 class RigRun:
@@ -181,7 +185,8 @@ class RigRun:
         return "".join(self.lines)
 
     def node_pids(self):
-        """The rig's node processes by name, read from /proc (ps truncates long command lines)."""
+        """The process of each node of the rig by node name (a composed process: every node it hosts), read from
+        /proc (ps truncates long command lines)."""
         out = {}
         for stat in Path("/proc").glob("[0-9]*/stat"):
             try:
@@ -190,6 +195,10 @@ class RigRun:
                 args = [a.decode() for a in stat.with_name("cmdline").read_bytes().split(b"\0") if a]
             except (OSError, ValueError, IndexError):
                 continue  # the process ended while we looked
+            for i, a in enumerate(args):
+                if a.endswith("/lib/tifs_vss/vss_container"):  # the nodes it hosts follow, up to --ros-args
+                    hosted = args[i + 1 : args.index("--ros-args")] if "--ros-args" in args else args[i + 1 :]
+                    out.update((h.partition(":")[2] or h, int(stat.parent.name)) for h in hosted)
             for n in DESC.nodes:
                 if any(a.endswith(f"/lib/tifs_vss/{n.executable}") for a in args):
                     out[n.name] = int(stat.parent.name)
@@ -317,7 +326,8 @@ def test_killing_a_node_trips_within_a_bounded_number_of_frames(tmp_path, ros_en
     from tifs_vss.graph_client import GraphClient, wait_for
     from tifs_vss.nodes.base import message_type, topic_qos
 
-    run = RigRun(["--scenario", "elevator_step", "--duration", "6", "--no-record"], ros_env, tmp_path / "run")
+    args = ["--scenario", "elevator_step", "--duration", "6", "--no-record", "--layout", rig.SEPARATE]
+    run = RigRun(args, ros_env, tmp_path / "run")
     client = GraphClient("test_kill")
     status, gust = {}, []
     client.subscribe("/vss/status", message_type("vss"), lambda m: status.setdefault(m.frame, convert.from_msg(m)),
@@ -347,6 +357,45 @@ def test_killing_a_node_trips_within_a_bounded_number_of_frames(tmp_path, ros_en
         status[tripped[0]].CAUSE_DUMP, status[tripped[0]].CAUSE_NODE_LOST, status[tripped[0]].CAUSE_STALE,
     )  # fmt: skip
     others = {n: rc for n, rc in summary["exit_codes"].items() if n != "gust_estimator"}
+    assert all(rc == 0 for rc in others.values()), others
+
+
+@pytest.mark.slow
+@needs_every_node
+def test_killing_the_composed_process_trips_on_the_frame_watchdog(tmp_path, ros_env):
+    """A killed process is every node it hosted: the frame master with the data nodes. No frame comes at all, so
+    the safety trip's frame watchdog trips (its own process, as the servo emulation's) and the servos revert."""
+    from tifs_vss import convert
+    from tifs_vss.graph_client import GraphClient, wait_for
+    from tifs_vss.nodes.base import message_type, topic_qos
+
+    run = RigRun(["--scenario", "elevator_step", "--duration", "6", "--no-record"], ros_env, tmp_path / "run")
+    client = GraphClient("test_kill_composed")
+    status, servo = {}, {}
+    client.subscribe("/vss/status", message_type("vss"), lambda m: status.setdefault(m.frame, convert.from_msg(m)),
+                     topic_qos("vss"))  # fmt: skip
+    client.subscribe("/vss/servo_states", message_type("servo"), lambda m: servo.__setitem__(m.frame, m.vss_engaged),
+                     topic_qos("servo"))  # fmt: skip
+    host = next(p for p, nodes in DESC.processes().items() if "airframe" in nodes)
+    hosted = DESC.processes()[host]
+    try:
+        run.wait_line("flying")
+        assert wait_for(lambda: any(s.state == s.STATE_ENGAGED and k > 200 for k, s in list(status.items())), 120)
+        pids = run.node_pids()
+        assert len({pids[n] for n in hosted}) == 1, pids  # one process hosts them all
+        os.kill(pids["airframe"], signal.SIGKILL)
+        rc, summary = run.finish()
+    finally:
+        client.close()
+    assert rc == 1
+    assert f"process {host} ({', '.join(hosted)}) died (killed by signal SIGKILL)" in run.output, run.output
+    assert all(summary["exit_codes"][n] == -signal.SIGKILL for n in hosted), summary["exit_codes"]
+    tripped = sorted(k for k, s in list(status.items()) if s.state == s.STATE_TRIPPED)
+    assert tripped, "the VSS tripped"
+    first = status[tripped[0]]
+    assert "frame watchdog" in first.message or first.cause == first.CAUSE_DUMP, first.message
+    assert not any(v for k, v in list(servo.items()) if k >= tripped[0]), "no servo state engaged after the trip"
+    others = {n: rc for n, rc in summary["exit_codes"].items() if n not in hosted}
     assert all(rc == 0 for rc in others.values()), others
 
 

@@ -482,6 +482,7 @@ def start_recorder(
     env: dict[str, str] | None = None,
     wait_ready: bool = True,
     new_session: bool = True,
+    preexec_fn: Any = None,
 ) -> RecorderProcess:
     """Run ``tifs record`` as a child process (the rig's recorder). Its stderr goes to the parent's.
     In a session of its own (``new_session``), so a Ctrl-C at the terminal reaches the rig, which then stops
@@ -505,7 +506,9 @@ def start_recorder(
     for k, v in (custom or {}).items():
         cmd += ["--custom", f"{k}={v}"]
     cmd += list(extra_args)
-    popen = subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True, env=env, start_new_session=new_session)
+    popen = subprocess.Popen(
+        cmd, stdout=subprocess.PIPE, text=True, env=env, start_new_session=new_session, preexec_fn=preexec_fn
+    )
     proc = RecorderProcess(popen, Path(output))
     if wait_ready:
         proc.wait_ready()
@@ -578,6 +581,10 @@ def run(args) -> int:
         print(f"{output}: FDR table of {len(config.channels)} channels, {result['samples']} samples")
         return 0
     topics = select_topics(args.topics, args.exclude)
+    from .nodes import realtime
+
+    realtime.setup_process("tifs record")  # memory locked when the rig asks (TIFS_REALTIME)
+
     def ready(writer: bag.BagWriter) -> None:
         names = ", ".join(t for t, _, _ in topics)
         print(f"{READY_LINE} {len(topics)} topics to {writer.path}{' with FDR' if config else ''}: {names}", flush=True)

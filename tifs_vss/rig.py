@@ -26,7 +26,6 @@ The same description generates ``launch/rig.launch.py`` (:func:`launch_source`) 
 from __future__ import annotations
 
 import argparse
-import ctypes
 import dataclasses
 import importlib
 import json
@@ -45,6 +44,7 @@ from .core import patch_panel as pp
 from .core import scenario as scenario_mod
 from .core import signals, units
 from .core.config import ConfigError, Section, repo_root
+from .rig_processes import Child, Scheduling, describe_exit
 
 HELP = "run the hardware-in-the-loop rig: every VSS node as a process, lifecycle bring-up, engage, fly, record"
 RIG_FILE = "rig.yaml"
@@ -67,6 +67,20 @@ class NodeSpec:
     role: str = ""  # "servos": replaced by the remote servo link with --servos zenoh
 
 
+SEPARATE = "separate"  # the layout that is always there: every node a process of its own
+ALONE = ("safety_trip", "servos")  # a node of these names or roles never shares its process (the fail-safe chain)
+PRIORITY_KEYS = ("frame_master", "servos", "safety_trip", "nodes", "recorder", "monitor")
+
+
+@dataclass(frozen=True)
+class RealtimeSpec:
+    """config/rig.yaml ``realtime``: SCHED_FIFO priorities and memory locking of the real-time rig."""
+
+    scheduling: str = "none"  # fifo | none
+    lock_memory: bool = False
+    priorities: dict[str, int] = field(default_factory=dict)
+
+
 @dataclass(frozen=True)
 class RigDescription:
     package: str
@@ -79,6 +93,9 @@ class RigDescription:
     record_directory: Path
     timeouts: dict[str, float]
     file: str
+    layouts: dict[str, dict[str, tuple[str, ...]]] = field(default_factory=dict)  # layout -> process -> nodes
+    layout: str = SEPARATE
+    realtime: RealtimeSpec = field(default_factory=RealtimeSpec)
 
     def node(self, name: str) -> NodeSpec:
         for n in self.nodes:
@@ -89,6 +106,15 @@ class RigDescription:
     @property
     def frame_master(self) -> NodeSpec:
         return next(n for n in self.nodes if n.frame_master)
+
+    def processes(self, layout: str | None = None) -> dict[str, tuple[str, ...]]:
+        """Process name -> the names of the nodes it hosts, in bring-up order; ``separate``: one per node."""
+        layout = layout or self.layout
+        if layout == SEPARATE:
+            return {n.name: (n.name,) for n in self.nodes}
+        if layout not in self.layouts:
+            raise ConfigError(self.file, "layout", layout, f"one of {sorted({SEPARATE, *self.layouts})}")
+        return dict(self.layouts[layout])
 
 
 def load(path: str | os.PathLike = RIG_FILE) -> RigDescription:
@@ -133,6 +159,17 @@ def load(path: str | os.PathLike = RIG_FILE) -> RigDescription:
         raise rec.error("topics", topics, "'all' or a list of patch-panel prefixes or topics")
     t = sec.section("timeouts")
     timeouts = {k: t.si(k, "time") for k in ("start", "transition", "healthy", "frame_progress", "stop")}
+    layouts = _load_layouts(sec, nodes)
+    layout = sec.text("layout", default=SEPARATE)
+    if layout != SEPARATE and layout not in layouts:
+        raise sec.error("layout", layout, f"one of {sorted({SEPARATE, *layouts})}")
+    rt = sec.section("realtime", required=False)
+    prio = rt.section("priorities", required=False)
+    realtime = RealtimeSpec(
+        scheduling=rt.choice("scheduling", ("fifo", "none"), default="none"),
+        lock_memory=rt.flag("lock_memory", default=False),
+        priorities={k: prio.integer(k, default=0, bounds=(0, 99)) for k in PRIORITY_KEYS if prio.has(k)},
+    )
     desc = RigDescription(
         package=sec.text("package"),
         default_scenario=sec.text("default_scenario"),
@@ -144,9 +181,39 @@ def load(path: str | os.PathLike = RIG_FILE) -> RigDescription:
         record_directory=Path(rec.text("directory", default="out/rig")),
         timeouts=timeouts,
         file=str(sec.file),
+        layouts=layouts,
+        layout=layout,
+        realtime=realtime,
     )
     sec.finish()
     return desc
+
+
+def _load_layouts(sec: Section, nodes: list[NodeSpec]) -> dict[str, dict[str, tuple[str, ...]]]:
+    """``layouts``: every node in exactly one process of each layout; the safety trip and the servos alone."""
+    raw = sec.raw("layouts", required=False, default={}) or {}
+    if not isinstance(raw, dict):
+        raise sec.error("layouts", raw, "a mapping of layout names to {process: [node, ...]}")
+    names = [n.name for n in nodes]
+    out: dict[str, dict[str, tuple[str, ...]]] = {}
+    for layout, processes in raw.items():
+        key = f"layouts.{layout}"
+        if layout == SEPARATE:
+            raise sec.error(key, layout, "another name (separate is every node a process of its own, always there)")
+        if not isinstance(processes, dict) or not processes:
+            raise sec.error(key, processes, "a mapping {process: [node, ...]}")
+        hosted: list[str] = []
+        for proc, members in processes.items():
+            if not isinstance(members, list) or not members or not all(m in names for m in members):
+                raise sec.error(f"{key}.{proc}", members, f"a list of the rig's nodes ({names})")
+            alone = [m for m in members if m in ALONE or nodes[names.index(m)].role in ALONE]
+            if alone and len(members) > 1:
+                raise sec.error(f"{key}.{proc}", members, f"{alone[0]} in a process of its own (the fail-safe chain)")
+            hosted += members
+        if sorted(hosted) != sorted(names):
+            raise sec.error(key, sorted(hosted), f"every node of the rig in exactly one process ({sorted(names)})")
+        out[str(layout)] = {str(proc): tuple(sorted(m, key=names.index)) for proc, m in processes.items()}
+    return out
 
 
 def patch_remappings(node: NodeSpec, selection: Mapping[str, str], panel: pp.PatchPanel | None = None) -> dict:
@@ -188,15 +255,57 @@ def node_command(
     """The command line of one node: the ros2-run executable with --ros-args parameters and remappings."""
     cmd = [str(executable_path(desc.package, node.executable)), "--ros-args", "-r", f"__node:={node.name}"]
     cmd += ["--params-file", str(desc.parameters_file)]
-    params = {"clock_mode": clock, "scenario": scenario.name, "frame_rate": float(scenario.frame_rate)}
-    params.update(node.parameters)
-    params.update(extra or {})
-    for k, v in params.items():
+    for k, v in node_parameters(node, scenario=scenario, clock=clock, extra=extra).items():
         cmd += ["-p", f"{k}:={_ros_value(v)}"]
     remaps = dict(node.remappings)
     remaps.update(patch_remappings(node, {"model_gust_source": scenario.gust.model_source}))
     for a, b in remaps.items():
         cmd += ["-r", f"{a}:={b}"]
+    return cmd
+
+
+def node_parameters(
+    node: NodeSpec, *, scenario: scenario_mod.Scenario, clock: str, extra: Mapping[str, Any] | None = None
+) -> dict[str, Any]:
+    """Every parameter the rig sets on a node: clock, scenario, frame rate, the description's, the run's."""
+    params = {"clock_mode": clock, "scenario": scenario.name, "frame_rate": float(scenario.frame_rate)}
+    params.update(node.parameters)
+    params.update(extra or {})
+    return params
+
+
+def process_command(
+    desc: RigDescription,
+    nodes: list[NodeSpec],
+    *,
+    scenario: scenario_mod.Scenario,
+    clock: str,
+    extra: Mapping[str, Mapping[str, Any]] | None = None,
+    params_path: Path | None = None,
+) -> list[str]:
+    """The command line of one process: :func:`node_command` for a node alone; for several, the container
+    (``ros2 run tifs_vss vss_container``) with the nodes' parameters in a generated params file (a section per
+    node, written to ``params_path``) and their remappings prefixed with the node's name, as rcl reads them."""
+    extra = extra or {}
+    if len(nodes) == 1:
+        return node_command(desc, nodes[0], scenario=scenario, clock=clock, extra=extra.get(nodes[0].name))
+    import yaml
+
+    if params_path is None:
+        raise ValueError("a composed process needs a params file path")
+    sections = {
+        n.name: {"ros__parameters": node_parameters(n, scenario=scenario, clock=clock, extra=extra.get(n.name))}
+        for n in nodes
+    }
+    params_path.write_text(yaml.safe_dump(sections, sort_keys=False))
+    cmd = [str(executable_path(desc.package, "vss_container"))]
+    cmd += [n.executable if n.name == n.executable else f"{n.executable}:{n.name}" for n in nodes]
+    cmd += ["--ros-args", "--params-file", str(desc.parameters_file), "--params-file", str(params_path)]
+    for n in nodes:
+        remaps = dict(n.remappings)
+        remaps.update(patch_remappings(n, {"model_gust_source": scenario.gust.model_source}))
+        for a, b in remaps.items():
+            cmd += ["-r", f"{n.name}:{a}:={b}"]
     return cmd
 
 
@@ -466,71 +575,6 @@ def write_generated(desc: RigDescription, root: Path | None = None) -> list[Path
 
 
 # ----------------------------------------------------------------------------------------------------------
-# Processes
-# ----------------------------------------------------------------------------------------------------------
-def _die_with_parent() -> None:
-    """In the child: SIGTERM when the rig dies (PR_SET_PDEATHSIG), so a killed rig leaves nothing behind."""
-    try:
-        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)
-    except OSError:
-        pass
-
-
-def describe_exit(returncode: int | None) -> str:
-    """``exit status 2`` or ``killed by signal SIGKILL``."""
-    if returncode is None:
-        return "running"
-    if returncode < 0:
-        try:
-            return f"killed by signal {signal.Signals(-returncode).name}"
-        except ValueError:
-            return f"killed by signal {-returncode}"
-    return f"exit status {returncode}"
-
-
-class Child:
-    """One node process with its log file."""
-
-    def __init__(
-        self, spec: NodeSpec, cmd: list[str], log_path: Path, env: Mapping[str, str] | None, terminal: bool = False
-    ):
-        self.spec, self.cmd, self.log_path = spec, cmd, log_path
-        self.started = False  # answered its lifecycle services: its signal handlers are in place
-        self._log = open(log_path, "w")  # closed in close()
-        self._log.write("$ " + " ".join(cmd) + "\n")
-        self._log.flush()
-        self.popen = subprocess.Popen(
-            cmd,
-            stdin=None if terminal else subprocess.DEVNULL,  # the keyboard pilot reads the rig's terminal
-            stdout=self._log,
-            stderr=subprocess.STDOUT,
-            env=dict(env) if env is not None else None,
-            start_new_session=True,
-            preexec_fn=_die_with_parent,
-        )
-
-    @property
-    def name(self) -> str:
-        return self.spec.name
-
-    def poll(self) -> int | None:
-        return self.popen.poll()
-
-    def tail(self, n: int = 8) -> str:
-        try:
-            lines = self.log_path.read_text(errors="replace").splitlines()
-        except OSError:
-            return ""
-        return "\n".join("    " + x for x in lines[-n:])
-
-    def close(self) -> None:
-        self._log.close()
-
-
-_SERVO_BOX_SPEC = NodeSpec("servo_box", "tifs servo-box", role="servos")
-
-
-# ----------------------------------------------------------------------------------------------------------
 # The run
 # ----------------------------------------------------------------------------------------------------------
 class RigError(Exception):
@@ -573,15 +617,20 @@ class Rig:
         extra_params: Mapping[str, Mapping[str, Any]] | None = None,
         env: Mapping[str, str] | None = None,
         log: Any = None,
+        layout: str | None = None,
     ):
         self.desc, self.scenario, self.clock, self.servos = desc, scenario, clock, servos
+        self.layout = layout or desc.layout
+        desc.processes(self.layout)  # a layout the description does not have: ConfigError now
         stamp = time.strftime("%Y%m%d-%H%M%S")
         self.out_dir = Path(out_dir or (repo_root() / desc.record_directory / f"{scenario.name}_{clock}_{stamp}"))
         self.record = record and desc.record_enabled
         self.extra_params = {k: dict(v) for k, v in (extra_params or {}).items()}
         self.env = dict(env) if env is not None else None
         self.log = log or sys.stdout
-        self.children: dict[str, Child] = {}
+        self.children: dict[str, Child] = {}  # process name -> its process (one node, or several composed)
+        self.host: dict[str, str] = {}  # node name -> the name of the process hosting it
+        self.scheduling = Scheduling({}, False, "")
         self.servo_box: Child | None = None  # --servos zenoh: the rig's own servo box process
         self._servo_plan: Any = None
         self.client: Any = None
@@ -621,19 +670,72 @@ class Rig:
             "zenoh_servo_bridge", "zenoh_servo_bridge", params, n.remappings, n.patches, n.frame_master, n.role
         )
 
+    def node_names(self) -> list[str]:
+        """Every node of the run, in bring-up order (the frame master last)."""
+        return [n.name for n in self.nodes()]
+
+    def processes(self) -> dict[str, list[NodeSpec]]:
+        """Process name -> the nodes it hosts (the layout's; the servo link in place of the emulator)."""
+        by_name = {n.name: n for n in self.desc.nodes}
+        out: dict[str, list[NodeSpec]] = {}
+        for proc, members in self.desc.processes(self.layout).items():
+            specs = [self._remote_servos(by_name[m]) if self._is_remote(by_name[m]) else by_name[m] for m in members]
+            if len(specs) == 1:
+                proc = specs[0].name  # a node alone: its process is named after it
+            out[proc] = specs
+        return out
+
+    def _is_remote(self, n: NodeSpec) -> bool:
+        return n.role == "servos" and self.servos != "emulated"
+
+    def child_of(self, node: str) -> Child | None:
+        """The process hosting a node (None before start)."""
+        return self.children.get(self.host.get(node, node))
+
+    @staticmethod
+    def _kind(n: NodeSpec) -> str:
+        """The node's class of config/rig.yaml realtime.priorities."""
+        return "servos" if n.role == "servos" else "safety_trip" if n.name == "safety_trip" else "nodes"
+
     def start(self) -> None:
         logs = self.out_dir / "logs"
         logs.mkdir(parents=True, exist_ok=True)
-        nodes = self.nodes()
+        self.scheduling = Scheduling.plan(self.desc.realtime, self.clock)
+        if self.scheduling.note:
+            self.say(self.scheduling.note)
+        sched = self.scheduling
+        env = sched.env(self.env)
+        if self._servo_plan is None and any(self._is_remote(n) for n in self.desc.nodes):
+            self.nodes()  # plans the servo link
         if self._servo_plan is not None and self._servo_plan.box_command:
-            self.servo_box = Child(_SERVO_BOX_SPEC, self._servo_plan.box_command, logs / "servo_box.log", self.env)
+            box = sched.preexec(sched.priority(["servos"]))
+            self.servo_box = Child(
+                "servo_box", ["servo_box"], self._servo_plan.box_command, logs / "servo_box.log", env, preexec=box
+            )
             self.say(f"started a servo box on {self._servo_plan.endpoint} (log {logs / 'servo_box.log'})")
-        for n in nodes:
-            extra = self.extra_params.get(n.name, {})
-            cmd = node_command(self.desc, n, scenario=self.scenario, clock=self.clock, extra=extra)
-            terminal = extra.get("pilot_input", "scenario") == "keyboard"
-            self.children[n.name] = Child(n, cmd, logs / f"{n.name}.log", self.env, terminal)
-        self.say(f"started {len(self.children)} node processes ({self.clock}); logs in {logs}")
+        for proc, specs in self.processes().items():
+            cmd = process_command(
+                self.desc,
+                specs,
+                scenario=self.scenario,
+                clock=self.clock,
+                extra=self.extra_params,
+                params_path=logs / f"{proc}.params.yaml",
+            )
+            terminal = any(self.extra_params.get(n.name, {}).get("pilot_input") == "keyboard" for n in specs)
+            pre = sched.preexec(sched.priority([self._kind(n) for n in specs]))
+            self.children[proc] = Child(proc, [n.name for n in specs], cmd, logs / f"{proc}.log", env, terminal, pre)
+            for n in specs:
+                self.host[n.name] = proc
+        if sched.active:  # the rig itself (its monitor, client and their DDS threads, created later) below the chain
+            from .nodes import realtime
+
+            realtime.child_setup(sched.priority(["monitor"]), None)
+        n_nodes = sum(len(c.nodes) for c in self.children.values())
+        self.say(
+            f"started {len(self.children)} processes for {n_nodes} nodes ({self.clock}, layout {self.layout}); "
+            f"logs in {logs}"
+        )
 
     def check_children(self) -> None:
         """Raise RigError naming the first node that died, and how (status 2: it refused its configuration)."""
@@ -646,7 +748,7 @@ class Rig:
                 status = 2 if rc == 2 and not c.started else 1
                 what = "stopped at start-up" if status == 2 else "died"
                 raise RigError(
-                    f"node {c.name} {what} ({describe_exit(rc)}); last lines of {c.log_path}:\n{c.tail()}", status
+                    f"{c.what} {what} ({describe_exit(rc)}); last lines of {c.log_path}:\n{c.tail()}", status
                 )
 
     def _wait(self, what: str, predicate, timeout: float, period: float = 0.05) -> Any:
@@ -669,22 +771,23 @@ class Rig:
         self.client = GraphClient("tifs_rig")
         self.monitor = Monitor(self.client)
         t = self.desc.timeouts
-        for name in self.children:
+        for name in self.node_names():
             self._wait(
                 f"{name} to answer its lifecycle services", lambda n=name: self.client.get_state(n, 0.5), t["start"]
             )
+            self.child_of(name).started = True
         for transition in ("configure", "activate"):
-            for name in self.children:
+            for name in self.node_names():
                 ok = self.client.change_state(name, transition, t["transition"])
                 self.check_children()
                 if not ok:
                     diag = self.client.diagnostic(name) or {}
                     why = diag.get("message") or "(no diagnostics)"
-                    raise RigError(f"{transition} of {name} failed: {why}\n{self.children[name].tail()}", 2)
+                    raise RigError(f"{transition} of {name} failed: {why}\n{self.child_of(name).tail()}", 2)
             self.say(f"every node {'configured' if transition == 'configure' else 'active'}")
 
     def healthy(self) -> bool:
-        for name in self.children:
+        for name in self.node_names():
             d = self.client.diagnostic(name)
             if not d or d.get("lifecycle_state") != "active" or int(d.get("level", 2)) != 0:
                 return False
@@ -694,7 +797,7 @@ class Rig:
 
     def unhealthy_report(self) -> str:
         rows = []
-        for name in self.children:
+        for name in self.node_names():
             d = self.client.diagnostic(name) or {}
             rows.append(
                 f"    {name}: {d.get('lifecycle_state', '?')}, level {d.get('level', '?')}, frame {d.get('frame', '?')}"
@@ -729,7 +832,7 @@ class Rig:
     def engage(self) -> None:
         from tifs_msgs.srv import Engage
 
-        states = {name: self.client.get_state(name, 2.0) for name in self.children}
+        states = {name: self.client.get_state(name, 2.0) for name in self.node_names()}
         inactive = {n: s for n, s in states.items() if s != "active"}
         if inactive:
             raise RigError(f"engage refused by the rig: nodes not active: {inactive}")
@@ -797,7 +900,7 @@ class Rig:
         """Disengage now (the rig's dump button); the safety trip latches the trip."""
         from tifs_msgs.srv import Disengage
 
-        st = self.children.get("safety_trip")
+        st = self.child_of("safety_trip")
         if self.client is None or st is None or st.poll() is not None or not st.started:
             return
         self.client.call(Disengage, "/vss/disengage", Disengage.Request(station="rig"), 3.0)
@@ -813,12 +916,14 @@ class Rig:
         end = time.monotonic() + timeout
         for c in self.children.values():
             while not c.started and c.poll() is None and time.monotonic() < end:
-                c.started = self.client.get_state(c.name, 0.5) is not None
+                c.started = all(self.client.get_state(n, 0.5) is not None for n in c.nodes)
 
     def stop(self) -> None:
-        """SIGINT every node (frame master first), wait, escalate; record exit codes; close the client."""
+        """SIGINT every process (the frame master's first), wait, escalate; record the exit code of every node (a
+        process's, for each node it hosted); close the client."""
         self._wait_started(self.desc.timeouts["start"])
-        order = list(reversed(list(self.children)))
+        master = self.host.get(self.desc.frame_master.name)
+        order = sorted(reversed(list(self.children)), key=lambda name: name != master)
         for name in order:
             c = self.children[name]
             if c.poll() is None:
@@ -831,8 +936,9 @@ class Rig:
             except subprocess.TimeoutExpired:
                 c.popen.kill()
                 c.popen.wait(timeout=5)
-                self.say(f"{name} did not exit after SIGINT: killed")
-            self.exit_codes[name] = c.popen.returncode
+                self.say(f"{c.what} did not exit after SIGINT: killed")
+            for node in c.nodes:
+                self.exit_codes[node] = c.popen.returncode
             c.close()
         if self.servo_box is not None:
             box = self.servo_box
@@ -874,7 +980,14 @@ class Rig:
             "servos": self.servos,
             "rig": self.desc.file,
         }
-        self.recorder = record.start_recorder(self.out_dir / "bag", topics=topics, custom=custom, env=self.env)
+        sched = self.scheduling
+        self.recorder = record.start_recorder(
+            self.out_dir / "bag",
+            topics=topics,
+            custom=custom,
+            env=sched.env(self.env),
+            preexec_fn=sched.preexec(sched.priority(["recorder"])) if sched.active else None,
+        )
 
     def stop_recording(self) -> Any:
         if self.recorder is None:
@@ -886,7 +999,12 @@ class Rig:
     # -- the whole run -----------------------------------------------------------------------------------
     def run(self) -> int:
         status = 0
-        summary: dict[str, Any] = {"scenario": self.scenario.name, "clock": self.clock, "servos": self.servos}
+        summary: dict[str, Any] = {
+            "scenario": self.scenario.name,
+            "clock": self.clock,
+            "servos": self.servos,
+            "layout": self.layout,
+        }
         old = signal.signal(signal.SIGINT, lambda *_: self.stop_requested.set())
         old_term = signal.signal(signal.SIGTERM, lambda *_: self.stop_requested.set())
         try:
@@ -934,7 +1052,7 @@ class Rig:
                         self.dump("end of run")
                     time.sleep(0.2)
                 if self.client is not None:
-                    summary["diagnostics"] = {n: self.client.diagnostic(n) for n in self.children}
+                    summary["diagnostics"] = {n: self.client.diagnostic(n) for n in self.node_names()}
                 if self.monitor is not None:
                     summary["following_errors"] = self.monitor.following_summary()
                     summary["latency"] = self.monitor.latency_summary()
@@ -951,6 +1069,8 @@ class Rig:
                 signal.signal(signal.SIGINT, old)
                 signal.signal(signal.SIGTERM, old_term)
         summary["exit_codes"] = self.exit_codes
+        summary["processes"] = {name: list(c.nodes) for name, c in self.children.items()}
+        summary["scheduling"] = self.scheduling.note or "normal (lockstep, or realtime.scheduling none)"
         bad = {n: describe_exit(rc) for n, rc in self.exit_codes.items() if rc != 0}
         if bad and status in (0, 130):
             self.say(f"nodes did not exit cleanly: {bad}")
@@ -962,7 +1082,7 @@ class Rig:
     def _disengage_quietly(self) -> None:
         from tifs_msgs.srv import Disengage
 
-        st = self.children.get("safety_trip")
+        st = self.child_of("safety_trip")
         if st is not None and st.started and st.poll() is None:
             self.client.call(Disengage, "/vss/disengage", Disengage.Request(station="rig"), 3.0)
 
@@ -1000,6 +1120,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--clock", choices=CLOCKS, help="lockstep (sim time, deterministic) or realtime (wall clock)")
     p.add_argument("--servos", default="emulated", help="emulated, or zenoh[:endpoint] for a remote servo box")
     p.add_argument("--rig", default=RIG_FILE, help="rig description (default config/rig.yaml)")
+    p.add_argument("--layout", help="processes: a layout of the rig description, or separate (a process per node)")
     p.add_argument("--out", help="output directory (default out/rig/<scenario>_<clock>_<time>)")
     p.add_argument("--no-record", action="store_true", help="do not record a bag")
     p.add_argument("--duration", type=float, help="fly this long [s] instead of the scenario's duration")
@@ -1050,6 +1171,7 @@ def run(args: argparse.Namespace) -> int:
         out_dir=Path(args.out) if args.out else None,
         record=not args.no_record,
         extra_params=extra,
+        layout=args.layout,
     )
     return rig.run()
 

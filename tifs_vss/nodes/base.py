@@ -1326,6 +1326,8 @@ class FrameMasterNode(VssNode):
         self.frames_overrun = 0
         self.resends = 0
         self.lateness = RingStats()
+        self.wakeup = RingStats()  # real time: the deadline loop's wake-up minus the deadline [s]
+        self.loop_priority: int | None = None
         self._pending: Frame | None = None
         self._published_at = math.nan
         self._outputs: dict[str, Any] | None = None
@@ -1457,6 +1459,9 @@ class FrameMasterNode(VssNode):
 
     # -- real time ---------------------------------------------------------------------------------------
     def _realtime_loop(self) -> None:
+        from . import realtime
+
+        self.loop_priority = realtime.boost_thread()  # the graph's clock above its process (rig.yaml realtime)
         period = self.dt
         trigger = self.sync.trigger
         while self._running.is_set() and self.held(self.k):  # held at the start
@@ -1474,10 +1479,13 @@ class FrameMasterNode(VssNode):
                 self._wake.clear()
                 t0, k0, wall0 = time.monotonic() - period, self.k, time.time() - period
                 continue
-            delay = t0 + (self.k + 1 - k0) * period - time.monotonic()
+            deadline = t0 + (self.k + 1 - k0) * period
+            delay = deadline - time.monotonic()
             if delay > 0:
                 time.sleep(delay)
-            due = k0 + int((time.monotonic() - t0) / period)
+            woke = time.monotonic()
+            self.wakeup.add(woke - deadline)  # timer jitter: the wake-up against the deadline, before any work
+            due = k0 + int((woke - t0) / period)
             hold = self.params["hold_frame"]
             if hold >= 0:
                 due = min(due, hold)  # the frame it stops at is always published
@@ -1530,6 +1538,10 @@ class FrameMasterNode(VssNode):
                 lateness_ms_p50=_ms(self.lateness.percentile(50)),
                 lateness_ms_p99=_ms(self.lateness.percentile(99)),
                 lateness_ms_max=_ms(self.lateness.max if self.lateness.count else math.nan),
+                wakeup_ms_p50=_ms(self.wakeup.percentile(50)),
+                wakeup_ms_p99=_ms(self.wakeup.percentile(99)),
+                wakeup_ms_max=_ms(self.wakeup.max if self.wakeup.count else math.nan),
+                loop_priority=self.loop_priority or "normal",
             )
         return out
 
@@ -1606,7 +1618,7 @@ def _bad_arguments(argv: Sequence[str], exc: Exception) -> str:
     return f"{' '.join(str(exc).split())[:300]}, expected well-formed ROS arguments and parameter files"
 
 
-def _cannot_start(cls: type[VssNode], exc: Exception) -> str:
+def _cannot_start(name: str, exc: Exception) -> str:
     """One line for a node that ROS refused to create, with the DDS-security settings when they are the cause."""
     text = " ".join(str(exc).split())
     if os.environ.get("ROS_SECURITY_ENABLE", "").lower() == "true":
@@ -1616,27 +1628,45 @@ def _cannot_start(cls: type[VssNode], exc: Exception) -> str:
             f" [DDS security requested: ROS_SECURITY_ENABLE=true, ROS_SECURITY_STRATEGY={strategy}, "
             f"ROS_SECURITY_KEYSTORE={keystore!r}; see docs/reliability.md, DDS security]"
         )
-    return f"{cls.NAME}: cannot start: {text}"
+    return f"{name}: cannot start: {text}"
 
 
 def run_node(cls: type[VssNode], argv: Sequence[str] | None = None, executor_factory=None) -> int:
     """The ``main()`` of every node: --help, init, construct, spin; exits 0 on SIGINT/SIGTERM."""
+    return run_nodes([(cls, None)], argv, executor_factory, prog=cls.NAME, help_text=lambda: usage(cls))
+
+
+def run_nodes(
+    nodes: Sequence[tuple[type[VssNode], str | None]],
+    argv: Sequence[str] | None = None,
+    executor_factory=None,
+    *,
+    prog: str,
+    help_text: Callable[[], str],
+) -> int:
+    """The ``main()`` of a node process: --help, init, construct every node (class, name or None for its
+    own), add them all to one executor, spin; on SIGINT/SIGTERM every node shuts down through its lifecycle
+    and the process exits 0. One node is ``ros2 run tifs_vss <node>``; several are a composed process
+    (:mod:`tifs_vss.nodes.container`)."""
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
     from rclpy.signals import SignalHandlerOptions
     from rclpy.utilities import remove_ros_args
 
+    from . import realtime
+
     argv = list(sys.argv if argv is None else argv)
-    parser = argparse.ArgumentParser(prog=cls.NAME, add_help=False)
+    parser = argparse.ArgumentParser(prog=prog, add_help=False)
     parser.add_argument("--help", "-h", action="store_true")
     try:
         known, _ = parser.parse_known_args(remove_ros_args(argv)[1:])
     except Exception as exc:  # RCLInvalidROSArgsError: a params file or remapping that does not parse
-        print(f"{cls.NAME}: config error: {_bad_arguments(argv, exc)}", file=sys.stderr)
+        print(f"{prog}: config error: {_bad_arguments(argv, exc)}", file=sys.stderr)
         return ConfigError.exit_status
     if known.help:
-        print(usage(cls))
+        print(help_text())
         return 0
+    realtime.setup_process(prog)  # memory locked, when the rig asks for it (before any thread starts)
     # Our own handlers: a signal stops the spin loop, then the node shuts down through its lifecycle
     # (leaving the VSS disengaged and saying so on the wire) before the context goes away.
     stop = threading.Event()
@@ -1649,39 +1679,43 @@ def run_node(cls: type[VssNode], argv: Sequence[str] | None = None, executor_fac
     try:
         rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     except RCLError as exc:  # e.g. ROS_SECURITY_STRATEGY=Enforce without the node's enclave in the keystore
-        print(_cannot_start(cls, exc), file=sys.stderr)
+        print(_cannot_start(prog, exc), file=sys.stderr)
         return ConfigError.exit_status
     old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
-    node = None
+    made: list[VssNode] = []
     try:
-        try:
-            node = cls()
-        except ParameterError as exc:
-            files = _params_files(argv)
-            print(str(exc) + (f" (from {', '.join(files)})" if files else ""), file=sys.stderr)
-            return ParameterError.exit_status
-        except ConfigError as exc:
-            print(f"{cls.NAME}: config error: {exc}", file=sys.stderr)
-            return ConfigError.exit_status
-        except RCLError as exc:  # the middleware refused the participant (security requested but unavailable)
-            print(_cannot_start(cls, exc), file=sys.stderr)
-            return ConfigError.exit_status
-        if executor_factory is None and node.params.get("executor") == "events":
+        for cls, name in nodes:
+            try:
+                made.append(cls(name) if name else cls())
+            except ParameterError as exc:
+                files = _params_files(argv)
+                print(str(exc) + (f" (from {', '.join(files)})" if files else ""), file=sys.stderr)
+                return ParameterError.exit_status
+            except ConfigError as exc:
+                print(f"{name or cls.NAME}: config error: {exc}", file=sys.stderr)
+                return ConfigError.exit_status
+            except RCLError as exc:  # the middleware refused the participant (security requested but unavailable)
+                print(_cannot_start(name or cls.NAME, exc), file=sys.stderr)
+                return ConfigError.exit_status
+        if executor_factory is None and all(n.params.get("executor") == "events" for n in made):
             from rclpy.experimental import EventsExecutor
 
             executor_factory = EventsExecutor
         executor = (executor_factory or SingleThreadedExecutor)()
-        executor.add_node(node)
+        for node in made:
+            executor.add_node(node)
         try:
             while not stop.is_set() and rclpy.ok():
                 executor.spin_once(timeout_sec=0.1)
         except (KeyboardInterrupt, ExternalShutdownException):
             pass
-        if node.state_label not in ("finalized",):
+        for node in reversed(made):  # the frame master (brought up last) first: no frame starts as the others leave
+            if node.state_label in ("finalized",):
+                continue
             try:
                 node.trigger_shutdown()
             except Exception as exc:  # never leave without saying why
-                print(f"{cls.NAME}: shutdown: {exc}", file=sys.stderr)
+                print(f"{node.get_name()}: shutdown: {exc}", file=sys.stderr)
         # let the last messages (the disengaged status) leave before the context goes
         end = time.monotonic() + 0.2
         while time.monotonic() < end:
@@ -1689,7 +1723,7 @@ def run_node(cls: type[VssNode], argv: Sequence[str] | None = None, executor_fac
         executor.shutdown(timeout_sec=1.0)
         return 0
     finally:
-        if node is not None:
+        for node in made:
             node.destroy_node()
         rclpy.try_shutdown()
         for s, h in old.items():
