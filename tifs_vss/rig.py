@@ -29,6 +29,7 @@ import argparse
 import dataclasses
 import importlib
 import json
+import math
 import os
 import signal
 import subprocess
@@ -592,7 +593,7 @@ ERROR_DISPLAY = {  # FollowingErrors field -> (display unit, factor from SI)
     "e_theta": ("deg", 1.0 / units.DEG),
     "e_q": ("deg/s", 1.0 / units.DEG),
     "e_n_z": ("g", 1.0),
-    "e_gamma": ("1", 1.0),
+    "e_gamma": ("deg", 1.0 / units.DEG),  # the error of sin(gamma), shown as the angle it is to first order
     "e_beta": ("deg", 1.0 / units.DEG),
     "e_phi": ("deg", 1.0 / units.DEG),
     "e_psi": ("deg", 1.0 / units.DEG),
@@ -618,6 +619,7 @@ class Rig:
         env: Mapping[str, str] | None = None,
         log: Any = None,
         layout: str | None = None,
+        views: Any = None,
     ):
         self.desc, self.scenario, self.clock, self.servos = desc, scenario, clock, servos
         self.layout = layout or desc.layout
@@ -641,6 +643,10 @@ class Rig:
         self.exit_codes: dict[str, int | None] = {}
         self.engage_grace_frames = int(round(1.0 * scenario.frame_rate))  # an engage must happen within 1 s
         self.trip_wait = 5.0  # [s] for the trip to show after a dump (nodes.yaml stall_timeout is 1 s)
+        self.views = views  # live_views.LiveViews: --cockpit, --foxglove
+        if views is not None:
+            pilot = views.pilot_parameters(desc.parameters_file, self.extra_params)
+            self.extra_params.setdefault("pilot_source", {}).update(pilot)
 
     def say(self, text: str) -> None:
         print(f"tifs rig: {text}", file=self.log, flush=True)
@@ -857,6 +863,8 @@ class Rig:
         reported = None
         while True:
             self.check_children()
+            if self.views is not None:
+                self.views.check(self.say)
             if self.stop_requested.is_set():
                 raise KeyboardInterrupt
             with mon.lock:
@@ -952,6 +960,8 @@ class Rig:
             self.exit_codes["servo_box"] = box.popen.returncode
             box.close()
             self.servo_box = None
+        if self.views is not None:
+            self.exit_codes.update({f"view {n}": rc for n, rc in self.views.stop().items()})
         if self.monitor is not None:
             self.monitor.close()
         if self.client is not None:
@@ -980,12 +990,14 @@ class Rig:
             "servos": self.servos,
             "rig": self.desc.file,
         }
+        sim_time = ["--use-sim-time"] if self.clock == "lockstep" else []  # as ros2 bag record --use-sim-time
         sched = self.scheduling
         self.recorder = record.start_recorder(
             self.out_dir / "bag",
             topics=topics,
             custom=custom,
             env=sched.env(self.env),
+            extra_args=sim_time,
             preexec_fn=sched.preexec(sched.priority(["recorder"])) if sched.active else None,
         )
 
@@ -1010,6 +1022,8 @@ class Rig:
         try:
             self.start()
             self.start_recording()
+            if self.views is not None:
+                self.views.start(self.say, self.out_dir / "logs", self.env)
             self.bring_up()
             try:
                 self._wait(
@@ -1021,6 +1035,8 @@ class Rig:
                 raise RigError(f"{exc}:\n{self.unhealthy_report()}", exc.status) from None
             self.say("graph healthy at frame 0")
             self.preflight()
+            if self.views is not None:
+                self.views.before_engage(self)
             self.engage()
             self.release(self.scenario.n_frames - 1)
             self.say(f"flying {self.scenario.name}: {self.scenario.n_frames} frames at {self.scenario.frame_rate:g} Hz")
@@ -1091,7 +1107,7 @@ class Rig:
         path = self.out_dir / "summary.json"
         path.write_text(json.dumps(summary, indent=1, default=str))
         fe = summary.get("following_errors") or {}
-        n_eng = fe.get("_frames", {}).get("engaged", 0)
+        n_eng = fe.get("_frames", {}).get("following", 0)
         if n_eng:
             self.say(f"following errors over {n_eng} engaged frames (model minus TIFS):")
             print(f"    {'error':16s} {'rms':>10s} {'max |e|':>10s}  unit", file=self.log)
@@ -1128,6 +1144,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--param", action="append", default=[], metavar="NODE:NAME=VALUE", help="an extra node parameter (repeatable)"
     )
+    p.add_argument(
+        "--cockpit", nargs="?", type=int, const=-1, metavar="PORT",
+        help="fly from the evaluation cockpit in a browser, http://127.0.0.1:PORT/ (config/cockpit.yaml; "
+        "--duration may then exceed the scenario's: the pilot flies on)",
+    )  # fmt: skip
+    p.add_argument("--foxglove", action="store_true", help="live Foxglove view: a Foxglove WebSocket server")
+    p.add_argument("--foxglove-port", type=int, default=8765, metavar="N", help="its port on 127.0.0.1 (8765)")
     p.add_argument("--write-launch", action="store_true", help="regenerate launch/rig.launch.py and docs/graph.md")
     p.add_argument("--write-graph", action="store_true", help="regenerate docs/graph.md and launch/rig.launch.py")
 
@@ -1152,10 +1175,9 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError(None, "--servos", args.servos, "emulated or zenoh[:endpoint]")
     sc = scenario_mod.load(args.scenario or desc.default_scenario)
     if args.duration is not None:
-        if not sc.engage_time < args.duration <= sc.duration:
-            raise ConfigError(
-                sc.file, "--duration", args.duration, f"a time in ({sc.engage_time:g}, {sc.duration:g}] s"
-            )
+        longest = math.inf if args.cockpit is not None else sc.duration  # a pilot flies on after the script
+        if not sc.engage_time < args.duration <= longest:
+            raise ConfigError(sc.file, "--duration", args.duration, f"a time in ({sc.engage_time:g}, {longest:g}] s")
         sc = dataclasses.replace(sc, duration=float(args.duration))
     extra: dict[str, dict[str, Any]] = {}
     for text in args.param:
@@ -1163,6 +1185,11 @@ def run(args: argparse.Namespace) -> int:
         extra.setdefault(node, {})[name] = value
     if args.pilot != "scenario":
         extra.setdefault("pilot_source", {})["pilot_input"] = args.pilot
+    views = None
+    if args.cockpit is not None or args.foxglove:
+        from .live_views import LiveViews
+
+        views = LiveViews(args.cockpit, args.foxglove_port if args.foxglove else None, sc)
     rig = Rig(
         desc,
         sc,
@@ -1172,6 +1199,7 @@ def run(args: argparse.Namespace) -> int:
         record=not args.no_record,
         extra_params=extra,
         layout=args.layout,
+        views=views,
     )
     return rig.run()
 

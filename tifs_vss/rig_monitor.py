@@ -10,6 +10,7 @@ frame master's progress, and the receive times of pilot[k], cmd[k] and servo[k].
 
 from __future__ import annotations
 
+import math
 import threading
 import time
 from typing import Any
@@ -121,21 +122,30 @@ class Monitor:
 
     # -- summaries ---------------------------------------------------------------------------------------
     def following_summary(self) -> dict[str, dict[str, float]]:
-        """RMS and max |error| of every following error over the engaged frames, in display units."""
+        """RMS and max |error| of every following error over the frames the law flew engaged, in display units:
+        the same statistics as ``tifs sim`` (:func:`tifs_vss.core.analysis.engaged_error_statistics`)."""
         import numpy as np
 
+        from .core import analysis
         from .rig import ERROR_DISPLAY
 
         with self.lock:
-            frames = sorted(k for k in self.errors if k in self.engaged_frames)
-            recs = [self.errors[k] for k in frames]
+            if not self.errors:
+                return {"_frames": {"following": 0, "engaged": 0}}
+            first, last = min(self.errors), max(self.errors)
+            frames = range(first, last + 1)
+            engaged = np.array([k in self.engaged_frames for k in frames])
+            recs = [self.errors.get(k) for k in frames]
+        series = {
+            name: np.array([getattr(r, name) if r is not None else math.nan for r in recs], dtype=float) * factor
+            for name, (_, factor) in ERROR_DISPLAY.items()
+        }
+        stats = analysis.engaged_error_statistics(series, engaged)
         out = {}
-        for name, (unit, factor) in ERROR_DISPLAY.items():
-            v = np.array([getattr(r, name) for r in recs], dtype=float) * factor
-            v = v[np.isfinite(v)]
-            if v.size:
-                out[name] = {"unit": unit, "rms": float(np.sqrt(np.mean(v**2))), "max_abs": float(np.max(np.abs(v)))}
-        out["_frames"] = {"engaged": len(frames)}
+        for name, (unit, _) in ERROR_DISPLAY.items():
+            if math.isfinite(stats[name]["rms"]):
+                out[name] = {"unit": unit, "rms": stats[name]["rms"], "max_abs": stats[name]["peak"]}
+        out["_frames"] = {**stats["_frames"], "engaged": int(engaged.sum())}
         return out
 
     def latency_summary(self) -> dict[str, dict[str, float]]:
