@@ -34,7 +34,7 @@ import subprocess
 import sys
 import threading
 import time
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -53,6 +53,7 @@ READY_LINE = "tifs record: recording"
 RECORDER_DEPTH = 1000  # history depth of the recorder's subscriptions [messages]
 GRAPH_PERIOD = 0.1  # [s] between looks at the matched publishers and the graph's nodes
 FIRST_FRAME = 0  # the first frame of a flight, expected on every frame topic
+RECORDER_BATCH = 0.002  # [s] after a message wakes it, the recorder waits this long, then takes all that waits
 
 
 # -- topic selection and QoS --------------------------------------------------------------------------
@@ -257,6 +258,8 @@ class Recorder:
         self.errors: dict[str, str] = {}
         self._subs = {}
         self._classes: dict[str, type] = {}
+        self._handlers: list[tuple[Any, type, Callable[[bytes, dict], None]]] = []  # (subscription, class, handler)
+        self._draining = False
         for topic, type_name, qos in topics:
             writer.add_topic(topic, type_name, qos)
             cls = bag.message_class(type_name)
@@ -264,7 +267,9 @@ class Recorder:
             # the publisher's reliability and durability, but a deep history of our own: a burst while we
             # write is queued, not overwritten (a depth-1 status topic would otherwise lose frames)
             sub_qos = qos_from_profile({**qos, "depth": max(int(qos.get("depth", 10)), RECORDER_DEPTH)})
-            self._subs[topic] = node.create_subscription(cls, topic, self._callback(topic), sub_qos, raw=True)
+            handler = self._callback(topic)
+            self._subs[topic] = node.create_subscription(cls, topic, self._drained(handler), sub_qos, raw=True)
+            self._handlers.append((self._subs[topic], cls, handler))
         self._timer = node.create_timer(max(0.01, writer.flush_interval / 2), self._tick)
         self._on_graph, self._graph = on_graph, None
         if on_graph is not None:
@@ -283,6 +288,37 @@ class Recorder:
         if now != self._graph:
             self._graph = now
             self._on_graph(now)
+
+    def _drained(self, handler: Callable[[bytes, dict], None]) -> Callable[[bytes, dict], None]:
+        """The executor's callback: this message, then every message waiting on any topic. The executor builds
+        its wait set anew for every callback (most of the recorder's CPU, about 70 us a message, went there);
+        taken in one pass, RECORDER_BATCH after the first, a frame's fifteen messages cost one wait, not fifteen."""
+
+        def on_message(data: bytes, info: dict) -> None:
+            handler(data, info)
+            if not self._draining:
+                self._draining = True
+                try:
+                    time.sleep(RECORDER_BATCH)  # the rest of the frame's messages arrive meanwhile
+                    self.drain()
+                finally:
+                    self._draining = False
+
+        return on_message
+
+    def drain(self) -> int:
+        """Take and write every message already waiting on the subscriptions; returns how many."""
+        n, more = 0, True
+        while more and not self.stop.is_set():
+            more = False
+            for sub, cls, handler in self._handlers:
+                with sub.handle:  # rclpy's own take, as its executor calls it (raw: the CDR bytes and their info)
+                    taken = sub.handle.take_message(cls, True)
+                if taken is not None:
+                    handler(*taken)
+                    n += 1
+                    more = True
+        return n
 
     def _tick(self) -> None:
         try:
@@ -564,6 +600,7 @@ def start_recorder(
     env: dict[str, str] | None = None,
     wait_ready: bool = True,
     new_session: bool = True,
+    preexec_fn: Any = None,
 ) -> RecorderProcess:
     """Run ``tifs record`` as a child process (the rig's recorder). Its stderr goes to the parent's.
     In a session of its own (``new_session``), so a Ctrl-C at the terminal reaches the rig, which then stops
@@ -587,7 +624,9 @@ def start_recorder(
     for k, v in (custom or {}).items():
         cmd += ["--custom", f"{k}={v}"]
     cmd += list(extra_args)
-    popen = subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True, env=env, start_new_session=new_session)
+    popen = subprocess.Popen(
+        cmd, stdout=subprocess.PIPE, text=True, env=env, start_new_session=new_session, preexec_fn=preexec_fn
+    )
     proc = RecorderProcess(popen, Path(output))
     if wait_ready:
         proc.wait_ready()
@@ -665,6 +704,9 @@ def run(args) -> int:
         print(f"{output}: FDR table of {len(config.channels)} channels, {result['samples']} samples")
         return 0
     topics = select_topics(args.topics, args.exclude)
+    from .nodes import realtime
+
+    realtime.setup_process("tifs record")  # memory locked when the rig asks (TIFS_REALTIME)
 
     def ready(writer: bag.BagWriter) -> None:
         names = ", ".join(t for t, _, _ in topics)

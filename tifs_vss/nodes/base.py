@@ -844,6 +844,7 @@ class VssNode(_LifecycleNode):  # type: ignore[misc,valid-type]
         self.error_message = ""
         self.sync: FrameSync | None = None
         self._subs: list = []
+        self._intake: dict[str, tuple[Any, str | None, type]] = {}  # prefix -> (wire codec, frame id, class)
         self._pubs: dict[str, Any] = {}
         self._last_outputs: tuple[int, dict[str, Any]] | None = None
         self._resent: tuple[int, float] | None = None  # (frame, monotonic time) of the last re-send
@@ -999,16 +1000,22 @@ class VssNode(_LifecycleNode):  # type: ignore[misc,valid-type]
             rejoin_rate=self.REJOIN_SPEEDUP * self.params["frame_rate"],
             upstream_ages=not isinstance(self, FrameMasterNode),
         )
+        from .. import convert
+        from . import wire
+
         for i in inputs:
             t = self.panel.topics[i.prefix]
             qos = topic_qos(i.prefix, self.panel)
             if not self.lockstep and not self.EVERY_FRAME:  # no backlog: a late frame is skipped (FrameSync.skipped)
                 qos.depth = min(qos.depth, self.params["realtime_queue_depth"])
-            sub = self.create_subscription(
+            codec = wire.codec(t.type)
+            self._intake[i.prefix] = (codec, convert.expected_frame_id(i.prefix), message_type(i.prefix, self.panel))
+            sub = self.create_subscription(  # raw: the CDR bytes, decoded by the compiled codec (nodes/wire.py)
                 message_type(i.prefix, self.panel),
                 t.topic,
                 lambda msg, p=i.prefix: self._on_input(p, msg),
                 qos,
+                raw=codec is not None,
             )
             self._subs.append(sub)
         self.configure_extra()
@@ -1084,13 +1091,20 @@ class VssNode(_LifecycleNode):  # type: ignore[misc,valid-type]
 
     # -- frames ------------------------------------------------------------------------------------------
     def _receive(self, prefix: str, msg: Any) -> Any | None:
-        """The checked record of a message, or None: refused (counted per input, the last reason on /diagnostics).
-        An unusable message never reaches the block: the frame goes on without it (its age grows, and the safety
-        trip trips on the age), so bad input is neither a crash nor silent."""
+        """The checked record of a message (its CDR bytes, or an rclpy message), or None: refused (counted per
+        input, the last reason on /diagnostics). An unusable message never reaches the block: the frame goes on
+        without it (its age grows, and the safety trip trips on the age), so bad input is neither a crash nor
+        silent. Bytes the compiled codec refuses take rclpy's path, which gives the reason."""
         from .. import convert
 
+        codec, frame_id, cls = self._intake[prefix]
         try:
-            return convert.received(msg, convert.expected_frame_id(prefix))
+            if isinstance(msg, bytes):
+                record = codec.decode(msg, frame_id)
+                if record is not None:
+                    return record
+                msg = _deserialize(msg, cls)
+            return convert.received(msg, frame_id)
         except convert.InputRejectedError as exc:
             st = self.sync.stats[prefix]
             st.rejected += 1
@@ -1182,6 +1196,7 @@ class VssNode(_LifecycleNode):  # type: ignore[misc,valid-type]
     def _publish_records(self, outputs: Mapping[str, Any]) -> None:
         """Publish in the order of OUTPUTS: a downstream node triggers on the last one (real time)."""
         from .. import convert
+        from . import wire
 
         order = [p for p in self.OUTPUTS if p in outputs] + [p for p in outputs if p not in self.OUTPUTS]
         for prefix in order:
@@ -1189,10 +1204,14 @@ class VssNode(_LifecycleNode):  # type: ignore[misc,valid-type]
             pub = self._pubs.get(prefix)
             if pub is None:
                 continue
+            codec = wire.codec(type(rec).__name__)
             try:
-                msg = convert.to_msg(rec)
-            except (TypeError, AssertionError, ValueError):
-                msg = convert.to_msg(plain_record(rec))
+                msg = codec.encode(rec)  # CDR bytes (nodes/wire.py)
+            except wire.ENCODE_ERRORS:
+                try:
+                    msg = convert.to_msg(rec)
+                except (TypeError, AssertionError, ValueError):
+                    msg = convert.to_msg(plain_record(rec))
             pub.publish(msg)
 
     def publish(self, prefix: str, record: Any) -> None:
@@ -1283,6 +1302,18 @@ class VssNode(_LifecycleNode):  # type: ignore[misc,valid-type]
             self.publish_errors += 1
 
 
+def _deserialize(data: bytes, cls: type) -> Any:
+    """rclpy's message of CDR bytes; InputRejectedError if they are not one."""
+    from rclpy.serialization import deserialize_message
+
+    from .. import convert
+
+    try:
+        return deserialize_message(data, cls)
+    except Exception as exc:  # rclpy raises its own error types for bytes that are no message of the type
+        raise convert.InputRejectedError(f"{len(data)} bytes that are no {cls.__name__} message ({exc})") from None
+
+
 def _ms(x: float) -> float | str:
     return "nan" if not math.isfinite(x) else round(1e3 * x, 3)
 
@@ -1342,6 +1373,8 @@ class FrameMasterNode(VssNode):
         self.frames_overrun = 0
         self.resends = 0
         self.lateness = RingStats()
+        self.wakeup = RingStats()  # real time: the deadline loop's wake-up minus the deadline [s]
+        self.loop_priority: int | None = None
         self._pending: Frame | None = None
         self._published_at = math.nan
         self._outputs: dict[str, Any] | None = None
@@ -1487,6 +1520,9 @@ class FrameMasterNode(VssNode):
 
     # -- real time ---------------------------------------------------------------------------------------
     def _realtime_loop(self) -> None:
+        from . import realtime
+
+        self.loop_priority = realtime.boost_thread()  # the graph's clock above its process (rig.yaml realtime)
         period = self.dt
         trigger = self.sync.trigger
         while self._running.is_set() and self.held(self.k):  # held at the start
@@ -1504,10 +1540,13 @@ class FrameMasterNode(VssNode):
                 self._wake.clear()
                 t0, k0, wall0 = time.monotonic() - period, self.k, time.time() - period
                 continue
-            delay = t0 + (self.k + 1 - k0) * period - time.monotonic()
+            deadline = t0 + (self.k + 1 - k0) * period
+            delay = deadline - time.monotonic()
             if delay > 0:
                 time.sleep(delay)
-            due = k0 + int((time.monotonic() - t0) / period)
+            woke = time.monotonic()
+            self.wakeup.add(woke - deadline)  # timer jitter: the wake-up against the deadline, before any work
+            due = k0 + int((woke - t0) / period)
             hold = self.params["hold_frame"]
             if hold >= 0:
                 due = min(due, hold)  # the frame it stops at is always published
@@ -1562,6 +1601,10 @@ class FrameMasterNode(VssNode):
                 lateness_ms_p50=_ms(self.lateness.percentile(50)),
                 lateness_ms_p99=_ms(self.lateness.percentile(99)),
                 lateness_ms_max=_ms(self.lateness.max if self.lateness.count else math.nan),
+                wakeup_ms_p50=_ms(self.wakeup.percentile(50)),
+                wakeup_ms_p99=_ms(self.wakeup.percentile(99)),
+                wakeup_ms_max=_ms(self.wakeup.max if self.wakeup.count else math.nan),
+                loop_priority=self.loop_priority or "normal",
             )
         return out
 
@@ -1638,7 +1681,7 @@ def _bad_arguments(argv: Sequence[str], exc: Exception) -> str:
     return f"{' '.join(str(exc).split())[:300]}, expected well-formed ROS arguments and parameter files"
 
 
-def _cannot_start(cls: type[VssNode], exc: Exception) -> str:
+def _cannot_start(name: str, exc: Exception) -> str:
     """One line for a node that ROS refused to create, with the DDS-security settings when they are the cause."""
     text = " ".join(str(exc).split())
     if os.environ.get("ROS_SECURITY_ENABLE", "").lower() == "true":
@@ -1648,27 +1691,45 @@ def _cannot_start(cls: type[VssNode], exc: Exception) -> str:
             f" [DDS security requested: ROS_SECURITY_ENABLE=true, ROS_SECURITY_STRATEGY={strategy}, "
             f"ROS_SECURITY_KEYSTORE={keystore!r}; see docs/reliability.md, DDS security]"
         )
-    return f"{cls.NAME}: cannot start: {text}"
+    return f"{name}: cannot start: {text}"
 
 
 def run_node(cls: type[VssNode], argv: Sequence[str] | None = None, executor_factory=None) -> int:
     """The ``main()`` of every node: --help, init, construct, spin; exits 0 on SIGINT/SIGTERM."""
+    return run_nodes([(cls, None)], argv, executor_factory, prog=cls.NAME, help_text=lambda: usage(cls))
+
+
+def run_nodes(
+    nodes: Sequence[tuple[type[VssNode], str | None]],
+    argv: Sequence[str] | None = None,
+    executor_factory=None,
+    *,
+    prog: str,
+    help_text: Callable[[], str],
+) -> int:
+    """The ``main()`` of a node process: --help, init, construct every node (class, name or None for its
+    own), add them all to one executor, spin; on SIGINT/SIGTERM every node shuts down through its lifecycle
+    and the process exits 0. One node is ``ros2 run tifs_vss <node>``; several are a composed process
+    (:mod:`tifs_vss.nodes.container`)."""
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
     from rclpy.signals import SignalHandlerOptions
     from rclpy.utilities import remove_ros_args
 
+    from . import realtime
+
     argv = list(sys.argv if argv is None else argv)
-    parser = argparse.ArgumentParser(prog=cls.NAME, add_help=False)
+    parser = argparse.ArgumentParser(prog=prog, add_help=False)
     parser.add_argument("--help", "-h", action="store_true")
     try:
         known, _ = parser.parse_known_args(remove_ros_args(argv)[1:])
     except Exception as exc:  # RCLInvalidROSArgsError: a params file or remapping that does not parse
-        print(f"{cls.NAME}: config error: {_bad_arguments(argv, exc)}", file=sys.stderr)
+        print(f"{prog}: config error: {_bad_arguments(argv, exc)}", file=sys.stderr)
         return ConfigError.exit_status
     if known.help:
-        print(usage(cls))
+        print(help_text())
         return 0
+    realtime.setup_process(prog)  # memory locked, when the rig asks for it (before any thread starts)
     # Our own handlers: a signal stops the spin loop, then the node shuts down through its lifecycle
     # (leaving the VSS disengaged and saying so on the wire) before the context goes away.
     stop = threading.Event()
@@ -1681,39 +1742,43 @@ def run_node(cls: type[VssNode], argv: Sequence[str] | None = None, executor_fac
     try:
         rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     except RCLError as exc:  # e.g. ROS_SECURITY_STRATEGY=Enforce without the node's enclave in the keystore
-        print(_cannot_start(cls, exc), file=sys.stderr)
+        print(_cannot_start(prog, exc), file=sys.stderr)
         return ConfigError.exit_status
     old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
-    node = None
+    made: list[VssNode] = []
     try:
-        try:
-            node = cls()
-        except ParameterError as exc:
-            files = _params_files(argv)
-            print(str(exc) + (f" (from {', '.join(files)})" if files else ""), file=sys.stderr)
-            return ParameterError.exit_status
-        except ConfigError as exc:
-            print(f"{cls.NAME}: config error: {exc}", file=sys.stderr)
-            return ConfigError.exit_status
-        except RCLError as exc:  # the middleware refused the participant (security requested but unavailable)
-            print(_cannot_start(cls, exc), file=sys.stderr)
-            return ConfigError.exit_status
-        if executor_factory is None and node.params.get("executor") == "events":
+        for cls, name in nodes:
+            try:
+                made.append(cls(name) if name else cls())
+            except ParameterError as exc:
+                files = _params_files(argv)
+                print(str(exc) + (f" (from {', '.join(files)})" if files else ""), file=sys.stderr)
+                return ParameterError.exit_status
+            except ConfigError as exc:
+                print(f"{name or cls.NAME}: config error: {exc}", file=sys.stderr)
+                return ConfigError.exit_status
+            except RCLError as exc:  # the middleware refused the participant (security requested but unavailable)
+                print(_cannot_start(name or cls.NAME, exc), file=sys.stderr)
+                return ConfigError.exit_status
+        if executor_factory is None and all(n.params.get("executor") == "events" for n in made):
             from rclpy.experimental import EventsExecutor
 
             executor_factory = EventsExecutor
         executor = (executor_factory or SingleThreadedExecutor)()
-        executor.add_node(node)
+        for node in made:
+            executor.add_node(node)
         try:
             while not stop.is_set() and rclpy.ok():
                 executor.spin_once(timeout_sec=0.1)
         except (KeyboardInterrupt, ExternalShutdownException):
             pass
-        if node.state_label not in ("finalized",):
+        for node in reversed(made):  # the frame master (brought up last) first: no frame starts as the others leave
+            if node.state_label in ("finalized",):
+                continue
             try:
                 node.trigger_shutdown()
             except Exception as exc:  # never leave without saying why
-                print(f"{cls.NAME}: shutdown: {exc}", file=sys.stderr)
+                print(f"{node.get_name()}: shutdown: {exc}", file=sys.stderr)
         # let the last messages (the disengaged status) leave before the context goes
         end = time.monotonic() + 0.2
         while time.monotonic() < end:
@@ -1721,7 +1786,7 @@ def run_node(cls: type[VssNode], argv: Sequence[str] | None = None, executor_fac
         executor.shutdown(timeout_sec=1.0)
         return 0
     finally:
-        if node is not None:
+        for node in made:
             node.destroy_node()
         rclpy.try_shutdown()
         for s, h in old.items():
