@@ -1,8 +1,10 @@
-"""`tifs certs`: the development certificate set (CA and one certificate per station), checked with openssl."""
+"""`tifs certs`: the development certificate set (CA and one certificate per station), made with the
+``cryptography`` package and checked with the openssl command-line tool, an independent implementation."""
 
 from __future__ import annotations
 
 import json
+import os
 import stat
 import subprocess
 
@@ -56,6 +58,31 @@ def test_extra_host_names_are_in_the_certificate(cert_set):
     assert "DNS:servobox.lab" in manifest["stations"]["servo_box"]["subject_alt_names"]
 
 
+def test_manifest_fingerprints_are_openssls(cert_set):
+    out, manifest = cert_set
+    for cert, sha in [(out / "ca.pem", manifest["ca"]["sha256"])] + [
+        (out / info["certificate"], info["sha256"]) for info in manifest["stations"].values()
+    ]:
+        text = openssl("x509", "-in", str(cert), "-noout", "-fingerprint", "-sha256").stdout
+        assert text.strip().split("=", 1)[1] == sha
+
+
+def test_keys_are_private_whatever_the_umask(tmp_path):
+    """Keys are created 0600 (never group- or world-readable, even for a moment): a umask of 000 changes nothing,
+    and a set made again with --force replaces a key file that had been opened up."""
+    old = os.umask(0)
+    try:
+        certs.generate(tmp_path / "set")
+        key = certs.station_files(tmp_path / "set", "vss").key
+        assert stat.S_IMODE(key.stat().st_mode) == 0o600
+        assert stat.S_IMODE((tmp_path / "set" / "ca" / "ca.key").stat().st_mode) == 0o600
+        key.chmod(0o644)
+        certs.generate(tmp_path / "set", force=True)
+        assert stat.S_IMODE(key.stat().st_mode) == 0o600
+    finally:
+        os.umask(old)
+
+
 def test_another_ca_does_not_vouch_for_our_stations(cert_set, tmp_path):
     out, _ = cert_set
     certs.generate(tmp_path / "rogue")
@@ -80,7 +107,7 @@ def test_refusals(cert_set, tmp_path):
 def test_cli(tmp_path, capsys):
     from tifs_vss.cli import main as tifs
 
-    run = ["certs", "--out", str(tmp_path / "set"), "--ground-host", "gs1"]
+    run = ["certs", "-o", str(tmp_path / "set"), "--ground-host", "gs1"]
     assert tifs(run) == 0
     out = capsys.readouterr().out
     assert "tifs-ground" in out and "DNS:gs1" in out

@@ -15,10 +15,9 @@ for its common name, ``localhost``, ``127.0.0.1`` and the hosts given with ``--<
 connecting side verifies the listener's name (``verify_name_on_connect``). The common names are what the
 access-control subjects of ``config/zenoh/*.json5`` match, so they are fixed.
 
-Keys are ECDSA P-256 (accepted by rustls, which Zenoh uses), written as PKCS#8 PEM with mode 0600.
-The certificates are made with the ``openssl`` command-line tool: the ``cryptography`` package is not a
-dependency of this project. Keys are random, so two runs give different sets; a development set is for a
-lab, not for an aircraft.
+Keys are ECDSA P-256 (accepted by rustls, which Zenoh uses), PKCS#8 PEM, created with mode 0600 (never
+readable by others, not even for a moment). Made with the ``cryptography`` package. Keys are random, so two
+runs give different sets; a development set is for a lab, not for an aircraft.
 """
 
 from __future__ import annotations
@@ -28,13 +27,15 @@ import datetime as _dt
 import ipaddress
 import json
 import os
-import secrets
-import shutil
-import subprocess
 import sys
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
+
+import cryptography
+from cryptography import x509
+from cryptography.hazmat.primitives import hashes, serialization
+from cryptography.hazmat.primitives.asymmetric import ec
+from cryptography.x509.oid import ExtendedKeyUsageOID, NameOID
 
 HELP = "generate a development certificate set (CA, VSS, servo box, ground station) for the Zenoh mTLS links"
 
@@ -67,107 +68,120 @@ def station_files(directory: str | os.PathLike, role: str) -> TlsFiles:
     return TlsFiles(d / "ca.pem", d / f"{role}.pem", d / f"{role}.key")
 
 
-def _openssl() -> str:
-    exe = shutil.which("openssl")
-    if not exe:
-        raise CertError("the openssl command-line tool is needed to make certificates and was not found on PATH")
-    return exe
-
-
-def _run(*args: str) -> str:
-    proc = subprocess.run([_openssl(), *args], capture_output=True, text=True)
-    if proc.returncode != 0:
-        raise CertError(f"openssl {args[0]} failed: {(proc.stderr or proc.stdout).strip().splitlines()[-1:]}")
-    return proc.stdout
-
-
-def _san(name: str) -> str:
+def _san(name: str) -> x509.GeneralName:
     try:
-        return f"IP:{ipaddress.ip_address(name)}"
+        return x509.IPAddress(ipaddress.ip_address(name))
     except ValueError:
         if not name or any(c.isspace() or c in ",/:" for c in name):
             raise CertError(f"not a host name or IP address: {name!r}") from None
-        return f"DNS:{name}"
+        return x509.DNSName(name)
 
 
-def _private(path: Path) -> None:
-    os.chmod(path, 0o600)
+def _san_text(name: x509.GeneralName) -> str:
+    """As openssl prints it in a config (``DNS:localhost``, ``IP:127.0.0.1``): the manifest's form."""
+    return f"IP:{name.value}" if isinstance(name, x509.IPAddress) else f"DNS:{name.value}"
 
 
-def _make_ca(ca_dir: Path, ca_cert: Path, days: int) -> Path:
+def _write_private(path: Path, key: ec.EllipticCurvePrivateKey) -> None:
+    """PKCS#8 PEM, the file created 0600 (O_EXCL: an existing key is replaced, never written through)."""
+    path.unlink(missing_ok=True)
+    fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+    pem = key.private_bytes(serialization.Encoding.PEM, serialization.PrivateFormat.PKCS8, serialization.NoEncryption())
+    with os.fdopen(fd, "wb") as fh:
+        fh.write(pem)
+
+
+def _write_cert(path: Path, cert: x509.Certificate) -> None:
+    path.write_bytes(cert.public_bytes(serialization.Encoding.PEM))
+
+
+def _name(common_name: str) -> x509.Name:
+    o = x509.NameAttribute(NameOID.ORGANIZATION_NAME, ORGANIZATION)
+    return x509.Name([o, x509.NameAttribute(NameOID.COMMON_NAME, common_name)])
+
+
+def _builder(subject: x509.Name, issuer: x509.Name, public_key, days: int) -> x509.CertificateBuilder:
+    now = _dt.datetime.now(_dt.UTC)
+    return (
+        x509.CertificateBuilder()
+        .subject_name(subject)
+        .issuer_name(issuer)
+        .public_key(public_key)
+        .serial_number(x509.random_serial_number())
+        .not_valid_before(now - _dt.timedelta(minutes=5))  # a peer's clock a little behind still accepts it
+        .not_valid_after(now + _dt.timedelta(days=days))
+        .add_extension(x509.SubjectKeyIdentifier.from_public_key(public_key), critical=False)
+    )
+
+
+def _make_ca(ca_dir: Path, ca_cert: Path, days: int) -> tuple[ec.EllipticCurvePrivateKey, x509.Certificate]:
     ca_dir.mkdir(parents=True, exist_ok=True)
     os.chmod(ca_dir, 0o700)
-    ca_key = ca_dir / "ca.key"
-    _run("genpkey", "-algorithm", "EC", "-pkeyopt", "ec_paramgen_curve:P-256", "-out", str(ca_key))
-    _private(ca_key)
-    _run(
-        "req",
-        "-x509",
-        "-new",
-        "-key",
-        str(ca_key),
-        "-sha256",
-        "-days",
-        str(days),
-        "-subj",
-        f"/O={ORGANIZATION}/CN={CA_COMMON_NAME}",
-        "-addext",
-        "basicConstraints=critical,CA:TRUE,pathlen:0",
-        "-addext",
-        "keyUsage=critical,keyCertSign,cRLSign",
-        "-addext",
-        "subjectKeyIdentifier=hash",
-        "-out",
-        str(ca_cert),
+    key = ec.generate_private_key(ec.SECP256R1())
+    _write_private(ca_dir / "ca.key", key)
+    name = _name(CA_COMMON_NAME)
+    usage = x509.KeyUsage(
+        digital_signature=False,
+        content_commitment=False,
+        key_encipherment=False,
+        data_encipherment=False,
+        key_agreement=False,
+        key_cert_sign=True,
+        crl_sign=True,
+        encipher_only=False,
+        decipher_only=False,
     )
-    return ca_key
+    cert = (
+        _builder(name, name, key.public_key(), days)
+        .add_extension(x509.BasicConstraints(ca=True, path_length=0), critical=True)
+        .add_extension(usage, critical=True)
+        .sign(key, hashes.SHA256())
+    )
+    _write_cert(ca_cert, cert)
+    return key, cert
 
 
-def _make_station(out: Path, role: str, ca_cert: Path, ca_key: Path, hosts: list[str], days: int) -> dict:
+def _make_station(out: Path, role: str, ca_key, ca: x509.Certificate, hosts: list[str], days: int) -> dict:
     cn = ROLES[role]
-    names = list(dict.fromkeys([cn, "localhost", "127.0.0.1", *hosts]))
-    sans = [_san(n) for n in names]
+    sans = [_san(n) for n in dict.fromkeys([cn, "localhost", "127.0.0.1", *hosts])]
     files = station_files(out, role)
-    _run("genpkey", "-algorithm", "EC", "-pkeyopt", "ec_paramgen_curve:P-256", "-out", str(files.key))
-    _private(files.key)
-    with tempfile.TemporaryDirectory() as tmp:
-        csr, ext = Path(tmp) / "req.csr", Path(tmp) / "ext.cnf"
-        _run("req", "-new", "-key", str(files.key), "-subj", f"/O={ORGANIZATION}/CN={cn}", "-out", str(csr))
-        ext.write_text(
-            "basicConstraints=critical,CA:FALSE\n"
-            "keyUsage=critical,digitalSignature\n"
-            "extendedKeyUsage=serverAuth,clientAuth\n"
-            f"subjectAltName={','.join(sans)}\n"
-            "subjectKeyIdentifier=hash\n"
-            "authorityKeyIdentifier=keyid\n"
-        )
-        _run(
-            "x509",
-            "-req",
-            "-in",
-            str(csr),
-            "-CA",
-            str(ca_cert),
-            "-CAkey",
-            str(ca_key),
-            "-set_serial",
-            f"0x{secrets.token_hex(16)}",
-            "-sha256",
-            "-days",
-            str(days),
-            "-extfile",
-            str(ext),
-            "-out",
-            str(files.cert),
-        )
-    _run("verify", "-CAfile", str(ca_cert), "-purpose", "sslserver", str(files.cert))
-    _run("verify", "-CAfile", str(ca_cert), "-purpose", "sslclient", str(files.cert))
-    return {"common_name": cn, "subject_alt_names": sans, "certificate": files.cert.name, "key": files.key.name}
+    key = ec.generate_private_key(ec.SECP256R1())
+    _write_private(files.key, key)
+    usage = x509.KeyUsage(
+        digital_signature=True,
+        content_commitment=False,
+        key_encipherment=False,
+        data_encipherment=False,
+        key_agreement=False,
+        key_cert_sign=False,
+        crl_sign=False,
+        encipher_only=False,
+        decipher_only=False,
+    )
+    ca_ski = ca.extensions.get_extension_for_class(x509.SubjectKeyIdentifier).value
+    cert = (
+        _builder(_name(cn), ca.subject, key.public_key(), days)
+        .add_extension(x509.BasicConstraints(ca=False, path_length=None), critical=True)
+        .add_extension(usage, critical=True)
+        .add_extension(x509.ExtendedKeyUsage([ExtendedKeyUsageOID.SERVER_AUTH, ExtendedKeyUsageOID.CLIENT_AUTH]), False)
+        .add_extension(x509.SubjectAlternativeName(sans), critical=False)
+        .add_extension(x509.AuthorityKeyIdentifier.from_issuer_subject_key_identifier(ca_ski), critical=False)
+        .sign(ca_key, hashes.SHA256())
+    )
+    _write_cert(files.cert, cert)
+    cert.verify_directly_issued_by(ca)
+    return {
+        "common_name": cn,
+        "subject_alt_names": [_san_text(s) for s in sans],
+        "certificate": files.cert.name,
+        "key": files.key.name,
+        "sha256": _fingerprint(cert),
+    }
 
 
-def _fingerprint(cert: Path) -> str:
-    out = _run("x509", "-in", str(cert), "-noout", "-fingerprint", "-sha256")
-    return out.strip().split("=", 1)[1]
+def _fingerprint(cert: x509.Certificate) -> str:
+    """SHA-256 of the DER certificate, as ``openssl x509 -fingerprint -sha256`` prints it (AB:CD:...)."""
+    return cert.fingerprint(hashes.SHA256()).hex(":").upper()
 
 
 def generate(
@@ -189,27 +203,21 @@ def generate(
     unknown = set(roles) - set(ROLES) | set(hosts or {}) - set(ROLES)
     if unknown:
         raise CertError(f"unknown station roles {sorted(unknown)}: expected {sorted(ROLES)}")
+    for names in (hosts or {}).values():
+        for n in names:
+            _san(n)  # refuse a bad name before anything is written
     out = Path(out)
     ca_cert = out / "ca.pem"
     if ca_cert.exists() and not force:
         raise CertError(f"{out} already holds a certificate set (ca.pem); use --force to replace it")
     out.mkdir(parents=True, exist_ok=True)
-    ca_key = _make_ca(out / "ca", ca_cert, days)
-    stations = {
-        role: _make_station(out, role, ca_cert, ca_key, list((hosts or {}).get(role, [])), days) for role in roles
-    }
-    for info in stations.values():
-        info["sha256"] = _fingerprint(out / info["certificate"])
+    ca_key, ca = _make_ca(out / "ca", ca_cert, days)
+    stations = {role: _make_station(out, role, ca_key, ca, list((hosts or {}).get(role, [])), days) for role in roles}
     manifest = {
-        "made_by": "tifs certs (openssl " + _run("version").split()[1] + ")",
+        "made_by": f"tifs certs (cryptography {cryptography.__version__})",
         "created": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
         "valid_days": days,
-        "ca": {
-            "common_name": CA_COMMON_NAME,
-            "certificate": "ca.pem",
-            "key": "ca/ca.key",
-            "sha256": _fingerprint(ca_cert),
-        },
+        "ca": {"common_name": CA_COMMON_NAME, "certificate": "ca.pem", "key": "ca/ca.key", "sha256": _fingerprint(ca)},
         "stations": stations,
     }
     (out / MANIFEST).write_text(json.dumps(manifest, indent=1) + "\n")
@@ -217,7 +225,7 @@ def generate(
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--out", required=True, help="directory for the certificate set")
+    p.add_argument("-o", "--out", required=True, help="directory for the certificate set")
     p.add_argument("--days", type=int, default=DEFAULT_DAYS, help="validity [day] (default %(default)s)")
     for role in ROLES:
         flag = role.replace("_", "-")
