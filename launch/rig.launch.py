@@ -1,6 +1,6 @@
 """The VSS rig for ROS 2 installations: `ros2 launch tifs_vss rig.launch.py scenario:=elevator_step`.
 
-GENERATED from config/rig.yaml by `tifs rig --write-launch`; do not edit (test/test_rig.py
+GENERATED from config/rig.yaml by `tifs rig --write-generated`; do not edit (test/test_rig.py
 checks it is in sync). It starts the same executables with the same parameters and remappings as `tifs rig`,
 configures every node and then activates every node in the same order, the frame master last. The frame
 master holds at frame 0; engage and release it as `tifs rig` does:

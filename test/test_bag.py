@@ -7,6 +7,7 @@ project's files too"); the definition format is rosbag2's (rosbag2_cpp LocalMess
 
 from __future__ import annotations
 
+import io
 import math
 import time
 
@@ -66,13 +67,14 @@ def test_message_definition_is_rosbag2s_concatenation():
 
 
 def test_every_definition_parses_in_both_independent_parsers():
-    from mcap_ros2._dynamic import generate_dynamic
+    from mcap.records import Schema
+    from mcap_ros2.decoder import DecoderFactory
     from rosbags.typesys import get_types_from_msg
 
-    for name in patch_panel.msgdef.all_names():
+    for i, name in enumerate(patch_panel.msgdef.all_names()):
         full = bag.normalize_type(name)
         text = bag.message_definition(full)
-        assert full in generate_dynamic(full, text)
+        assert DecoderFactory().decoder_for("cdr", Schema(id=i + 1, name=full, encoding="ros2msg", data=text.encode()))
         assert full in get_types_from_msg(text.split("\n" + "=" * 80)[0], full)
 
 
@@ -134,18 +136,22 @@ def test_peek_header_reads_stamp_frame_id_and_frame(flight):
 def test_encoding_speed_is_measured(flight):
     """Producer (b)'s choice, measured (printed, not asserted: a shared VM): compiled codec, rclpy,
     mcap-ros2-support's encoder from the schema."""
-    from mcap_ros2._dynamic import serialize_dynamic
+    from mcap.writer import CompressionType
+    from mcap_ros2.writer import Writer
     from rclpy.serialization import serialize_message
 
     from tifs_vss import convert
 
     rec = flight.records(3)["tifs"]
     name = "tifs_msgs/msg/AircraftState"
-    generic = serialize_dynamic(name, bag.message_definition(name))[name]
+    generic = Writer(io.BytesIO(), compression=CompressionType.NONE)  # its encoder from the schema, into memory
+    schema = generic.register_msgdef(name, bag.message_definition(name))
     paths = {
         "compiled codec": lambda: bag.encode_record(rec),
         "rclpy (record -> msg -> serialize)": lambda: serialize_message(convert.to_msg(rec)),
-        "mcap-ros2-support from schema": lambda: generic(bag.record_to_fields(rec)),
+        "mcap-ros2-support Writer (encode + write into memory)": lambda: generic.write_message(
+            "/tifs/state", schema, bag.record_to_fields(rec)
+        ),
     }
     times = {}
     for label, fn in paths.items():

@@ -132,7 +132,8 @@ class FoxgloveClient:
 @pytest.mark.slow
 @needs_every_node
 def test_a_foxglove_client_sees_every_channel_tf_and_advancing_frames_and_the_bag_spans_sim_time(tmp_path, ros_env):
-    from mcap_ros2._dynamic import generate_dynamic
+    from mcap.records import Schema
+    from mcap_ros2.decoder import DecoderFactory
     from rosbags.highlevel import AnyReader
 
     from tifs_vss.graph_client import wait_for
@@ -158,7 +159,8 @@ def test_a_foxglove_client_sees_every_channel_tf_and_advancing_frames_and_the_ba
     codec = bag.codec("tifs_msgs/msg/AircraftState")
     frames = [codec.decode(m)["frame"] for m in client.messages["/tifs/state"]]
     assert frames[-1] > frames[0] and frames == sorted(frames), frames[:20]
-    decode_tf = generate_dynamic(foxglove_bridge.TF_TYPE, foxglove_bridge.tf_definition())[foxglove_bridge.TF_TYPE]
+    tf_schema = Schema(1, foxglove_bridge.TF_TYPE, "ros2msg", foxglove_bridge.tf_definition().encode())
+    decode_tf = DecoderFactory().decoder_for("cdr", tf_schema)
     children = {t.child_frame_id for m in client.messages["/tf"] for t in decode_tf(m).transforms}
     parents = {t.header.frame_id for m in client.messages["/tf"] for t in decode_tf(m).transforms}
     assert children == {"tifs/base_link", "model/base_link"} and parents == {"map"}

@@ -17,7 +17,7 @@ def _mermaid(text: str) -> str:
 
 def test_the_graph_drawing_is_the_generated_one():
     assert _mermaid(README) == _mermaid((ROOT / "docs/graph.md").read_text()), (
-        "copy the mermaid block of docs/graph.md (`tifs rig --write-graph`) into README.md"
+        "copy the mermaid block of docs/graph.md (`tifs rig --write-generated`) into README.md"
     )
 
 

@@ -33,7 +33,7 @@ needs_every_node = pytest.mark.skipif(not ALL_NODES_WRITTEN, reason="a node of t
 @pytest.mark.parametrize("rel", [rig.LAUNCH_FILE, rig.GRAPH_FILE])
 def test_generated_files_are_in_sync_with_the_rig_description(rel):
     expected = rig.generated_files(DESC)[rel]
-    assert (ROOT / rel).read_text() == expected, f"run `tifs rig --write-launch` ({rel} is out of date)"
+    assert (ROOT / rel).read_text() == expected, f"run `tifs rig --write-generated` ({rel} is out of date)"
 
 
 def _launch_literals():

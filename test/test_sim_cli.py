@@ -104,7 +104,7 @@ def test_ensemble_and_progress_bar(capsys):
     )
     assert rc == 0, err
     assert "ensemble of 3 members" in out and "tripped: 0 of 3" in out and "member-frames/s" in out
-    assert "aileron_step [" in err and "100% 120/120 frames" in err
+    assert "aileron_step" in err and "100%" in err and "120/120" in err
 
 
 @pytest.mark.parametrize(
@@ -115,7 +115,7 @@ def test_ensemble_and_progress_bar(capsys):
         (["--scenario", "elevator_step", "--gains", "no_such_gains"], "gains"),
         (["--scenario", "elevator_step", "--model", "no_such_model"], "model"),
         (["--scenario", "elevator_step", "--ensemble", "0"], "--ensemble"),
-        (["--scenario", "elevator_step", "--ensemble", "2", "--bag", "x"], "--bag"),
+        (["--scenario", "elevator_step", "--ensemble", "2", "-o", "x"], "--out"),
         ([], "--scenario"),
     ],
 )

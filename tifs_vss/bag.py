@@ -1095,10 +1095,12 @@ class BagMessage:
 
 @functools.lru_cache(maxsize=256)
 def _decoder(name: str, data: bytes) -> Callable[[bytes], Any]:
-    from mcap_ros2._dynamic import generate_dynamic
+    from mcap.well_known import MessageEncoding, SchemaEncoding
+    from mcap_ros2.decoder import DecoderFactory
 
+    schema = Schema(id=1, name=name, encoding=SchemaEncoding.ROS2, data=data)
     try:
-        return generate_dynamic(name, data.decode())[name]
+        return DecoderFactory().decoder_for(MessageEncoding.CDR, schema)
     except Exception as exc:  # a schema we cannot parse is a clear error, not a crash
         raise BagError(f"cannot build a decoder for {name} from the embedded schema: {exc}") from None
 

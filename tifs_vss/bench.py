@@ -57,6 +57,7 @@ from typing import Any
 
 import numpy as np
 
+from . import progress as progress_mod
 from . import ros_domain
 from .core.config import config_dir, repo_root
 
@@ -139,18 +140,29 @@ TINY = Plan(
 
 # --- small helpers -------------------------------------------------------------------------------------------
 class Progress:
-    """Progress lines on stderr: elapsed time of the whole invocation, benchmark, what is happening."""
+    """The benchmarks' progress (:mod:`tifs_vss.progress`): a bar over the benchmarks, and above it one line per
+    step (elapsed time of the whole invocation, benchmark, what is happening). Silent when stderr is not a
+    terminal, unless ``show="on"``; ``quiet`` silences it."""
 
-    def __init__(self, stream=None, quiet: bool = False):
+    def __init__(self, stream=None, quiet: bool = False, total: int | None = None, show: str = "auto"):
         self.t0 = time.monotonic()
-        self.stream = stream or sys.stderr
         self.quiet = quiet
         self.name = ""
+        self.bar = progress_mod.Progress("bench", total, unit="benchmark", show="off" if quiet else show, stream=stream)
+
+    def start(self, name: str) -> None:
+        """The next benchmark begins (the bar counts those done)."""
+        if self.name:
+            self.bar.step(n=1)
+        self.name = name
+        self.bar.doing(name)
 
     def __call__(self, text: str) -> None:
-        if not self.quiet:
-            el = time.monotonic() - self.t0
-            print(f"[bench {el:6.1f} s] {self.name}: {text}", file=self.stream, flush=True)
+        el = time.monotonic() - self.t0
+        self.bar.note(f"[bench {el:6.1f} s] {self.name}: {text}")
+
+    def close(self) -> None:
+        self.bar.close()
 
 
 def dist(values_s: Iterable[float], period: float | None = None) -> dict[str, Any]:
@@ -1146,7 +1158,7 @@ def bench_reduce(plan: Plan, work: Path, progress: Progress, memory_out: dict | 
         if seg_dir.exists():
             shutil.rmtree(seg_dir)
         progress(f"segment: tifs sim --scenario {sc.name} (batch simulator)")
-        cmd = tifs_command("sim", "--scenario", sc.name, "--bag", str(seg_dir), "--progress", "off")
+        cmd = tifs_command("sim", "--scenario", sc.name, "-o", str(seg_dir), "--progress", "off")
         if plan.reduce_segment is not None:
             cmd += ["--duration", str(plan.reduce_segment)]
         r = run_child(cmd, env, 600)
@@ -1320,7 +1332,7 @@ def run_benchmarks(names: Sequence[str], plan: Plan, work: Path, progress: Progr
     }
     memory: dict[str, Any] = {}
     for name in names:
-        progress.name = name
+        progress.start(name)
         la0 = list(os.getloadavg())
         b0 = time.perf_counter()
         try:
@@ -1353,26 +1365,29 @@ def _json_default(x: Any) -> Any:
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("name", nargs="+", choices=(*NAMES, "all"), help="the benchmark(s), or all of them")
     p.add_argument("--tiny", action="store_true", help="seconds instead of minutes (tests): figures mean nothing")
-    p.add_argument("--output", help="results file (default: all -> bench/results/<date>.json; one -> none)")
+    p.add_argument("-o", "--out", help="results file (default: all -> bench/results/<date>.json; one -> none)")
+    p.add_argument("--output", dest="out", help=argparse.SUPPRESS)  # the option's earlier name
     p.add_argument("--work", help="directory for rig runs, bags and reports (default: a temporary one, removed)")
     p.add_argument("--keep", action="store_true", help="keep the work directory")
-    p.add_argument("--quiet", action="store_true", help="no progress lines")
+    p.add_argument("--quiet", action="store_true", help="no progress lines (the same as --progress off)")
+    progress_mod.add_argument(p)
 
 
 def run(args: argparse.Namespace) -> int:
     plan = TINY if args.tiny else FULL
     names = list(NAMES) if "all" in args.name else list(dict.fromkeys(args.name))
-    progress = Progress(quiet=args.quiet)
+    progress = Progress(quiet=args.quiet, total=len(names), show=args.progress)
     work = Path(args.work) if args.work else Path(tempfile.mkdtemp(prefix="tifs_bench_"))
     work.mkdir(parents=True, exist_ok=True)
     try:
         doc = run_benchmarks(names, plan, work, progress)
     finally:
+        progress.close()
         if not args.work and not args.keep:
             shutil.rmtree(work, ignore_errors=True)
         elif not args.quiet:
             print(f"tifs bench: work directory {work}", file=sys.stderr)
-    output = args.output
+    output = args.out
     if output is None and "all" in args.name and not args.tiny:
         output = str(RESULTS_DIR / f"{time.strftime('%Y-%m-%d', time.gmtime())}.json")
     text = json.dumps(doc if len(names) > 1 else {**doc, **doc["results"][names[0]]}, indent=1, default=_json_default)

@@ -1,7 +1,10 @@
+# PYTHON_ARGCOMPLETE_OK
 """The ``tifs`` command: one entry point, one subcommand per tool module.
 
 Each subcommand lives in its own module with ``HELP``, ``add_arguments(parser)`` and ``run(args) -> int``.
-A subcommand whose module is not written yet says so and exits with status 2; it never pretends.
+A subcommand whose module is not written yet says so and exits with status 2; it never pretends. Shell
+completion of the subcommands, their options and the scenario names: argcomplete
+(``eval "$(register-python-argcomplete tifs)"``).
 """
 
 from __future__ import annotations
@@ -9,6 +12,9 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
+from importlib import metadata
+
+import argcomplete
 
 # subcommand -> module, in the order a user meets them
 SUBCOMMANDS: dict[str, str] = {
@@ -40,11 +46,33 @@ def _load(module_name: str):
         raise
 
 
+def version() -> str:
+    """The installed package's version (setup.py), as ``tifs --version`` prints it."""
+    try:
+        return metadata.version("tifs_vss")
+    except metadata.PackageNotFoundError:  # run from a checkout that was never installed
+        return "unknown (not installed)"
+
+
+def _scenario_names(**_kwargs) -> list[str]:
+    from .core import scenario
+
+    return scenario.names()
+
+
+def _complete_scenarios(p: argparse.ArgumentParser) -> None:
+    """Let argcomplete offer the shipped scenario names (config/scenarios) for a ``--scenario`` option."""
+    for action in p._actions:  # argparse has no public accessor for a parser's actions
+        if "--scenario" in action.option_strings:
+            action.completer = _scenario_names  # type: ignore[attr-defined]
+
+
 def build_parser() -> tuple[argparse.ArgumentParser, dict[str, object]]:
     parser = argparse.ArgumentParser(
         prog="tifs",
         description="TIFS variable-stability system (AFFDL-TR-72-39): simulation, rig, data and planning tools.",
     )
+    parser.add_argument("--version", action="version", version=f"tifs {version()}")
     sub = parser.add_subparsers(dest="command", metavar="<command>")
     modules: dict[str, object] = {}
     for name, module_name in SUBCOMMANDS.items():
@@ -54,6 +82,7 @@ def build_parser() -> tuple[argparse.ArgumentParser, dict[str, object]]:
         p = sub.add_parser(name, help=helptext, description=helptext)
         if module is not None:
             module.add_arguments(p)
+            _complete_scenarios(p)
     return parser, modules
 
 
@@ -61,6 +90,7 @@ def main(argv: list[str] | None = None) -> int:
     from .core.config import ConfigError
 
     parser, modules = build_parser()
+    argcomplete.autocomplete(parser)  # returns at once unless the shell asks for completions
     args = parser.parse_args(argv)
     if not args.command:
         parser.print_help()

@@ -5,7 +5,7 @@ Examples::
     tifs gains --synthesize --condition conditions/landing_approach_island.yaml
     tifs gains --synthesize --condition conditions/landing_approach_island.yaml --json
     tifs gains --synthesize --condition conditions/landing_approach_island.yaml \\
-        --compare gains/landing_approach_island.yaml --write config/gains/synthesized_landing_approach_island.yaml
+        --compare gains/landing_approach_island.yaml -o config/gains/synthesized_landing_approach_island.yaml
     tifs gains --synthesize --altitude 10000ft --airspeed 135kt --airspeed-kind ias --fowler-flap 30deg \\
         --fix direct_lift_flap=17deg --longitudinal-form equations_of_motion
     tifs gains --synthesize --condition conditions/section_3_3_glide_slope.yaml --model models/bomber_table_3_1.yaml
@@ -61,7 +61,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-density-feedforward", action="store_true", help="leave out the Delta h terms (eq. 5.7)")
     p.add_argument("--name", help="name of the synthesized gain set")
     p.add_argument("--compare", metavar="GAIN_FILE", help="print a published set beside the synthesized gains")
-    p.add_argument("--write", metavar="PATH", help="write the synthesized set as a gain file")
+    p.add_argument("-o", "--out", dest="write", metavar="PATH", help="write the synthesized set as a gain file")
+    p.add_argument("--write", dest="write", help=argparse.SUPPRESS)  # the option's earlier name
     p.add_argument("--json", action="store_true", help="print JSON (SI and report units) for machines")
 
 

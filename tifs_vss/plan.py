@@ -88,7 +88,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--quick", action="store_true", help="the report's method only: no 6-DOF trim sweeps")
     p.add_argument("--monte-carlo", action="store_true", help="measure the exceedance rates with the batch simulator")
     p.add_argument("--verify", action="store_true", help="fly the batch simulator at each predicted edge and beyond")
-    p.add_argument("--out", metavar="DIR", help="report directory (default: plan-<model>-<condition>)")
+    p.add_argument("-o", "--out", metavar="DIR", help="report directory (default: plan-<model>-<condition>)")
     p.add_argument("--no-report", action="store_true", help="do not write the HTML/PNG/JSON report")
     p.add_argument("--json", action="store_true", help="print the plan as JSON (SI and shown values) to stdout")
 

@@ -104,7 +104,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         nargs="+",
         help="up to 8 channels, comma-separated: patch-panel names, /topic:field or fdr:<signal>",
     )
-    p.add_argument("-o", "--output", help="PNG file (default <bag>_quicklook.png)")
+    p.add_argument("-o", "--out", dest="output", help="PNG file (default <bag>_quicklook.png)")
+    p.add_argument("--output", dest="output", help=argparse.SUPPRESS)  # the option's earlier name
     p.add_argument("--start", type=float, help="from this sample time [s]")
     p.add_argument("--end", type=float, help="to this sample time [s]")
     p.add_argument("--show", action="store_true", help="also open a window (needs a display)")

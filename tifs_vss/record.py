@@ -508,7 +508,8 @@ def default_output() -> str:
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("-o", "--output", help="bag directory to create (default tifs_<date-time>)")
+    p.add_argument("-o", "--out", dest="output", help="bag directory to create (default tifs_<date-time>)")
+    p.add_argument("--output", dest="output", help=argparse.SUPPRESS)  # the option's earlier name
     p.add_argument(
         "-t",
         "--topics",
@@ -540,7 +541,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--flight-condition", help="flight condition, e.g. '135 KIAS, 10000 ft', shown in reports")
     p.add_argument("--custom", action="append", default=[], metavar="KEY=VALUE", help="custom_data entry")
     p.add_argument("--recover", metavar="BAG", help="make a bag whose recorder was killed valid again, and exit")
-    p.add_argument("--fdr-from", metavar="BAG", help="copy BAG to --output with the FDR table added, and exit")
+    p.add_argument("--fdr-from", metavar="BAG", help="copy BAG to --out with the FDR table added, and exit")
 
 
 def _custom(args) -> dict[str, str]:

@@ -987,7 +987,8 @@ def _html(report: dict, per_bag_figs: dict[str, list[dict]], ex_fig: dict | None
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("bags", nargs="+", help="bag directories (or .mcap files), compared side by side")
-    p.add_argument("-o", "--output", help="report directory (default <first bag>_report)")
+    p.add_argument("-o", "--out", dest="output", help="report directory (default <first bag>_report)")
+    p.add_argument("--output", dest="output", help=argparse.SUPPRESS)  # the option's earlier name
     p.add_argument("--quiet", action="store_true", help="no progress output")
 
 

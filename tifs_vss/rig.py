@@ -260,7 +260,7 @@ def graph_markdown(desc: RigDescription) -> str:
         "# The VSS node graph",
         "",
         f"Generated from `config/{Path(desc.file).name}` and the nodes' declared inputs and outputs by",
-        "`tifs rig --write-graph`; `test/test_rig.py` fails if it is out of date. Solid arrows carry frame k,",
+        "`tifs rig --write-generated`; `test/test_rig.py` fails if it is out of date. Solid arrows carry frame k,",
         "dashed arrows the k-1 feedbacks of docs/architecture.md, dotted arrows the patch-panel choices for the",
         "model's gust input (measured, canned or none, set by the scenario). Every arrow is a DDS topic.",
         "",
@@ -310,7 +310,7 @@ def launch_source(desc: RigDescription) -> str:
     master = desc.frame_master.name
     return f'''"""The VSS rig for ROS 2 installations: `ros2 launch tifs_vss rig.launch.py scenario:=elevator_step`.
 
-GENERATED from config/{Path(desc.file).name} by `tifs rig --write-launch`; do not edit (test/test_rig.py
+GENERATED from config/{Path(desc.file).name} by `tifs rig --write-generated`; do not edit (test/test_rig.py
 checks it is in sync). It starts the same executables with the same parameters and remappings as `tifs rig`,
 configures every node and then activates every node in the same order, the frame master last. The frame
 master holds at frame 0; engage and release it as `tifs rig` does:
@@ -1130,7 +1130,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--clock", choices=CLOCKS, help="lockstep (sim time, deterministic) or realtime (wall clock)")
     p.add_argument("--servos", default="emulated", help="emulated, or zenoh[:endpoint] for a remote servo box")
     p.add_argument("--rig", default=RIG_FILE, help="rig description (default config/rig.yaml)")
-    p.add_argument("--out", help="output directory (default out/rig/<scenario>_<clock>_<time>)")
+    p.add_argument("-o", "--out", help="output directory (default out/rig/<scenario>_<clock>_<time>)")
     p.add_argument("--no-record", action="store_true", help="do not record a bag")
     p.add_argument("--duration", type=float, help="fly this long [s] instead of the scenario's duration")
     p.add_argument("--pilot", choices=("scenario", "keyboard", "joystick"), default="scenario", help="who flies")
@@ -1144,8 +1144,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )  # fmt: skip
     p.add_argument("--foxglove", action="store_true", help="live Foxglove view: a Foxglove WebSocket server")
     p.add_argument("--foxglove-port", type=int, default=8765, metavar="N", help="its port on 127.0.0.1 (8765)")
-    p.add_argument("--write-launch", action="store_true", help="regenerate launch/rig.launch.py and docs/graph.md")
-    p.add_argument("--write-graph", action="store_true", help="regenerate docs/graph.md and launch/rig.launch.py")
+    p.add_argument(
+        "--write-generated", action="store_true", help="regenerate launch/rig.launch.py and docs/graph.md, and exit"
+    )
+    for old in ("--write-launch", "--write-graph"):  # the option's two earlier names
+        p.add_argument(old, dest="write_generated", action="store_true", help=argparse.SUPPRESS)
 
 
 def parse_param(text: str) -> tuple[str, str, Any]:
@@ -1160,7 +1163,7 @@ def parse_param(text: str) -> tuple[str, str, Any]:
 
 def run(args: argparse.Namespace) -> int:
     desc = load(args.rig)
-    if args.write_launch or args.write_graph:
+    if args.write_generated:
         for p in write_generated(desc):
             print(f"wrote {p}")
         return 0

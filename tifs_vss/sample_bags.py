@@ -128,12 +128,12 @@ SAMPLES = [
     ),
     Sample(
         "aileron_step_sim",
-        "tifs sim --scenario aileron_step --bag DIR",
+        "tifs sim --scenario aileron_step -o DIR",
         _sim("aileron_step", None),
     ),
     Sample(
         "turbulence_alleviation_on_sim",
-        f"tifs sim --scenario {GUST_SCENARIO} --duration 12 --bag DIR (topics tifs reduce reads)",
+        f"tifs sim --scenario {GUST_SCENARIO} --duration 12 -o DIR (topics tifs reduce reads)",
         _sim(GUST_SCENARIO, 12.0, alleviation=True, topics=REDUCE_TOPICS),
     ),
     Sample(

@@ -3,7 +3,7 @@
 Examples::
 
     tifs sim --scenario elevator_step
-    tifs sim --scenario elevator_step aileron_step maneuvering --bag bags/sim/
+    tifs sim --scenario elevator_step aileron_step maneuvering -o bags/sim/
     tifs sim --scenario config/scenarios/throttle_step.yaml --seed 7 --rate 200 --json
     tifs sim --scenario rudder_doublet_flight_1 --ensemble 64
     tifs sim --all
@@ -11,7 +11,7 @@ Examples::
 For each scenario it prints the run (frames, rate, seed, gains, engagement), any safety trip, and the
 following-error summary: RMS and peak errors in q, theta, alpha, n_z, p, phi, beta and r over the frames the
 law flew engaged, next to the model's own peak excursion from its engage values; then the speed (frames per
-second of wall time and the factor over real time). ``--bag DIR`` writes ``DIR/<scenario>/``, the bag format of
+second of wall time and the factor over real time). ``-o/--out DIR`` writes ``DIR/<scenario>/``, the bag format of
 the recorder (:mod:`tifs_vss.bag`: rosbag2 MCAP, every patch-panel topic, stamped in simulated time).
 
 Exit status: 0 every run flew without a trip, 1 a run tripped or never engaged, 2 bad input (one line
@@ -24,12 +24,12 @@ import argparse
 import json
 import math
 import sys
-import time
 from pathlib import Path
 from typing import Any, TextIO
 
 import numpy as np
 
+from . import progress as progress_mod
 from .core import batch
 from .core import scenario as scenario_mod
 from .core.config import ConfigError, exit_on_config_error
@@ -54,9 +54,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--turbulence", choices=("scenario", "on", "off"), default="scenario", help="natural turbulence")
     p.add_argument("--no-engage", action="store_true", help="fly disengaged (the safety pilot's controls)")
     p.add_argument("--ensemble", type=int, metavar="N", help="N vectorized members (Monte Carlo); no bag")
-    p.add_argument("--bag", metavar="DIR", help="write DIR/<scenario>/ as a rosbag2 MCAP bag (the recorder's format)")
+    p.add_argument(
+        "-o", "--out", metavar="DIR", help="write DIR/<scenario>/ as a rosbag2 MCAP bag (the recorder's format)"
+    )
+    p.add_argument("--bag", dest="out", help=argparse.SUPPRESS)  # the option's earlier name
     p.add_argument("--json", action="store_true", help="print JSON for machines")
-    p.add_argument("--progress", choices=("auto", "on", "off"), default="auto", help="progress bar on stderr")
+    progress_mod.add_argument(p)
 
 
 def settings_from_args(args: argparse.Namespace) -> batch.Settings:
@@ -70,26 +73,6 @@ def settings_from_args(args: argparse.Namespace) -> batch.Settings:
         natural_turbulence=turbulence,
         engage=not args.no_engage,
     )
-
-
-class ProgressBar:
-    """``name [#####.....]  45%  675/1500 frames  98 frames/s`` on a terminal, redrawn in place."""
-
-    def __init__(self, name: str, stream: TextIO, width: int = 30):
-        self.name, self.stream, self.width = name, stream, width
-        self.t0: float | None = None
-        self.k0 = 0
-
-    def __call__(self, k: int, n: int) -> None:
-        if self.t0 is None:  # the rate counts from the first report: building the blocks is not flying
-            self.t0, self.k0 = time.perf_counter(), k
-        frac = k / n if n else 1.0
-        rate = (k - self.k0) / max(time.perf_counter() - self.t0, 1e-9)
-        bar = "#" * int(frac * self.width)
-        self.stream.write(f"\r  {self.name} [{bar:.<{self.width}}] {frac:4.0%} {k}/{n} frames {rate:6.0f} frames/s")
-        if k >= n:
-            self.stream.write("\n")
-        self.stream.flush()
 
 
 def write_bag(result: batch.Result, directory: str | Path) -> Path:
@@ -266,35 +249,35 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError("<command line>", "--scenario", None, "at least one scenario (or --all)")
     if args.ensemble is not None and args.ensemble < 1:
         raise ConfigError("<command line>", "--ensemble", args.ensemble, "a number of members >= 1")
-    if args.ensemble is not None and args.bag:
-        raise ConfigError("<command line>", "--bag", args.bag, "a single run (not with --ensemble)")
+    if args.ensemble is not None and args.out:
+        raise ConfigError("<command line>", "-o/--out", args.out, "a single run (not with --ensemble): no bag")
     settings = settings_from_args(args)
     scenarios = [batch.prepare_scenario(n, settings) for n in names]  # every input checked before flying
     if settings.gains:
         batch.gain_file(settings.gains)
-    show = args.progress == "on" or (args.progress == "auto" and sys.stderr.isatty())
     reports, status = [], 0
     for sc in scenarios:
-        progress = ProgressBar(sc.name, sys.stderr) if show else None
-        if args.ensemble is not None:
-            ens = batch.run_ensemble(sc, args.ensemble, settings, progress=progress)
-            rep = ensemble_report(ens)
-            if rep["tripped"]:
-                status = 1
-            if not args.json:
-                print_ensemble(rep, sys.stdout)
-        else:
-            result = batch.run_scenario(sc, settings, progress=progress, keep_records=bool(args.bag))
-            bag_path = write_bag(result, Path(args.bag) / sc.name) if args.bag else None
-            rep = run_report(result, bag_path)
-            if rep["trips"] or (settings.engage and rep["engaged_frame"] < 0):
-                status = 1
-            if not args.json:
-                print_run(rep, sys.stdout)
+        with progress_mod.Progress(sc.name, sc.n_frames, unit="frame", show=args.progress) as bar:
+            rep, tripped = _fly(sc, args, settings, bar.to if bar.shown else None)
+        if not args.json:
+            (print_ensemble if args.ensemble is not None else print_run)(rep, sys.stdout)
+        status = 1 if tripped else status
         reports.append(rep)
     if args.json:
         print(json.dumps({"runs": reports, "status": status}, indent=1, default=_jsonable, allow_nan=True))
     return status
+
+
+def _fly(sc, args: argparse.Namespace, settings: batch.Settings, progress) -> tuple[dict[str, Any], bool]:
+    """One scenario (or its ensemble) flown: (its report, whether it tripped or did not engage)."""
+    if args.ensemble is not None:
+        ens = batch.run_ensemble(sc, args.ensemble, settings, progress=progress)
+        rep = ensemble_report(ens)
+        return rep, bool(rep["tripped"])
+    result = batch.run_scenario(sc, settings, progress=progress, keep_records=bool(args.out))
+    bag_path = write_bag(result, Path(args.out) / sc.name) if args.out else None
+    rep = run_report(result, bag_path)
+    return rep, bool(rep["trips"] or (settings.engage and rep["engaged_frame"] < 0))
 
 
 @exit_on_config_error
