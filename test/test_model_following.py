@@ -16,7 +16,7 @@ from tifs_vss.core import signals
 from tifs_vss.core.airframe import Airframe
 from tifs_vss.core.batch import EnsembleModelComputer
 from tifs_vss.core.model_computer import ModelComputer
-from tifs_vss.core.model_following import ModelFollowing, ModelFollowingSettings
+from tifs_vss.core.model_following import ModelFollowing, ModelFollowingSettings, control_shapes
 from tifs_vss.core.trim import load_condition
 from tifs_vss.core.units import DEG, FT
 
@@ -60,6 +60,8 @@ def _u(cmd) -> np.ndarray:
 
 
 def _block(syn, **kw):
+    """The law's algebra is checked on the linear law (no control shapes); the shapes have their own tests."""
+    kw.setdefault("shapes", {})
     return ModelFollowing(syn.gains, ModelFollowingSettings(**kw))
 
 
@@ -282,6 +284,71 @@ def test_pseudo_angle_of_attack_with_speed_mismatch(syn, rec, pilot):
         _, err = mf.step(DT, model, tifs, None, ENGAGED, pilot)
         assert err.e_alpha == pytest.approx(expected, rel=1e-9)
     assert _block(syn).speed_ratio == syn.gains.design.speed_ratio == 1.0
+
+
+def _f_3_12(dz_deg):
+    """The (3.12) shape function f(z) and its slope f'(z), z = (delta_z + 3.5)/30."""
+    z = (np.asarray(dz_deg, dtype=float) + 3.5) / 30.0
+    return z * (0.3 + z * z) / (0.1 + z * z), 1.0 + 0.2 * (0.1 - z * z) / (0.1 + z * z) ** 2
+
+
+def test_the_flap_shape_is_eq_3_12():
+    """control_shapes(): the direct-lift flaps' C_L over their travel is .34 f(z) of (3.12), the only control with
+    a shape. Its slope .34/30 f'(z) per deg runs from 3 x .34/30 at delta_z = -3.5 deg to 0.772 x at the Section
+    5.3 trim (17 deg) and 2.155 x at the landing island's 0.6 deg (table of 0.05 deg: values within 1e-6 of C_L,
+    slopes within 1e-6 relative); the inverse returns the position to 1e-9 rad, beyond the travel too, where the
+    shape goes on with its end slopes (a command past a stop must still reach the safety trip)."""
+    shapes = control_shapes()
+    assert set(shapes) == {"direct_lift_flap"}
+    sh = shapes["direct_lift_flap"]
+    dz = np.array([-35.0, -3.5, 0.6, 5.15, 17.0, 35.0])
+    f, fp = _f_3_12(dz)
+    np.testing.assert_allclose(sh.value(dz * DEG) - sh.value(0.0), 0.34 * (f - _f_3_12(0.0)[0]), atol=1e-6)
+    np.testing.assert_allclose(sh.derivative(dz * DEG) * DEG, 0.34 / 30.0 * fp, rtol=1e-6)
+    assert fp[[1, 2, 4]] == pytest.approx([3.0, 2.155, 0.772], abs=1e-3)
+    u = np.linspace(-50.0, 50.0, 201) * DEG
+    np.testing.assert_allclose(sh.inverse(sh.value(u)), u, rtol=0, atol=1e-9)
+    assert sh.value(45 * DEG) - sh.value(40 * DEG) == pytest.approx(sh.derivative(40 * DEG) * 5 * DEG, rel=1e-9)
+
+
+def test_a_shaped_flap_command_makes_the_lift_the_linear_law_sized(syn, rec, pilot):
+    """Module doc, "Control shapes": the flaps' linear increment (feedforward + gust + feedback) is read as a lift
+    increment at the engage position's slope, C_L(delta) - C_L(delta_engage) = C_L'(delta_engage) Delta delta,
+    exactly however large; every other control commands what the linear law commands."""
+    shape = control_shapes()["direct_lift_flap"]
+    linear, shaped = _block(syn), _block(syn, shapes=control_shapes())
+    tifs, model = rec(), rec(w=2.0, q=0.02)
+    out = []
+    for mf in (linear, shaped):
+        mf.step(DT, tifs, tifs, None, ENGAGED, pilot)
+        out.append(_u(mf.step(DT, model, tifs, None, ENGAGED, pilot)[0]))
+    i = gs.CONTROLS.index("direct_lift_flap")
+    du = out[0][i] - pilot.direct_lift_flap
+    assert abs(du) > 5 * DEG and abs(out[1][i] - out[0][i]) > 0.5 * DEG  # a large increment: the shape matters
+    lift = shape.value(out[1][i]) - shape.value(pilot.direct_lift_flap)
+    assert lift == pytest.approx(shape.derivative(pilot.direct_lift_flap) * du, rel=1e-9)
+    others = [j for j in range(len(gs.CONTROLS)) if j != i]
+    np.testing.assert_array_equal(out[0][others], out[1][others])
+
+
+def test_the_model_is_followed_in_the_tifs_axes(syn, rec, pilot):
+    """Sections 2.4 and 2.5: the model trimmed 10 deg nose-up against the TIFS, rolling at 0.1 rad/s about its own
+    x axis, asks the TIFS for a roll of 0.1 cos(10 deg) and a yaw of -0.1 sin(10 deg); a change of its n_x by 0.1
+    is -0.1 sin(10 deg) of n_z for the TIFS. With plant_axes=False the model's own axes are compared."""
+    d = 10 * DEG
+    tifs, model0 = rec(), rec(theta=d)
+    rolling = rec(theta=d, p=0.1)
+    pushed = dataclasses.replace(model0, n_x=model0.n_x + 0.1)
+    for plant_axes in (True, False):
+        mf = _block(syn, plant_axes=plant_axes)
+        mf.step(DT, model0, tifs, None, ENGAGED, pilot)  # the first engaged frame sets the axes
+        _, roll = mf.step(DT, rolling, tifs, None, ENGAGED, pilot)
+        _, push = mf.step(DT, pushed, tifs, None, ENGAGED, pilot)
+        c, s = (math.cos(d), math.sin(d)) if plant_axes else (1.0, 0.0)
+        # to 1e-4: the island's trim has 0.24 deg of bank, the offset is not a pure pitch (sin .24 sin 10 x 0.1)
+        assert roll.e_p == pytest.approx(0.1 * c, abs=1e-4) and roll.e_r == pytest.approx(-0.1 * s, abs=1e-4)
+        assert roll.e_theta == pytest.approx(0.0, abs=1e-4) and roll.e_q == pytest.approx(0.0, abs=1e-4)
+        assert push.e_n_z == pytest.approx(-0.1 * s, abs=1e-4)
 
 
 def test_feedback_scheduled_with_dynamic_pressure(syn, rec, pilot):

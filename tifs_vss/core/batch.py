@@ -535,11 +535,13 @@ def build_gains(sc: scenario_mod.Scenario, settings: Settings) -> tuple[Any, Any
 
 
 def build_model_following(gains: Any, tifs: AircraftModel) -> Any:
-    """The model-following block (:mod:`.model_following`) flying ``gains``, with the TIFS travel limits."""
+    """The model-following block (:mod:`.model_following`) flying ``gains``, with the TIFS travel limits and
+    control shapes."""
     from . import model_following
 
     travel = {c: tuple(tifs.controls[c].travel) for c in model_following.CONTROLS}
-    return model_following.ModelFollowing(gains, model_following.ModelFollowingSettings(travel=travel))
+    shapes = model_following.control_shapes(tifs)
+    return model_following.ModelFollowing(gains, model_following.ModelFollowingSettings(travel=travel, shapes=shapes))
 
 
 def build_blocks(scenario: Any, settings: Settings | None = None, *, ensemble: int | None = None) -> Blocks:

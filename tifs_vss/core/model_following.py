@@ -20,6 +20,18 @@ accelerations, attitude, altitude, n_x, n_y, n_z and sin(gamma). Increments Ds a
 errors are model-minus-TIFS increments, e_p = p_m - p (5.1), with e_psi wrapped to +-pi and the error of
 sin(e_psi) for the heading loop of Table 5.2.
 
+**In the plant's axes** (Sections 2.4, 2.5: "Responses which are axis-sensitive (e.g., angular velocities and
+attitudes) must be compared in a selected axis system, normally that of the plant measurements"; with a trim
+attitude mismatch, "define an axis system in the model which is parallel to the axis system of the plant in its
+trim condition and ... match the states of this rotated axis system"). The model trims at its own attitude --
+the Table 3.1 bomber at the Section 5.3 condition flies at 11.6 deg of alpha, the TIFS with its flaps at 17 deg
+at 1.8 deg -- so its body axes are pitched against the TIFS's. The law takes the model's motion in the axes
+that coincide with the TIFS's body axes at engage, D = C_p,engage' C_m,engage (C body to earth): body rates,
+angular accelerations, velocity and specific force rotated by D, attitude from C_m D'. V, beta, q, h and the
+increments of alpha and theta are unchanged by a pitch offset; n_x and n_z, p and r mix (a roll of the model
+about its own axis is a roll and a yaw of the TIFS: at 9.8 deg, 0.17 deg/s of yaw per deg/s of roll; a change
+of the model's thrust is 0.17 of it in the TIFS's n_z). ``plant_axes=False`` compares the model's own axes.
+
 Velocity mismatch (Section 2.4): with the model trimmed at V_m and the TIFS at V_p, the model's Delta alpha and
 alpha-dot are replaced by the pseudo angle of attack (2.46)-(2.47), k = 1 - V_m/V_p, before the feedforward and
 the errors: the load factor is followed instead of alpha. V_m/V_p is a design quantity, the trim speeds': the
@@ -46,7 +58,8 @@ Order of effects in :meth:`ModelFollowing.step` (frame k):
    ``<control>.<error>`` openable on its own, as the side-force-surface loop was flown open in Section 6.3).
    Optionally the feedback gains scale with q-bar_design / q-bar (Section 2.3: "making the feedback gains
    functions of dynamic pressure").
-5. **Command** = engage position + increments. Surface commands are not clipped here: a command beyond travel
+5. **Command** = engage position + increments, through the control's shape where it has one (below). Surface
+   commands are not clipped here: a command beyond travel
    must reach the safety trip (step 6) and the servo's own limits; ``saturated`` reports it. The throttle is the
    exception: its travel "is limited electronically" (Table 4.1 notes), so its command is held inside the
    travel, as the VSS electronics did; a command below idle is a saturated loop, not an airframe hazard.
@@ -54,6 +67,21 @@ Order of effects in :meth:`ModelFollowing.step` (frame k):
    to frame k-1); an integral stops when a control it drives is commanded beyond its travel in the direction the
    integral pushes (conditional integration), and each is clamped so that no control gets more than its
    ``integrator_authority`` from it.
+
+**Control shapes.** The gains are a linearization at the trim; a control whose effect is strongly nonlinear
+over the travel it uses would make the law's linear increment the wrong deflection. The direct-lift flaps are
+such a control: the slope of the (3.12) shape function f(z) = z (.3 + z^2)/(.1 + z^2), z = (delta_z + 3.5)/30,
+runs from 3 at delta_z = -3.5 deg to 0.75 at 13 deg, so the flap's lift per degree near zero is four times that
+at the Section 5.3 trim of 17 deg, and a lift increment the gains size at 17 deg overshoots by a factor of two
+to three once the flap passes 5 deg. The law therefore reads a shaped control's increment as an increment of
+its effect at the engage position's slope, and commands the position that produces it:
+
+    delta_c = E^-1( E(delta_c,engage) + E'(delta_c,engage) Delta delta_c )
+
+with E the control's lift coefficient over its travel (:func:`control_shapes`, from the TIFS aircraft file;
+extended linearly beyond the travel, so a command beyond a limit still reaches the safety trip). For a small
+increment it is the linear law; it is the static-nonlinearity compensation of the DLF servo loop.
+``ModelFollowingSettings.shapes = {}`` flies the linear law.
 
 Bad input: a non-finite model, TIFS, safety-pilot or used gust component makes the commands NaN (the safety trip
 trips on non-finite commands, CAUSE_NON_FINITE); nothing raises except a bad ``dt``. Gust components whose gains
@@ -64,6 +92,7 @@ Everything broadcasts over a leading ensemble dimension: record fields may be ar
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 from collections.abc import Iterable, Mapping
@@ -72,7 +101,7 @@ from typing import Any
 
 import numpy as np
 
-from . import signals
+from . import signals, transforms
 from .gain_synthesis import (
     CONTROLS,
     ERROR_SIGNAL,
@@ -126,7 +155,9 @@ class ModelFollowingSettings:
     compensation. ``speed_ratio``: V_m/V_p of the pseudo state (None: the gain set's design ratio, 1 without a
     design point); ``pseudo_state=False`` follows Delta alpha itself. ``gust_reference``: "engage" (the gust
     increment from engage is compensated) or "zero" (the whole gust). ``schedule_feedback``: feedback gains
-    times q-bar_design / q-bar, limited to ``schedule_limits``.
+    times q-bar_design / q-bar, limited to ``schedule_limits``. ``shapes``: control -> :class:`ControlShape`
+    (module doc, "Control shapes"); None: :func:`control_shapes` of config/tifs.yaml; ``{}``: the linear law.
+    ``plant_axes``: the model's motion in the axes of the TIFS at engage (module doc, "In the plant's axes").
     """
 
     travel: dict[str, tuple[float, float]] | None = None
@@ -138,6 +169,88 @@ class ModelFollowingSettings:
     gust_reference: str = "engage"
     schedule_feedback: bool = False
     schedule_limits: tuple[float, float] = (0.25, 4.0)
+    shapes: Mapping[str, ControlShape] | None = None
+    plant_axes: bool = True
+
+
+# The coefficient each shaped control is there to produce (the flaps: lift, eq. 3.12).
+SHAPED_CONTROLS = {"direct_lift_flap": "C_L"}
+_SHAPE_STEP = 0.05 * math.pi / 180.0  # table spacing [rad]
+
+
+@dataclass(frozen=True)
+class ControlShape:
+    """A control's effect E over its travel (module doc, "Control shapes"): ``positions`` [rad] increasing,
+    ``effect`` strictly increasing or decreasing, ``slope`` dE/d(position) at the positions. Beyond the table
+    E goes on with its end slopes. Broadcasts."""
+
+    positions: np.ndarray
+    effect: np.ndarray
+    slope: np.ndarray
+
+    def __post_init__(self):
+        d = np.diff(self.effect)
+        if len(self.positions) < 3 or not (np.all(np.diff(self.positions) > 0) and (np.all(d > 0) or np.all(d < 0))):
+            raise ValueError("a control shape needs increasing positions and a strictly monotonic effect")
+
+    def value(self, u):
+        x, e, k = self.positions, self.effect, self.slope
+        u = np.asarray(u, dtype=float)
+        return (
+            np.interp(u, x, e)
+            + np.where(u < x[0], k[0] * (u - x[0]), 0.0)
+            + np.where(u > x[-1], k[-1] * (u - x[-1]), 0.0)
+        )
+
+    def derivative(self, u):
+        return np.interp(np.asarray(u, dtype=float), self.positions, self.slope)
+
+    def inverse(self, e):
+        x, v, k = self.positions, self.effect, self.slope
+        if v[0] > v[-1]:
+            x, v, k = x[::-1], v[::-1], k[::-1]
+        e = np.asarray(e, dtype=float)
+        return (
+            np.interp(e, v, x)
+            + np.where(e < v[0], (e - v[0]) / k[0], 0.0)
+            + np.where(e > v[-1], (e - v[-1]) / k[-1], 0.0)
+        )
+
+    def position(self, u_ref, du):
+        """delta = E^-1(E(u_ref) + E'(u_ref) du): the position producing the effect the linear increment means."""
+        return self.inverse(self.value(u_ref) + self.derivative(u_ref) * np.asarray(du, dtype=float))
+
+
+def control_shapes(aircraft: Any = "tifs.yaml", controls: Iterable[str] = tuple(SHAPED_CONTROLS)):
+    """{control: ControlShape} of the aircraft's coefficient for each control of :data:`SHAPED_CONTROLS` over its
+    travel, everything else at the aircraft's default controls and a level, unyawed flow at alpha 0 (the (3.12)
+    flap term adds to C_L whatever the rest: the table is exact for it). A control whose coefficient does not
+    vary monotonically is left out (flown linearly)."""
+    from .aircraft import load_aircraft
+
+    ac = load_aircraft(aircraft) if isinstance(aircraft, (str, os.PathLike)) else aircraft
+    flow = {n: 0.0 for n in ("alpha", "beta", "alpha_dot", "p", "q", "r", "h_p")}
+    flow.update(V=100.0, qbar=5000.0)
+    out = {}
+    for c in controls:
+        if c not in ac.controls:
+            continue
+        lo, hi = ac.controls[c].travel
+        x = np.linspace(lo, hi, int(round((hi - lo) / _SHAPE_STEP)) + 1)
+
+        def coeff(u, c=c):
+            ctl = dict(ac.default_controls())
+            ctl[c] = u
+            return np.broadcast_to(np.asarray(ac.evaluate(flow, ctl)[SHAPED_CONTROLS[c]], dtype=float), u.shape)
+
+        e = coeff(x)
+        h = 1e-6
+        k = (coeff(x + h) - coeff(x - h)) / (2.0 * h)
+        try:
+            out[c] = ControlShape(x, e, k)
+        except ValueError:
+            continue
+    return out
 
 
 def _tifs_travel() -> dict[str, tuple[float, float]]:
@@ -197,6 +310,10 @@ class ModelFollowing:
         missing = [c for c in CONTROLS if c not in self.travel]
         if missing:
             raise ValueError(f"travel missing for {missing}")
+        self.shapes = dict(control_shapes() if s.shapes is None else s.shapes)
+        unknown = [c for c in self.shapes if c not in CONTROLS]
+        if unknown:
+            raise ValueError(f"shapes for {unknown}: expected controls of {list(CONTROLS)}")
         self._lo = np.array([self.travel[c][0] for c in CONTROLS])
         self._hi = np.array([self.travel[c][1] for c in CONTROLS])
         self._ff = _compile(gains.feedforward, SIGNALS)
@@ -272,6 +389,7 @@ class ModelFollowing:
         self._ref_p: dict[str, Any] | None = None
         self._u_ref: Any = None
         self._gust_ref: Any = None
+        self._axes: Any = None
         self._xi: Any = np.zeros(len(INTEGRALS))
         self.saturated: dict[str, Any] = dict.fromkeys(CONTROLS, False)
         self.engaged: Any = False
@@ -290,6 +408,8 @@ class ModelFollowing:
             raise ValueError(f"dt must be a positive number of seconds, got {dt!r}")
         s = self.settings
         with np.errstate(invalid="ignore", divide="ignore"):
+            if s.plant_axes:
+                model_tcg = self._in_plant_axes(model_tcg, tifs, self._engaged_from(vss))
             sm, sp = state_signals(model_tcg), state_signals(tifs)
             u_pilot = _stack({c: getattr(safety_pilot, c) for c in CONTROLS}, CONTROLS)
             batch = np.broadcast_shapes(np.shape(sm["V"]), np.shape(sp["V"]), u_pilot.shape[:-1])
@@ -331,7 +451,7 @@ class ModelFollowing:
                 scale = np.clip(self.gains.design.dynamic_pressure / np.asarray(tifs.dynamic_pressure), lo, hi)
                 fb = fb * np.asarray(scale)[..., None]
             # 5. command
-            u = np.where(engaged[..., None], self._u_ref + du_ff + du_gust + fb, u_pilot)
+            u = np.where(engaged[..., None], self._command(du_ff + du_gust + fb), u_pilot)
             hi_sat, lo_sat = u > self._hi, u < self._lo
             self.saturated = {c: _out(hi_sat[..., i] | lo_sat[..., i]) for i, c in enumerate(CONTROLS)}
             u[..., _THROTTLE] = np.clip(u[..., _THROTTLE], self._lo[_THROTTLE], self._hi[_THROTTLE])
@@ -357,6 +477,37 @@ class ModelFollowing:
             **{f: _out(xi_used[..., INTEGRALS.index(i)]) for f, i in INTEGRAL_FIELDS.items()},
         )
         return cmd, err
+
+    def _in_plant_axes(self, model: Any, tifs: Any, engaged: Any) -> Any:
+        """The model record in the axes of the TIFS at engage (module doc): D is set on the first engaged frame
+        and frozen; disengaged it is the identity (the errors then are the plain model-minus-TIFS differences)."""
+        C_m = transforms.body_to_earth(model.phi, model.theta, model.psi)
+        C_p = transforms.body_to_earth(tifs.phi, tifs.theta, tifs.psi)
+        engaged = np.asarray(engaged)
+        first = (engaged & ~np.asarray(self._was_engaged))[..., None, None]
+        D_now = transforms.transpose(C_p) @ C_m
+        held = np.eye(3) if self._axes is None else self._axes
+        self._axes = np.where(first, D_now, np.where(engaged[..., None, None], held, np.eye(3)))
+        D = self._axes
+
+        def rotate(names):
+            v = np.stack(np.broadcast_arrays(*(np.asarray(getattr(model, n), dtype=float) for n in names)), -1)
+            w = transforms.apply(D, v)
+            return {n: _out(w[..., i]) for i, n in enumerate(names)}
+
+        fields = {**rotate(("u", "v", "w")), **rotate(("p", "q", "r")), **rotate(("p_dot", "q_dot", "r_dot"))}
+        fields.update(rotate(("n_x", "n_y", "n_z")))
+        phi, theta, psi = transforms.euler_321_from_matrix(transforms.transpose(C_m @ transforms.transpose(D)))
+        fields.update(phi=_out(phi), theta=_out(theta), psi=_out(psi))
+        return dataclasses.replace(model, **fields)
+
+    def _command(self, du: np.ndarray) -> np.ndarray:
+        """Engage position + increments; a shaped control through its shape (module doc)."""
+        u = self._u_ref + du
+        for c, shape in self.shapes.items():
+            i = CONTROLS.index(c)
+            u[..., i] = shape.position(self._u_ref[..., i], du[..., i])
+        return u
 
     @staticmethod
     def _engaged_from(vss: Any) -> Any:
