@@ -471,30 +471,62 @@ def test_flipped_readings_destabilize(la, published, control, error):
 
 
 def test_structured_design_keeps_the_reports_loops_and_lowers_the_cost(la):
-    """design_structured_feedback (the default of synthesize): only the loops of Tables 5.2 and 5.4 (present
-    gains), LQ cost below that of the start (the present gains scaled to the condition's q-bar), stable and
-    damped (zeta >= 0.5) at the landing island."""
-    start = gs.load_gain_set(gs.DEFAULT_FEEDBACK_START).values("feedback")
+    """design_structured_feedback (the default of synthesize): only the loops of Tables 5.2 and 5.4 (the present
+    ones and the previous flap and throttle integrals), LQ cost through the servo lags below that of the start,
+    stable and damped (zeta >= 0.5) through the lags at the landing island."""
+    lags = gs.actuator_lags()
+    start = gs.default_feedback_structure(la.linear)
     loops = {(c, e) for c, d in start.items() for e, v in d.items() if v != 0.0}
+    assert {("direct_lift_flap", "int_alpha"), ("throttle", "int_airspeed")} <= loops
     designed = la.gains.values("feedback")
-    assert {(c, e) for c, d in designed.items() for e in d} <= loops
+    assert {(c, e) for c, d in designed.items() for e in d} == loops
     fb, rep = gs.design_structured_feedback(la.linear)
     assert rep["cost"] < rep["initial_cost"]
-    assert gs.lq_cost(la.linear, fb) == pytest.approx(rep["cost"])
-    assert gs.lq_cost(la.linear, start) > rep["cost"]
-    cl = gs.closed_loop(la.linear, fb)
+    assert gs.lq_cost(la.linear, fb, lags=lags) == pytest.approx(rep["cost"])
+    assert gs.lq_cost(la.linear, start, lags=lags) > rep["cost"]
+    cl = gs.closed_loop(la.linear, fb, lags=lags)
     assert cl.stable and min(m["zeta"] for m in cl.modes()) >= 0.5
+    assert la.closed_loop.stable and la.closed_loop.A.shape == cl.A.shape
     print("\nstructured design at the landing island:", rep)
     for c, d in fb.items():
         print(f"  {c}: " + ", ".join(f"{e} {v:.4g}" for e, v in d.items()))
-    for m in cl.modes():
-        print(f"  {m['real']: .4f} {m['imag']:+.4f}j  omega_n {m['omega_n']:.3f}  zeta {m['zeta']:.3f}")
-    # signs as published: every designed gain that matters (over 10 % of its surface's largest, in u_max/e_max
-    # units the throttle's V-dot gain goes to about zero) has the sign of its Table 5.2/5.4 counterpart
-    for c, d in fb.items():
+
+
+def test_structured_design_reaches_the_reports_signs_from_an_independent_start(la):
+    """The sign check must not be the start's echo: from the full-state LQR gains restricted to the same loops
+    (design_feedback, which knows nothing of Tables 5.2 and 5.4; a loop the LQR lacks starts at 1e-3 of the
+    published sign, so its sign is the optimizer's to choose) the design reaches the same stationary point as
+    from the published gains -- cost within 1e-9, every gain within 1e-6 -- and there every gain has the sign
+    of its Table 5.2/5.4 counterpart."""
+    lin = la.linear
+    published = {c: {e: v for e, v in d.items() if v != 0.0} for c, d in gs.default_feedback_structure(lin).items()}
+    lqr = gs.design_feedback(lin, integrators=("int_theta", "int_beta", "int_airspeed", "int_alpha"))
+    start = {
+        c: {e: lqr[c][e] if lqr[c].get(e, 0.0) != 0.0 else 1e-3 * np.sign(v) for e, v in d.items()}
+        for c, d in published.items()
+    }
+    assert start != published
+    fb_pub, rep_pub = gs.design_structured_feedback(lin)
+    fb_lqr, rep_lqr = gs.design_structured_feedback(lin, structure=start)
+    assert rep_lqr["cost"] == pytest.approx(rep_pub["cost"], rel=1e-9)
+    for c, d in published.items():
         for e, v in d.items():
-            if abs(v) > 0.1 * max(abs(x) for x in d.values()):
-                assert np.sign(v) == np.sign(start[c][e]), (c, e, v)
+            assert fb_lqr[c][e] == pytest.approx(fb_pub[c][e], rel=1e-6, abs=1e-9), (c, e)
+            assert np.sign(fb_lqr[c][e]) == np.sign(v), (c, e, fb_lqr[c][e])
+
+
+def test_the_servo_lags_are_table_4_1(la):
+    """The design's surface lags: 2 zeta / omega_n of Table 4.1's servos (elevator 2.0 Hz: 111 ms; DLF 4.1 Hz:
+    54 ms) and the throttle's 1-s thrust lag (Section 5.3); without them the design's V-dot gain to the throttle
+    is free to grow (the algebraic loop saturates its effect), with them it is bounded."""
+    lags = gs.actuator_lags()
+    assert lags["elevator"] == pytest.approx(1.4 / (2 * math.pi * 2.0))
+    assert lags["direct_lift_flap"] == pytest.approx(1.4 / (2 * math.pi * 4.1))
+    assert lags["throttle"] == pytest.approx(1.0)
+    assert set(lags) == set(gs.CONTROLS)
+    fb = la.gains.values("feedback")
+    vdot = fb["throttle"]["airspeed_dot"] * FT / DEG  # deg/(ft/s^2)
+    assert 0.0 < vdot < 2 * 5.0  # Table 5.4's previous 5.0, present 2.45 deg/(ft/s^2)
 
 
 def test_designed_feedback_is_lqr_and_stable(la):

@@ -54,8 +54,9 @@ the motion vector; :func:`pseudo_state_dlf` is the closed form (2.54), reconstru
 **Feedback.** Loaded (Tables 5.2, 5.4) or designed on the error dynamics e-dot = F e - G u_fb (perfect
 feedforward, Section 2.3) with the integrals of the errors fed back, for the quadratic cost of Bryson's rule
 (largest acceptable error and surface increment): :func:`design_structured_feedback` keeps the report's loop
-structure -- each surface on the errors of the degree of freedom it controls, Tables 5.2 and 5.4 -- and
-minimizes the cost over those gains (LQ-optimal output feedback, from the present gains); :func:`design_feedback`
+structure -- each surface on the errors of the degree of freedom it controls, Tables 5.2 and 5.4 (the present
+loops, with the previous flap and throttle integrals) -- and minimizes the cost over those gains (LQ-optimal
+output feedback, from those gains); :func:`design_feedback`
 is the full-state LQR, every error to every surface (it uses the flaps' drag for speed, which the report's
 structure does not). :func:`closed_loop` gives the closed-loop matrix and eigenvalues of any feedback gain set,
 designed or published.
@@ -1069,13 +1070,18 @@ DEFAULT_MAX_ERROR = {  # Bryson's rule, largest acceptable error [SI]
     "theta": 1.0 * DEG,
     "int_theta": 1.0 * DEG,
     "int_beta": 1.0 * DEG,
-    "int_airspeed": 5.0 * FT,
-    "int_alpha": 1.0 * DEG,
+    "int_airspeed": 25.0 * FT,  # the previous loops' integrals: their error held for 5 s
+    "int_alpha": 5.0 * DEG,
     "psi": 2.0 * DEG,
     "h": 20.0 * FT,
 }
 DEFAULT_FEEDBACK_START = "gains/phase_i.yaml"  # the present gains of Tables 5.2 and 5.4
 DEFAULT_FEEDBACK_ISLAND = "gains/landing_approach_island.yaml"  # the condition they were designed near
+# Loops of the previous gains (Table 5.4, Ref. 4) the design keeps beside the present ones: the integrals of the
+# angle-of-attack error to the flaps and of the speed error to the throttle. Without them the flaps and the
+# throttle hold a steady error wherever the linear feedforward misses the trim of a new speed (the "improper
+# flap motion ... at different flight speeds" of Section 5.2).
+DEFAULT_FEEDBACK_PREVIOUS_LOOPS = (("direct_lift_flap", "int_alpha"), ("throttle", "int_airspeed"))
 DEFAULT_MAX_CONTROL = {  # largest acceptable feedback increment [rad]
     "elevator": 5.0 * DEG,
     "aileron": 10.0 * DEG,
@@ -1122,14 +1128,33 @@ def _error_row(name: str, smap: Mapping[str, np.ndarray]) -> np.ndarray:
     raise SynthesisError(f"error {name!r}: expected one of {sorted(ERRORS)}")
 
 
+ACTUATOR_STATE = "act_"  # prefix of the actuator states of a loop with lags
+
+
+def actuator_lags(path: str | os.PathLike = "servos.yaml") -> dict[str, float]:
+    """The surfaces' equivalent first-order lags [s] for the feedback design: 2 zeta / omega_n of each servo of
+    Table 4.1 (second order, omega_n = 2 pi f_90), the throttle its thrust lag (Section 5.3: "a time lag on the
+    order of one second to a throttle step command")."""
+    from . import servo
+
+    cfg = servo.load_config(path)
+    lags = {c: 2.0 * p.damping_ratio / (2.0 * math.pi * p.phase_90_frequency) for c, p in cfg.hydraulic.items()}
+    lags["throttle"] = cfg.thrust_time_constant
+    return {c: float(lags[c]) for c in CONTROLS if c in lags}
+
+
 def _loop_matrices(
     lin: LinearModel,
     feedback: Mapping[str, Mapping[str, float]],
     controls: Sequence[str],
     smap: Mapping[str, np.ndarray],
+    lags: Mapping[str, float] | None = None,
 ) -> tuple[np.ndarray, tuple[str, ...], np.ndarray]:
-    """(A, state names, K_eff) of the error loop; u_fb = K_eff [e; xi] once the e-dot terms are solved. Complex
-    gains give complex matrices (the complex-step derivative of :func:`_lq_cost_gradient`)."""
+    """(A, state names, K_eff) of the error loop; u_fb = K_eff [e; xi (; delta)]. Without ``lags`` the surfaces
+    follow the command at once and the e-dot terms are solved algebraically; with ``lags`` (control -> tau [s],
+    every control) each surface increment delta lags its command, delta-dot = (u_fb - delta)/tau, and e-dot =
+    F e - G delta is a state expression (states ``act_<control>``). Complex gains give complex matrices (the
+    complex-step derivative of :func:`_lq_cost_gradient`)."""
     feedback = {c: {e: k for e, k in d.items() if k != 0.0} for c, d in feedback.items()}  # a 0 gain is no loop
     dtype = np.result_type(float, *(k for d in feedback.values() for k in d.values()))
     nd, nx = len(DYNAMIC_ROWS), len(STATES)
@@ -1149,6 +1174,9 @@ def _loop_matrices(
     G_d = lin.G[np.ix_(ri, lin.index(controls, "controls"))]
     F = lin.F
     K_d, K_x = Kz[:, :nd], Kz[:, nd:]
+    S_xi = np.array([_error_row(INTEGRAL_OF[e], smap) for e in integrals]).reshape(len(integrals), -1)
+    if lags:
+        return _lagged_loop(lin, controls, integrals, K_d, K_x, Kxi, S_xi, lags, feedback)
     M = np.eye(nd) + G_d @ K_d
     A_dx = np.linalg.solve(M, F[ri, :] - G_d @ K_x)
     A_dxi = np.linalg.solve(M, -G_d @ Kxi)
@@ -1156,12 +1184,38 @@ def _loop_matrices(
     A_xi = np.zeros((nx, len(integrals)), dtype)
     A_x[ri, :] = A_dx
     A_xi[ri, :] = A_dxi
-    S_xi = np.array([_error_row(INTEGRAL_OF[e], smap) for e in integrals]).reshape(len(integrals), -1)
     A_ix = S_xi[:, :nd] @ A_dx + S_xi[:, nd:]
     A_ii = S_xi[:, :nd] @ A_dxi
     A = np.block([[A_x, A_xi], [A_ix, A_ii]])
     K_eff = np.hstack([K_d @ A_dx + K_x, K_d @ A_dxi + Kxi])
-    names = [*STATES, *integrals]
+    return _keep(A, K_eff, [*STATES, *integrals], feedback)
+
+
+def _lagged_loop(lin, controls, integrals, K_d, K_x, Kxi, S_xi, lags, feedback):
+    """The error loop of :func:`_loop_matrices` with first-order surface lags: states [e; xi; delta]."""
+    missing = [c for c in controls if not lags.get(c, 0.0) > 0.0]
+    if missing:
+        raise SynthesisError(f"actuator lags must be positive for every control: {missing}")
+    nd, nx, ni, nc = len(DYNAMIC_ROWS), len(STATES), len(integrals), len(controls)
+    ri = lin.index(DYNAMIC_ROWS)
+    F = lin.F
+    G = lin.G[:, lin.index(controls, "controls")]
+    F_d, G_d = F[ri, :], G[ri, :]
+    lam = np.diag([1.0 / lags[c] for c in controls])
+    K_e = K_d @ F_d + K_x  # u_fb = K_e e + Kxi xi - K_d G_d delta
+    K_eff = np.hstack([K_e, Kxi, -K_d @ G_d])
+    A = np.block(
+        [
+            [F.astype(K_eff.dtype), np.zeros((nx, ni)), -G],
+            [S_xi[:, :nd] @ F_d + S_xi[:, nd:], np.zeros((ni, ni)), -S_xi[:, :nd] @ G_d],
+            [lam @ K_e, lam @ Kxi, -lam @ (np.eye(nc) + K_d @ G_d)],
+        ]
+    )
+    return _keep(A, K_eff, [*STATES, *integrals, *(ACTUATOR_STATE + c for c in controls)], feedback)
+
+
+def _keep(A, K_eff, names, feedback):
+    """Leave out psi and h unless fed back (psi has no dynamics of its own)."""
     used = {ERROR_SIGNAL.get(e, e) for d in feedback.values() for e in d}
     keep = [i for i, n in enumerate(names) if not (n in ("psi", "h") and n not in used)]
     return A[np.ix_(keep, keep)], tuple(names[i] for i in keep), K_eff[:, keep]
@@ -1173,14 +1227,16 @@ def closed_loop(
     controls: Sequence[str] = CONTROLS,
     *,
     smap: Mapping[str, np.ndarray] | None = None,
+    lags: Mapping[str, float] | None = None,
 ) -> ClosedLoop:
-    """The error dynamics with perfect feedforward, e-dot = F e - G u_fb, u_fb = K (e, e-dot, integrals).
+    """The error dynamics with perfect feedforward, e-dot = F e - G u_fb, u_fb = K (e, e-dot, integrals); with
+    ``lags`` (:func:`actuator_lags`) through first-order surface lags (:func:`_loop_matrices`).
 
     e is the model-minus-TIFS motion over the states of :data:`.linearize.STATES`; error signals are rows of
     :func:`signal_map` over (e-dot, e), so rate errors (airspeed_dot) and accelerometer errors (n_y) are exact
     and the algebraic e-dot terms are solved. psi and h are left out unless fed back (psi has no dynamics of
     its own; leaving h out drops the density gradient from the error dynamics)."""
-    A, names, _ = _loop_matrices(lin, feedback, tuple(controls), smap or signal_map(lin))
+    A, names, _ = _loop_matrices(lin, feedback, tuple(controls), smap or signal_map(lin), lags)
     return ClosedLoop(A, names, np.linalg.eigvals(A))
 
 
@@ -1198,37 +1254,41 @@ def lq_cost(
     max_error: Mapping[str, float] | None = None,
     max_control: Mapping[str, float] | None = None,
     smap: Mapping[str, np.ndarray] | None = None,
+    lags: Mapping[str, float] | None = None,
 ) -> float:
     """J = E int (x' Q x + u' R u) dt over initial errors of covariance diag(e_max^2), Q = diag(1/e_max^2),
-    R = diag(1/u_max^2) (Bryson's rule); inf if the loop is not stable."""
+    R = diag(1/u_max^2) (Bryson's rule); inf if the loop is not stable. With ``lags`` the surface states start
+    at zero and carry no weight; u is the feedback command."""
     emax = {**DEFAULT_MAX_ERROR, **(max_error or {})}
     umax = {**DEFAULT_MAX_CONTROL, **(max_control or {})}
-    loop = _lq_loop(lin, feedback, tuple(controls), emax, umax, smap or signal_map(lin))
+    loop = _lq_loop(lin, feedback, tuple(controls), emax, umax, smap or signal_map(lin), lags)
     return math.inf if loop is None else loop[0]
 
 
-def _lq_loop(lin, feedback, controls, emax, umax, smap):
+def _lq_loop(lin, feedback, controls, emax, umax, smap, lags=None):
     """(J, P, L, K, R) of :func:`lq_cost`, None if the loop is not stable: A' P + P A + Q + K' R K = 0 and the
-    adjoint A L + L A' + W = 0, W = diag(e_max^2), J = tr(P W)."""
+    adjoint A L + L A' + W = 0, W = diag(e_max^2) (0 for the surface states), Q = diag(1/e_max^2), J = tr(P W)."""
     from scipy.linalg import solve_continuous_lyapunov
 
-    A, names, K = _loop_matrices(lin, feedback, controls, smap)
+    A, names, K = _loop_matrices(lin, feedback, controls, smap, lags)
     if np.max(np.linalg.eigvals(A).real) >= 0.0:
         return None
-    w2 = np.array([_weight(n, emax) for n in names]) ** 2
+    error = np.array([not n.startswith(ACTUATOR_STATE) for n in names])
+    w2 = np.array([_weight(n, emax) if e else 1.0 for n, e in zip(names, error, strict=True)]) ** 2
     R = np.diag([1.0 / umax[c] ** 2 for c in controls])
-    P = solve_continuous_lyapunov(A.T, -(np.diag(1.0 / w2) + K.T @ R @ K))
-    L = solve_continuous_lyapunov(A, -np.diag(w2))
-    return float(np.trace(P * w2)), P, L, K, R
+    P = solve_continuous_lyapunov(A.T, -(np.diag(np.where(error, 1.0 / w2, 0.0)) + K.T @ R @ K))
+    W = np.where(error, w2, 0.0)
+    L = solve_continuous_lyapunov(A, -np.diag(W))
+    return float(np.trace(P * W)), P, L, K, R
 
 
-def _lq_cost_gradient(lin, gains_of, theta, controls, emax, umax, smap, h: float = 1e-30):
+def _lq_cost_gradient(lin, gains_of, theta, controls, emax, umax, smap, lags=None, h: float = 1e-30):
     """J(theta) and its exact gradient (Levine-Athans): dJ = 2 tr(L P dA) + 2 tr(L K' R dK), with dA and dK of
     the loop matrices by complex step (rational in the gains, so exact to rounding). (1e12, 0) if not stable.
 
     An exact gradient lets the optimizer reach the stationary point itself; with finite differences it stopped
     where rounding hid the slope, and that point moved with the BLAS kernels (docs/reliability_inputs.md)."""
-    loop = _lq_loop(lin, gains_of(theta), controls, emax, umax, smap)
+    loop = _lq_loop(lin, gains_of(theta), controls, emax, umax, smap, lags)
     if loop is None:
         return 1e12, np.zeros(len(theta))
     J, P, L, K, R = loop
@@ -1237,7 +1297,7 @@ def _lq_cost_gradient(lin, gains_of, theta, controls, emax, umax, smap, h: float
     for j in range(len(theta)):
         probe = np.asarray(theta, dtype=complex)
         probe[j] += 1j * h
-        A_j, _, K_j = _loop_matrices(lin, gains_of(probe), controls, smap)
+        A_j, _, K_j = _loop_matrices(lin, gains_of(probe), controls, smap, lags)
         grad[j] = 2.0 * (np.sum(LP.T * A_j.imag) + np.sum(LKR.T * K_j.imag)) / h
     return J, grad
 
@@ -1271,6 +1331,7 @@ def design_structured_feedback(
     max_error: Mapping[str, float] | None = None,
     max_control: Mapping[str, float] | None = None,
     maxiter: int = 300,
+    lags: Mapping[str, float] | str | None = "servos.yaml",
 ) -> tuple[dict[str, dict[str, float]], dict[str, float]]:
     """Feedback gains of a fixed structure minimizing :func:`lq_cost` (LQ-optimal output feedback, Levine-Athans),
     and a report ``{"initial_cost", "cost", "iterations", "newton_steps", "gradient"}``.
@@ -1278,25 +1339,22 @@ def design_structured_feedback(
     The structure -- which error feeds which surface -- is the report's: "the elevator controls primarily pitch
     attitude and rate ... Similar physical arguments for the choice of feed-back error signals to the control
     surfaces are applicable" (Section 2.3). ``structure`` maps control -> error -> starting gain [SI]; default
-    the present gains of Tables 5.2 and 5.4 (config/gains/phase_i.yaml), scaled by q-bar_island / q-bar (their
-    landing-approach island against the condition) since the surfaces' effectiveness goes as q-bar. Gains are
-    optimized in units of u_max/e_max from that start by L-BFGS-B on the exact gradient, then Newton steps to the
-    stationary point (:func:`_newton_polish`); a start that is not stable is halved until it is (SynthesisError
-    if none is)."""
+    :func:`default_feedback_structure` (the present gains of Tables 5.2 and 5.4 with two loops of the previous
+    ones, scaled by q-bar). The loop is designed through the surfaces' lags (``lags``: a servo file for
+    :func:`actuator_lags`, a mapping, or None for surfaces without lag): without them the cost cannot see that
+    a 2-Hz elevator or a 1-s thrust lag make high gains oscillate, and the rate-error gains (V-dot to the
+    throttle) are free to grow without bound. Gains are optimized in units of u_max/e_max from that start by
+    L-BFGS-B on the exact gradient, then Newton steps to the stationary point (:func:`_newton_polish`); a start
+    that is not stable is halved until it is (SynthesisError if none is)."""
     from scipy.optimize import minimize
 
     controls = tuple(controls)
     emax = {**DEFAULT_MAX_ERROR, **(max_error or {})}
     umax = {**DEFAULT_MAX_CONTROL, **(max_control or {})}
     smap = signal_map(lin)
+    lags = actuator_lags(lags) if isinstance(lags, str) else lags
     if structure is None:
-        start = load_gain_set(DEFAULT_FEEDBACK_START)
-        island = load_gain_set(DEFAULT_FEEDBACK_ISLAND).design
-        from . import atmosphere
-
-        q_island = 0.5 * float(atmosphere.isa(island.altitude).density) * island.airspeed**2
-        q_here = 0.5 * float(atmosphere.isa(lin.x0["h"]).density) * lin.x0["V"] ** 2
-        structure = {c: {e: v * q_island / q_here for e, v in d.items()} for c, d in start.values("feedback").items()}
+        structure = default_feedback_structure(lin)
     pairs = [(c, e) for c, d in structure.items() if c in controls for e, v in d.items() if v != 0.0]
     if not pairs:
         raise SynthesisError("the feedback structure is empty")
@@ -1309,7 +1367,7 @@ def design_structured_feedback(
         return out
 
     def cost(theta):
-        return _lq_cost_gradient(lin, gains, theta, controls, emax, umax, smap)
+        return _lq_cost_gradient(lin, gains, theta, controls, emax, umax, smap, lags)
 
     theta0 = np.array([structure[c][e] for c, e in pairs]) / scale
     for _ in range(8):
@@ -1324,6 +1382,22 @@ def design_structured_feedback(
     j, g = cost(best)
     report = {"initial_cost": j0, "cost": float(j), "iterations": int(res.nit), "newton_steps": newton}
     return gains(best), {**report, "gradient": float(np.max(np.abs(g)))}
+
+
+def default_feedback_structure(lin: LinearModel) -> dict[str, dict[str, float]]:
+    """The start of :func:`design_structured_feedback` [SI]: the present gains of Tables 5.2 and 5.4 with the
+    previous loops of :data:`DEFAULT_FEEDBACK_PREVIOUS_LOOPS` at their Table 5.4 (Ref. 4) values, all scaled by
+    q-bar_island / q-bar (the surfaces' effectiveness goes as q-bar)."""
+    from . import atmosphere
+
+    present = load_gain_set(DEFAULT_FEEDBACK_START).values("feedback")
+    previous_set = load_gain_set(DEFAULT_FEEDBACK_ISLAND)
+    previous, island = previous_set.values("feedback"), previous_set.design
+    for c, e in DEFAULT_FEEDBACK_PREVIOUS_LOOPS:
+        present.setdefault(c, {})[e] = previous[c][e]
+    q_island = 0.5 * float(atmosphere.isa(island.altitude).density) * island.airspeed**2
+    q_here = 0.5 * float(atmosphere.isa(lin.x0["h"]).density) * lin.x0["V"] ** 2
+    return {c: {e: v * q_island / q_here for e, v in d.items()} for c, d in present.items()}
 
 
 def _error_scale(error: str, emax: Mapping[str, float]) -> float:
@@ -1477,6 +1551,7 @@ def synthesize(
     )
     lin = linearize(plant)
     smap = signal_map(lin)
+    lags = {c: v for c, v in actuator_lags().items() if c in controls}
     sol = feedforward_solution(lin, controls)
     if sol.rank < len(controls):
         warnings.append(f"G_p has rank {sol.rank} < {len(controls)} controls: the least-squares solution is used")
@@ -1506,11 +1581,12 @@ def synthesize(
         method = f"loaded from {feedback.name} ({feedback.file or 'gain set'})"
     elif feedback in ("design", "lqr"):
         if feedback == "design":
-            fb_values, rep = design_structured_feedback(lin, controls=controls)
+            fb_values, rep = design_structured_feedback(lin, controls=controls, lags=lags)
             src = "designed, LQ-optimal with the structure of Tables 5.2 and 5.4"
             method = (
-                "LQ-optimal output feedback with the loop structure of Tables 5.2 and 5.4 (present gains as the "
-                f"start, Bryson weights): cost {rep['initial_cost']:.4g} -> {rep['cost']:.4g}"
+                "LQ-optimal output feedback with the loop structure of Tables 5.2 and 5.4 (present gains and the "
+                "previous flap and throttle integrals as the start, Bryson weights, through the servo lags): "
+                f"cost {rep['initial_cost']:.4g} -> {rep['cost']:.4g}"
             )
         else:
             fb_values = design_feedback(lin, controls)
@@ -1521,9 +1597,9 @@ def synthesize(
         authority = {c: v * DEG for c, v in DEFAULT_INTEGRATOR_AUTHORITY.items()}
     else:
         raise SynthesisError(f"feedback {feedback!r}: 'design', 'lqr' or a loaded GainSet")
-    cl = closed_loop(lin, fb_values, controls, smap=smap)
+    cl = closed_loop(lin, fb_values, controls, smap=smap, lags=lags)
     if not cl.stable:
-        warnings.append("the closed-loop error dynamics are NOT stable at this condition")
+        warnings.append("the closed-loop error dynamics (through the surface lags) are NOT stable at this condition")
     o = plant.outputs
     ratio = 1.0
     if model_trim is not None:
@@ -1544,7 +1620,7 @@ def synthesize(
         f"forms: {dict(forms)}",
         f"gust compensation: eq. (6.3) for {list(gusts)} with {list(gctl)} over the rows {list(grows)}",
         f"feedback: {method}",
-        f"closed-loop error eigenvalues [1/s]: {eig}",
+        f"closed-loop error eigenvalues through the servo lags [1/s]: {eig}",
         *warnings,
     )
     gs = GainSet(
