@@ -17,7 +17,7 @@ from scipy.integrate import solve_ivp
 from tifs_vss.core import atmosphere
 from tifs_vss.core import gain_synthesis as gs
 from tifs_vss.core.aircraft import load_aircraft
-from tifs_vss.core.config import ConfigError
+from tifs_vss.core.config import ConfigError, config_dir
 from tifs_vss.core.linearize import GUSTS, STATES, LinearModel, linearize
 from tifs_vss.core.trim import load_condition, trim
 from tifs_vss.core.units import DEG, FT, G0
@@ -27,8 +27,9 @@ LA = "conditions/landing_approach_island.yaml"
 
 @pytest.fixture(scope="module")
 def la():
-    """The synthesis at the landing-approach island: h 5,000 ft, V_t 273 ft/s, alpha_t 4.16 deg (Section 6.2)."""
-    return gs.synthesize(load_condition(LA))
+    """The synthesis at the landing-approach island: h 5,000 ft, V_t 273 ft/s, alpha_t 4.16 deg (Section 6.2),
+    every control with a gust gain (Table 5.3's island column has the throttle's)."""
+    return gs.synthesize(load_condition(LA), gust_controls=gs.CONTROLS)
 
 
 @pytest.fixture(scope="module")
@@ -122,41 +123,142 @@ def test_written_gain_file_reads_back_the_same_si_values(la, tmp_path):
 
 # -- the landing-approach island against Tables 5.1 and 5.3 --------------------------------------------------
 
-# Tolerance classes (docstring of the test below):
-DIRECT = (0.4, 2.5)  # gains that are 1/(a control derivative) or a ratio of primary derivatives
-COUPLING = (0.1, 10.0)  # gains that exist only through a product of small cross-derivatives
-COUPLING_GAINS = {("rudder", "p_dot")}
-MODEL_DIFFERENCE = {("throttle", "alpha_g")}  # test_throttle_gust_gain_with_the_reports_simplifications
+# Tables 5.1 and 5.3 ("Landing Approach Island", Reference 4) beside our synthesis at the island, gain by gain.
+AGREE = 1.3  # the gains that agree do so within a factor 1.3 (our ratios 0.79 to 1.18)
+KNOWN_TOLERANCE = 0.02  # a known discrepancy's ratio is pinned to 2 % (module doc of the test below)
+KNOWN = {  # (control, signal): (our ratio to the published gain, the test that explains it)
+    ("aileron", "p_dot"): (0.606, "test_the_aileron_roll_acceleration_gain_is_1_over_L_delta_a"),
+    ("rudder", "p"): (0.498, "test_the_rudder_side_force_rows_are_the_side_force_surface_yawing_moment"),
+    ("rudder", "phi"): (0.643, "test_the_rudder_side_force_rows_are_the_side_force_surface_yawing_moment"),
+    ("rudder", "r"): (0.595, "test_the_rudder_side_force_rows_are_the_side_force_surface_yawing_moment"),
+    ("rudder", "beta_dot"): (0.645, "test_the_rudder_side_force_rows_are_the_side_force_surface_yawing_moment"),
+    ("elevator", "V_dot"): (1.569, "test_the_elevator_v_dot_gain_is_the_thrust_pitching_moment"),
+    ("direct_lift_flap", "alpha_dot"): (0.511, "test_the_flap_gains_are_those_of_flaps_trimmed_near_5_deg"),
+    ("direct_lift_flap", "alpha"): (0.542, "test_the_flap_gains_are_those_of_flaps_trimmed_near_5_deg"),
+    ("direct_lift_flap", "q"): (0.517, "test_the_flap_gains_are_those_of_flaps_trimmed_near_5_deg"),
+    ("direct_lift_flap", "alpha_g"): (0.512, "test_the_flap_gains_are_those_of_flaps_trimmed_near_5_deg"),
+    ("throttle", "alpha_g"): (-2.248, "test_throttle_gust_gain_with_the_reports_simplifications"),
+}
 
 
-def test_landing_approach_island_gains_match_tables_5_1_and_5_3(la, published):
-    """Every published gain beside the synthesized one, in sign and magnitude (Tables 5.1 and 5.3).
+def test_landing_approach_island_gains_against_tables_5_1_and_5_3(la, published):
+    """Every published gain of the island beside the synthesized one (23; published zeros are terms Reference
+    4's law left out: printed, not compared).
 
-    Tolerance: a factor 2.5 either way for the direct gains, the sign for all. Why that wide: the flap
-    effectiveness alone, the slope of the (3.12) shape function f(z) at the trim deflection, runs from 3 at
-    delta_z = -3.5 deg to 1 at large deflections; at our trim (delta_z = 0.6 deg) f' = 2.15 and every
-    direct-lift-flap gain (delta_z/alpha-dot, /alpha, /q, /alpha_g: 1/Z_delta_z times something) comes out
-    at 0.51-0.54 of Reference 4's, whose Z_delta_z corresponds to f' = 1.1. The structure behind those gains is
-    checked tightly in test_published_gain_ratios_follow_the_equations. Likewise the aileron effectiveness
-    ((4.16) C_l,delta_a = -0.0017/deg gives delta_a/p-dot 0.61 of Ref. 4's) and the rudder's share of the
-    side-force equation (N_delta_y / det, 0.65 of Ref. 4's for delta_r/beta-dot, /phi and, in part, /r).
-    Coupling gains (delta_r/p-dot, through the aileron's yaw N_delta_a and I_xz, which Table 3.2 calls
-    negligible): the sign and a factor 10. delta_T/alpha_g: the report's gust X-force differs from the exact
-    one, see test_throttle_gust_gain_with_the_reports_simplifications. Published zeros are gains Reference 4's
-    law left out; they are printed but not compared.
-    """
-    rows = gs.compare(published, la.gains)
+    Twelve agree, within a factor 1.3 and in sign. The eleven others are known discrepancies, each pinned at
+    our ratio to the published value (to 2 %: the synthesis itself is portable to 1e-9, the band lets a
+    revision of another fit, such as the drag of Section 4.4.1, move a gain a little without hiding a real
+    change) and each explained by its own test, which reproduces the published value from the one modelling
+    difference it names: the flaps' effectiveness at the trim (four gains, the trim Reference 4 assumed), the
+    side-force surface's yawing moment of (4.17) (four rudder gains), the aileron effectiveness of (4.16), the
+    thrust pitching moment of (4.18), and the X-force of the gust in the exact equations (throttle/alpha_g,
+    the only sign that differs)."""
+    rows = [r for r in gs.compare(published, la.gains) if r.published != 0.0]
     print("\nLanding-approach island: published (Tables 5.1, 5.3) vs synthesized")
-    print(gs.format_comparison(rows))
-    checked = 0
+    print(gs.format_comparison(gs.compare(published, la.gains)))
+    assert len(rows) == 23
+    agree = []
     for r in rows:
-        if r.published == 0.0 or (r.control, r.signal) in MODEL_DIFFERENCE:
-            continue
-        lo, hi = COUPLING if (r.control, r.signal) in COUPLING_GAINS else DIRECT
-        assert r.sign_agrees, f"{r.control}/{r.signal}: sign differs ({r.report()})"
-        assert lo <= r.ratio <= hi, f"{r.control}/{r.signal}: ratio {r.ratio:.3f} outside [{lo}, {hi}]"
-        checked += 1
-    assert checked == 22  # 12 lateral and 6 longitudinal feedforward gains, 4 gust gains (delta_T/alpha_g apart)
+        key = (r.control, r.signal)
+        if key in KNOWN:
+            ratio, _ = KNOWN[key]
+            assert r.ratio == pytest.approx(ratio, rel=KNOWN_TOLERANCE), f"{key}: ratio {r.ratio:.3f}, known {ratio}"
+        else:
+            assert r.sign_agrees and 1.0 / AGREE <= r.ratio <= AGREE, f"{key}: ratio {r.ratio:.3f}"
+            agree.append(key)
+    assert len(agree) == 12 and set(KNOWN) == {(r.control, r.signal) for r in rows} - set(agree)
+    assert sum(r.sign_agrees for r in rows) == 22  # all but throttle/alpha_g
+    for name in {t for _, t in KNOWN.values()}:
+        assert name in globals(), name  # every known discrepancy has its explanation test
+
+
+def _synthesis_with(tmp_path, replace: tuple[str, str], condition=None):
+    """The island synthesis with one term of config/tifs.yaml replaced (a modelling difference, tested)."""
+    text = (config_dir() / "tifs.yaml").read_text()
+    assert text.count(replace[0]) == 1, replace[0]
+    f = tmp_path / "tifs_variant.yaml"
+    f.write_text(text.replace(*replace))
+    return gs.synthesize(condition or load_condition(LA), aircraft=str(f), feedback="lqr", gust_controls=gs.CONTROLS)
+
+
+def test_the_flap_gains_are_those_of_flaps_trimmed_near_5_deg(la, published):
+    """The four flap gains of Table 5.3's island column (delta_z/alpha-dot, /alpha, /q, /alpha_g, each 1/Z_delta_z
+    times something) are 0.51-0.54 of ours because they carry half our flap effectiveness. delta_z/alpha-dot =
+    1/Z_delta_z gives Reference 4's C_L,delta_z = 0.0125/deg; (3.12) has that slope, .34/30 f'(z), at delta_z =
+    5.15 deg (f' = 1.10), while our trim of the island as the report states it (alpha_t 4.16 deg, Table 3.2's
+    52,000 lb, Fowler flap up) puts the flaps at 0.6 deg, where f' = 2.15. With the flaps trimmed at 5.15 deg the
+    same synthesis gives all four within 5 % (0.97 to 1.03). The report's island cannot be trimmed there: at
+    alpha_t 4.16 deg the flaps reach 5.15 deg only at about 57,600 lb, above the 54,600-lb maximum take-off
+    weight of Section 9.4; at 52,000 lb they trim there at alpha 3.4 deg. Reference 4's slope is also the mean
+    slope of (3.12) over the +-35 deg travel (0.0129/deg) within 3 %: a linear flap of 1970, before the 1971 fit
+    found the shape."""
+    pf = published.values("feedforward")["direct_lift_flap"]
+    lin = la.linear
+    v, q_s = lin.x0["V"], la.plant_trim.outputs["dynamic_pressure"] * load_aircraft("tifs.yaml").wing_area
+    mass = load_aircraft("tifs.yaml").mass
+    c_l_dz_ref4 = (mass * v / q_s) / abs(pf["alpha_dot"]) * DEG  # per deg, from delta_z/alpha-dot = 1/Z_delta_z
+    assert c_l_dz_ref4 == pytest.approx(0.0125, rel=0.01)
+    z = (5.15 + 3.5) / 30.0
+    assert 0.34 / 30.0 * (1.0 + 0.2 * (0.1 - z * z) / (0.1 + z * z) ** 2) == pytest.approx(c_l_dz_ref4, rel=0.01)
+    f = lambda dz: ((dz + 3.5) / 30.0) * (0.3 + ((dz + 3.5) / 30.0) ** 2) / (0.1 + ((dz + 3.5) / 30.0) ** 2)  # noqa: E731
+    assert 0.34 * (f(35.0) - f(-35.0)) / 70.0 == pytest.approx(c_l_dz_ref4, rel=0.035)
+    assert la.plant_trim.controls["direct_lift_flap"] == pytest.approx(0.6 * DEG, abs=0.05 * DEG)
+    cond = load_condition(LA)
+    at_5 = cond.replace(alpha=None, fixed={**cond.fixed, "direct_lift_flap": 5.15 * DEG})
+    syn = gs.synthesize(at_5, feedback="lqr", gust_controls=gs.CONTROLS)
+    assert syn.plant_trim.outputs["alpha"] == pytest.approx(3.38 * DEG, abs=0.05 * DEG)
+    ff, g = syn.gains.values("feedforward")["direct_lift_flap"], syn.gains.values("gust")["direct_lift_flap"]
+    for s in ("alpha_dot", "alpha", "q"):
+        assert ff[s] == pytest.approx(pf[s], rel=0.05), s
+    assert g["alpha_g"] == pytest.approx(published.values("gust")["direct_lift_flap"]["alpha_g"], rel=0.05)
+    heavy = load_aircraft("tifs.yaml").with_mass(57600 * 0.45359237)
+    assert trim(heavy, cond).controls["direct_lift_flap"] == pytest.approx(5.15 * DEG, abs=0.1 * DEG)
+
+
+def test_the_rudder_side_force_rows_are_the_side_force_surface_yawing_moment(la, published, tmp_path):
+    """delta_r/p, /phi, /r and /beta-dot of Table 5.1 are the rudder's share of a side force, the beta-dot
+    equation's p sin(alpha_t), (g/V) phi and -r and beta-dot itself: Table 5.1's own delta_r/p and delta_r/phi
+    are -sin(alpha_t) and -g/V_t times its delta_r/beta-dot (within 5 % and 1 %). That share is N_delta_y /
+    (Y_delta_r N_delta_y - Y_delta_y N_delta_r), set by the side-force surface's yawing moment C_n,delta_y of
+    (4.17), +.00017/deg (the other derivatives agree: delta_y/n_y = g/(V Y_delta_y) within 2 %, delta_r/r-dot
+    within 4 %). With C_n,delta_y = .00028/deg, Reference 4's value by this reckoning, delta_r/beta-dot, /phi
+    and /r come within 2 % and delta_r/p within 15 %."""
+    pr = published.values("feedforward")["rudder"]
+    alpha_t = 4.16 * DEG
+    assert pr["p"] == pytest.approx(-math.sin(alpha_t) * pr["beta_dot"], rel=0.05)
+    assert pr["phi"] == pytest.approx(-G0 / (273 * FT) * pr["beta_dot"], rel=0.01)
+    syn = _synthesis_with(tmp_path, ("+ .00017*delta_y - .127*r/V", "+ .00028*delta_y - .127*r/V"))
+    r = syn.gains.values("feedforward")["rudder"]
+    for s in ("beta_dot", "phi", "r"):
+        assert r[s] == pytest.approx(pr[s], rel=0.02), s
+    assert r["p"] == pytest.approx(pr["p"], rel=0.15)
+
+
+def test_the_aileron_roll_acceleration_gain_is_1_over_L_delta_a(la, published):
+    """delta_a/p-dot is 1/L'_delta_a within 3 % (the rudder that takes out the aileron's yaw rolls the airplane a
+    little): Table 5.1's -0.535 against our -0.324 is Reference 4's aileron effectiveness against (4.16)'s
+    C_l,delta_a = -.0017 + .00001 |delta_a| per deg; Reference 4 had about -0.00103/deg. delta_a/p
+    (-L'_p/L'_delta_a) is 0.84 of the published: its roll damping was 0.72 of (4.16)'s -.48 p/V too."""
+    d = la.linear.derivatives
+    ours = la.gains.values("feedforward")["aileron"]["p_dot"]
+    assert ours * d["Lp_delta_a"] == pytest.approx(1.0, rel=0.03)
+    implied = -0.0017 * ours / published.values("feedforward")["aileron"]["p_dot"]
+    assert implied == pytest.approx(-0.00103, rel=0.01)
+
+
+def test_the_elevator_v_dot_gain_is_the_thrust_pitching_moment(la, published, tmp_path):
+    """delta_e/V-dot (Table 5.3: .296) is the elevator that holds the pitch trim against the thrust a V-dot
+    takes: without the .74 T 10^-3/q-bar term of (4.18) it falls to under 3 % of the published value, and
+    delta_e/q-dot (1/M_delta_e) does not change. Ours, 0.465, is 1.57 times the published, of which 1.18 is
+    Reference 4's larger M_delta_e (its delta_e/q-dot) and 1.33 its smaller thrust moment per pound."""
+    pe = published.values("feedforward")["elevator"]
+    syn = _synthesis_with(tmp_path, ("+ .74*thrust_term - .035*delta_e", "- .035*delta_e"))
+    e = syn.gains.values("feedforward")["elevator"]
+    assert abs(e["V_dot"]) < 0.03 * pe["V_dot"]
+    assert e["q_dot"] == pytest.approx(la.gains.values("feedforward")["elevator"]["q_dot"], rel=1e-3)
+    ours = la.gains.values("feedforward")["elevator"]
+    moment = (ours["V_dot"] / ours["q_dot"]) / (pe["V_dot"] / pe["q_dot"])
+    assert moment == pytest.approx(1.33, rel=0.02)
 
 
 def test_published_gain_ratios_follow_the_equations(la, published):

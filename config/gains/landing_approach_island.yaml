@@ -31,7 +31,7 @@ feedforward:
         p: {value: -1.227, unit: deg/(deg/s), source: "Table 5.1", description: "OCR 'S_a/P_m -1.227'"}
         beta: {value: -0.6478, unit: deg/deg, source: "Table 5.1", description: "OCR '6478': sign restored, equal to delta_a/beta_g as (6.5) requires"}
       rudder:
-        p_dot: {value: 0.1473, unit: deg/(deg/s^2), source: "Table 5.1", description: "OCR 'S_r/rho_m 1473', read as p-dot (the matrix of (5.1) shows p-dot first in the rudder row); sign: cancels the aileron's yaw"}
+        p: {value: -0.1473, unit: deg/(deg/s), source: "Table 5.1", description: "OCR 'S_r/rho_m 1473': the roll rate p (the rudder row of the (5.1) matrix has 0 in the p-dot column, its first gain in the p column); sign restored: the body-axis beta-dot equation's p sin(alpha_t), -sin(4.16 deg) x delta_r/beta-dot = -0.0725 x 2.110 = -0.153"}
         phi: {value: -0.2487, unit: deg/deg, source: "Table 5.1", description: "OCR '2487': phi, not phi-dot: -(g/V) x delta_r/beta-dot = -0.1178 x 2.110 = -0.2486"}
         r_dot: {value: -0.896, unit: deg/(deg/s^2), source: "Table 5.1", description: "OCR '896': sign restored (delta_r + yaws nose left)"}
         r: {value: 1.835, unit: deg/(deg/s), source: "Table 5.1"}

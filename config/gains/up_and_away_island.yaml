@@ -17,7 +17,7 @@ feedforward:
         p: {value: -0.8128, unit: deg/(deg/s), source: "Table 5.1", description: "OCR '8128': sign and point restored"}
         beta: {value: -0.9676, unit: deg/deg, source: "Table 5.1", description: "OCR '9676'"}
       rudder:
-        p_dot: {value: 0.0175, unit: deg/(deg/s^2), source: "Table 5.1", description: "OCR '0175'"}
+        p: {value: -0.0175, unit: deg/(deg/s), source: "Table 5.1", description: "OCR '0175': the roll rate p, sign restored, as the landing-approach column (-sin(alpha_t) x delta_r/beta-dot: alpha_t = 0.65 deg with 1.546)"}
         phi: {value: -0.2367, unit: deg/deg, source: "Table 5.1", description: "OCR '-,2367'"}
         r_dot: {value: -0.476, unit: deg/(deg/s^2), source: "Table 5.1", description: "OCR '476': sign and point restored"}
         r: {value: 1.465, unit: deg/(deg/s), source: "Table 5.1"}
