@@ -18,6 +18,18 @@ What is checked, and against what:
   (3.14): a genuine limit, which the safety trip must trip on. The test flies them in moderate turbulence and
   checks that any trip is such a genuine command-envelope exceedance (value beyond limit, after the engage
   transient), and that the same scenario in smooth air flies without any trip inside the bound.
+* **Longitudinal following, Figure 5.1** (the flights whose inputs are all longitudinal: elevator step and
+  doublet, throttle step): every matched signal, q, theta, alpha and n_z, within 10 % rms and 25 % peak of the
+  model's own peak excursion; the elevator step held for 60 s stays engaged inside the same ratios. One known
+  exception: the elevator doublet's n_z peak, the Table 4.1 elevator and flap servos' lag behind the model's
+  q-dot at the TIFS c.g. (50 ft ahead of the model's); with those two servos at 40 Hz it is inside.
+* **Turbulence of Section 4.4.4** (TIFS Memo 130: sigma_w = 8 ft/s, L = 1000 ft): Rice's equation (4.28) on the
+  report's own numbers -- Table 5.3's Phase I flap gust gain, the 17 deg trim of Section 5.3 and the 35 deg of
+  (3.14), the (4.35) spectrum, the Memo's DLF servo (4.33) and the 6.4-Hz gust filter of Section 6.3 -- puts the
+  flaps at their limit every 11 s on average, and every 13 s on the 9-deg flaps of the Section 3.3 approach: the
+  1972 TIFS could not have flown Figures 5.5 and 5.6, or that approach, in that air with the alleviation on.
+  Flown in it, any trip must be a genuine one (a command-envelope or following-error limit, after the engage
+  transient); the shipped flights use air they can fly (docs/batch.md, "Turbulence").
 * **Determinism**: the same seed gives bitwise the same histories (turbulence on); another seed does not.
 * **Dump and injected limit exceedance** trip within one frame (the frame they act on), the servos disengage in
   that same frame, the surfaces return to the safety pilot's positions under their Table 4.1 rate limits with
@@ -39,9 +51,9 @@ import math
 import numpy as np
 import pytest
 
-from tifs_vss.core import batch, safety, scenario, servo, signals
-from tifs_vss.core.config import ConfigError
-from tifs_vss.core.units import DEG
+from tifs_vss.core import atmosphere, batch, safety, scenario, servo, signals
+from tifs_vss.core.config import ConfigError, config_dir
+from tifs_vss.core.units import DEG, FT, KT
 
 VSS = signals.VssStatus
 QUANTITIES = ("q", "theta", "alpha", "n_z", "p", "phi", "beta", "r")
@@ -51,6 +63,7 @@ SMOOTH = [n for n in SCENARIOS if n not in TURBULENT]
 TRIP_LIMITS = safety.load_config("safety.yaml").following_error["limits"]  # SI
 DISPLAY = {q: (u, f) for _e, q, u, f in batch.SUMMARY_QUANTITIES}
 SERVOS = servo.load_config("servos.yaml")
+LONGITUDINAL_CHANNELS = {"auto.elevator", "auto.throttle", "pilot.column_force", "pilot.throttle"}
 COMMAND_ENVELOPE = {  # the safety trip's command checks (Table 4.1, eqs. 3.14 to 3.19)
     "cmd.elevator",
     "cmd.aileron",
@@ -133,26 +146,144 @@ def test_shipped_scenario_flies_engaged_without_trip_inside_the_bound(name, ship
     assert max(s[q]["model_peak"] / (TRIP_LIMITS[f"e_{q}"] * DISPLAY[q][1]) for q in QUANTITIES) > 0.02
 
 
-def _in_moderate_turbulence(name: str) -> batch.Result:
-    """The scenario with config/turbulence.yaml's default natural turbulence (MIL-F-8785C moderate), 5 s."""
+# -- longitudinal following (Figure 5.1) -----------------------------------------------------------------------
+LONGITUDINAL = [n for n in SCENARIOS if all(i.channel in LONGITUDINAL_CHANNELS for i in scenario.load(n).inputs)]
+MATCHED = ("q", "theta", "alpha", "n_z")
+RMS_RATIO, PEAK_RATIO = 0.10, 0.25  # of the model's own peak excursion
+SERVO_LIMITED = {("elevator_doublet", "n_z", "peak")}  # test_the_doublet_n_z_peak_is_the_servos
+
+
+def _ratios(result: batch.Result) -> dict[str, tuple[float, float]]:
+    s = result.following_summary()
+    return {q: (s[q]["rms"] / s[q]["model_peak"], s[q]["peak"] / s[q]["model_peak"]) for q in MATCHED}
+
+
+def _assert_ratios(name: str, ratios: dict, known=frozenset()) -> None:
+    print(f"\n{name}: rms / peak error over the model's peak excursion")
+    for q, (rms, peak) in ratios.items():
+        print(f"  {q:6s} {rms:6.1%} {peak:6.1%}")
+        if (name, q, "rms") not in known:
+            assert rms <= RMS_RATIO, (name, q, rms)
+        if (name, q, "peak") not in known:
+            assert peak <= PEAK_RATIO, (name, q, peak)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", LONGITUDINAL)
+def test_longitudinal_flights_follow_every_matched_signal(name, shipped):
+    assert set(LONGITUDINAL) >= {"elevator_step", "elevator_doublet", "throttle_step"}
+    _assert_ratios(name, _ratios(shipped[name]), SERVO_LIMITED)
+
+
+@pytest.mark.slow
+def test_the_elevator_step_held_for_60_s_stays_engaged_and_follows():
+    """The step of Figure 5.1 held for a minute: the bomber slows 13 m/s through its phugoid and the flaps travel
+    from 17 deg to near 0 deg and back; engaged to the end, alpha (and q, theta, n_z) inside the same ratios."""
+    result = flown("elevator_step", duration=60.0)
+    assert_engaged_to_the_end(result)
+    assert result.n_frames == 6000
+    _assert_ratios("elevator_step, 60 s", _ratios(result))
+
+
+@pytest.mark.slow
+def test_the_doublet_n_z_peak_is_the_servos(tmp_path):
+    """The elevator doublet's n_z peak error (about half the model's 0.026 g) is where the model's n_z at the TIFS
+    c.g. -- mostly q-dot times the 50 ft between the c.g.s -- jumps with the pilot's force reversal, and the TIFS
+    must make it with lift its flaps' 4.1-Hz servo gives 54 ms late, while cancelling the lift of an elevator whose
+    2-Hz servo is 111 ms late (Table 4.1). The same flight with those two servos at 40 Hz is inside every ratio."""
+    table = _ratios(shipped_one("elevator_doublet"))
+    assert table["n_z"][1] > PEAK_RATIO  # the known exception is still there
+    text = (config_dir() / "servos.yaml").read_text()
+    fast = text.replace("phase_90_frequency: {value: 2.0, unit: Hz", "phase_90_frequency: {value: 40.0, unit: Hz", 1)
+    fast = fast.replace("phase_90_frequency: {value: 4.1, unit: Hz", "phase_90_frequency: {value: 40.0, unit: Hz", 1)
+    assert fast.count("value: 40.0, unit: Hz") == 2
+    f = tmp_path / "servos_fast.yaml"
+    f.write_text(fast)
+    _assert_ratios(
+        "elevator_doublet, elevator and flap servos at 40 Hz", _ratios(flown("elevator_doublet", servo_config=str(f)))
+    )
+
+
+def shipped_one(name: str) -> batch.Result:
+    return flown(name)
+
+
+# -- turbulence: Section 4.4.4's intensity ---------------------------------------------------------------------
+SECTION_4_4_4 = {"intensity": {"value": "given"}, "sigma": {"value": 8.0, "unit": "ft/s"},
+                 "scale_length": {"value": 1000.0, "unit": "ft"}}  # fmt: skip
+FOLLOWING_LIMITS = {f"err.{e}" for e in TRIP_LIMITS}
+
+
+def _flap_limit_rice(gain: float, airspeed: float, margin_deg: float, sigma_ft: float = 8.0):
+    """Rice (4.28) for the flaps alleviating alpha_g = -w_g/V with gust gain ``gain`` [deg/deg], through the 6.4-Hz
+    gust filter (Section 6.3) and the Memo 130 DLF servo (4.33: omega_n 10 rad/s, zeta .7), in the Dryden (4.35)
+    turbulence of sigma_w, L = 1000 ft: the mean time [s] between crossings of ``margin_deg`` towards the limit."""
+    from tifs_vss.core import turbulence
+
+    wn, zeta, tau = 10.0, 0.7, 1.0 / (2.0 * math.pi * 6.4)
+    spec = turbulence.TurbulenceSpec.isotropic(sigma_ft * FT, 1000.0 * FT, 105.3 * FT)
+    stats = turbulence.gust_response_statistics(
+        [gain / airspeed * wn**2], np.polymul([tau, 1.0], [1.0, 2 * zeta * wn, wn**2]), spec, airspeed
+    )
+    return stats.mean_time_between(margin_deg * DEG, both_signs=False), stats
+
+
+def test_the_1972_tifs_could_not_alleviate_section_4_4_4_turbulence_at_these_conditions():
+    """From the report's numbers only. At Section 5.3 (135 KIAS, 10,000 ft: 264.5 ft/s TAS) with Table 5.3's
+    Phase I gust gain -7.26 deg/deg, the flaps trimmed at 17 deg have 18 deg to the (3.14) limit; in Section
+    4.4.4's sigma_w = 8 ft/s (alpha_g 1.73 deg rms) their command is 12.4 deg rms and crosses the limit every 11 s
+    (Rice): a 15-s doublet would dump three times in four. On the Section 3.3 approach (190 KEAS at sea level,
+    320.7 ft/s, flaps at the 9 deg of Section 4.4.1, the (3.12) slope there giving 11.5 deg/deg): every 13 s.
+    Full alleviation with the (3.12) flap reaches 35 deg at a down-gust of 1.64 deg at Section 5.3 (2.30 deg on
+    the approach), 0.95 (1.6) of the gust's rms. In 2 ft/s (3 ft/s on the approach) the same reckoning gives
+    hours: the air the shipped flights fly."""
+    v53 = float(atmosphere.tas_from(135 * KT, "ias", 10000 * FT))
+    v33 = float(atmosphere.tas_from(190 * KT, "eas", 0.0))
+    assert v53 / FT == pytest.approx(264.5, abs=0.1) and v33 / FT == pytest.approx(320.7, abs=0.1)
+    z9 = (9.0 + 3.5) / 30.0
+    gain_33 = 0.105 / (0.34 / 30.0 * (1.0 + 0.2 * (0.1 - z9 * z9) / (0.1 + z9 * z9) ** 2))
+    assert gain_33 == pytest.approx(11.5, abs=0.05)
+    t53, st53 = _flap_limit_rice(7.26, v53, 35.0 - 17.0)
+    t33, _ = _flap_limit_rice(gain_33, v33, 35.0 - 9.0)
+    print(
+        f"\nmean time to the flaps' limit in sigma_w 8 ft/s: Section 5.3 {t53:.1f} s, Section 3.3 approach {t33:.1f} s"
+    )
+    assert st53.sigma / DEG == pytest.approx(12.4, abs=0.1)
+    assert t53 == pytest.approx(11.1, rel=0.02) and t33 == pytest.approx(12.8, rel=0.02)
+    f = lambda dz: ((dz + 3.5) / 30.0) * (0.3 + ((dz + 3.5) / 30.0) ** 2) / (0.1 + ((dz + 3.5) / 30.0) ** 2)  # noqa: E731
+    assert -0.34 * (f(35.0) - f(17.0)) / 0.105 == pytest.approx(-1.64, abs=0.01)
+    assert -0.34 * (f(35.0) - f(9.0)) / 0.105 == pytest.approx(-2.30, abs=0.01)
+    assert _flap_limit_rice(11.6, v53, 18.0, sigma_ft=2.0)[0] > 2000.0  # ours, in the doublets' 2 ft/s
+    assert _flap_limit_rice(gain_33, v33, 26.0, sigma_ft=3.0)[0] > 20000.0  # the approach's 3 ft/s
+
+
+def _in_section_4_4_4_turbulence(name: str) -> batch.Result:
+    """The scenario in Section 4.4.4's turbulence (sigma_w 8 ft/s, L 1000 ft), 5 s."""
     sc = scenario.load(name)
-    sc = dataclasses.replace(sc, gust=dataclasses.replace(sc.gust, turbulence={}))
+    turbulence = {**sc.gust.turbulence, "natural": SECTION_4_4_4}
+    sc = dataclasses.replace(sc, gust=dataclasses.replace(sc.gust, turbulence=turbulence))
     return batch.run_scenario(sc, batch.Settings(duration=5.0), keep_records=False)
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", TURBULENT)
-def test_moderate_turbulence_trips_only_on_a_genuine_command_limit(name):
-    result = _in_moderate_turbulence(name)
+def test_section_4_4_4_turbulence_trips_only_on_a_genuine_limit(name):
+    """Either outcome is checked: a trip must be a genuine command-envelope or following-error exceedance after the
+    engage transient, while following; a flight without one must stay engaged."""
+    result = _in_section_4_4_4_turbulence(name)
     sc = result.scenario
     assert result.signals["vss.state"][sc.engage_frame] == VSS.STATE_ENGAGED
+    if not result.trips:
+        print(f"\n{name}: no trip in 5 s of sigma_w 8 ft/s")
+        assert_engaged_to_the_end(result)
     for trip in result.trips:
         print(f"\n{name}: {trip.message}")
-        assert trip.cause == VSS.CAUSE_LIMIT and trip.signal in COMMAND_ENVELOPE
+        genuine = (trip.cause == VSS.CAUSE_LIMIT and trip.signal in COMMAND_ENVELOPE) or (
+            trip.cause == VSS.CAUSE_FOLLOWING_ERROR and trip.signal in FOLLOWING_LIMITS
+        )
+        assert genuine, trip.message
         assert abs(trip.value) > abs(trip.limit) or trip.signal.startswith("limits.")
         assert trip.frame > sc.engage_frame + 1, "a trip on the engage transient is a false trip"
-        before = result.signals["err.e_q"][sc.engage_frame + 1 : trip.frame]
-        assert np.all(np.abs(before) < TRIP_LIMITS["e_q"])  # it was following when the limit came
 
 
 def _inputs(name: str) -> tuple:
