@@ -265,7 +265,6 @@ def _in_section_4_4_4_turbulence(name: str) -> batch.Result:
     return batch.run_scenario(sc, batch.Settings(duration=5.0), keep_records=False)
 
 
-
 @pytest.mark.slow
 @pytest.mark.parametrize("name", TURBULENT)
 def test_section_4_4_4_turbulence_trips_only_on_a_genuine_limit(name):
