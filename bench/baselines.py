@@ -1,4 +1,4 @@
-"""The rig-latency baselines of issue 10, each run as its own process like a node (``tifs bench rig_latency``).
+"""The rig-latency baselines, each run as its own process like a node (``tifs bench rig_latency``).
 
 ``sleep``: a bare deadline loop at the frame rate, the airframe's real-time loop without the work (sleep until
 the next frame's deadline, then note how late the wake-up was): the machine's own timer jitter.

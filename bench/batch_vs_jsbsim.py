@@ -1,4 +1,4 @@
-"""Batch simulator speed beside JSBSim, measured in the same run (issue 10, figure 3).
+"""Batch simulator speed beside JSBSim, measured in the same run (docs/performance.md, "The figures").
 
 JSBSim (the ``jsbsim`` wheel from PyPI, model ``c172x``) flies the same number of frames at the same frame rate as
 our closed loop; it runs in a temporary directory (it writes nothing into the checkout) with its output off.
@@ -11,7 +11,7 @@ core), JSBSim included::
 
     python bench/batch_vs_jsbsim.py [--scenario elevator_step] [--duration 15] [--ensemble 256 1024] [--rounds 3]
 
-prints JSON (and a short table on stderr). Targets (issue 10): one run >= 0.25 x JSBSim's frames/s; an ensemble of
+prints JSON (and a short table on stderr). Targets: one run >= 0.25 x JSBSim's frames/s; an ensemble of
 >= 256 members >= 5 x JSBSim's aggregate frames/s (JSBSim's frames/s in one process: one core each).
 """
 

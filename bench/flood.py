@@ -1,5 +1,5 @@
-"""The recorder benchmark's load (issue 10, figure 4): every topic the rig publishes, with its real message type,
-QoS and header frame id, at a multiple of the rig's frame rate (``tifs bench recorder`` runs it)::
+"""The recorder benchmark's load (docs/performance.md, "Recorder"): every topic the rig publishes, with its real
+message type, QoS and header frame id, at a multiple of the rig's frame rate (``tifs bench recorder`` runs it)::
 
     python bench/flood.py --rate 1000 --duration 10 [--topics /tifs/state ...]
 

@@ -1,4 +1,4 @@
-"""``tifs rig`` flown without engaging the VSS, for the rig-latency benchmark (issue 10, figure 1)::
+"""``tifs rig`` flown without engaging the VSS, for the rig-latency benchmark (docs/performance.md, "Rig latency")::
 
     python bench/rig_disengaged.py --scenario NAME --clock realtime [--out DIR] [--no-record]
 

@@ -1,4 +1,4 @@
-"""The data-reduction baseline of issue 10: the time the ``rosbags`` library takes only to read and deserialize
+"""The data-reduction baseline: the time the ``rosbags`` library takes only to read and deserialize
 every message of a bag (``tifs bench reduce`` runs it as a process of its own beside ``tifs reduce``)::
 
     python bench/rosbags_read.py BAG [--topics /tifs/state ...]

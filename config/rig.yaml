@@ -1,4 +1,4 @@
-# The one description of the hardware-in-the-loop rig (issue 6). `tifs rig` runs it, launch/rig.launch.py is
+# The one description of the hardware-in-the-loop rig. `tifs rig` runs it, launch/rig.launch.py is
 # generated from it (`tifs rig --write-launch`) and docs/graph.md draws it (`tifs rig --write-graph`), so the
 # three cannot drift; test/test_rig.py checks that the generated files are in sync.
 #

@@ -993,7 +993,7 @@ def _commit() -> str:
 
 
 def problems(t: Trial) -> list[str]:
-    """What a trial got wrong (empty: it kept every promise of issue 11, item 1)."""
+    """What a trial got wrong (empty: it kept every promise of the fault-injection trials)."""
     out = [f"a clean engaged flight failed before the fault, flown again: {why}" for why in t.reflown]
     if t.fault == "clock_step":
         if math.isfinite(t.disengage_s) or t.tripped:

@@ -1,4 +1,4 @@
-"""tifs_vss.bench (issue 10): every benchmark runs in its tiny mode and writes well-formed JSON with every field.
+"""tifs_vss.bench: every benchmark runs in its tiny mode and writes well-formed JSON with every field.
 
 No figure is checked against a target here: timing is measured only by ``tifs bench`` itself, beside its
 baselines from the same run (a shared machine). What is checked: the benchmarks run end to end on the real rig,

@@ -1,4 +1,4 @@
-"""Configuration errors in every config file stop the tools before anything starts (issue 11, item 4).
+"""Configuration errors in every config file stop the tools before anything starts.
 
 For every file of config/ (the YAML files, the models, conditions, scenarios and gain sets, the Zenoh
 profiles) and every kind of fault -- malformed text, an unknown key, a missing key, a wrong type, an

@@ -1,5 +1,5 @@
 """DDS security (SROS2) with the PyPI ROS 2 wheels: what the Fast DDS build does when security is asked for
-(issue 11, item 7; docs/reliability.md, "DDS security").
+(docs/reliability.md, "DDS security").
 
 The finding, recorded by these tests against a real node process (the safety trip's executable):
 

@@ -1,4 +1,4 @@
-"""Determinism regression: golden digests of every shipped scenario's recorded signals (issue 11, item 8).
+"""Determinism regression: golden digests of every shipped scenario's recorded signals.
 
 The batch simulator records every frame signal of the closed loop (``Result.signals``: the same numbers the
 lockstep graph puts in its bag, record for record -- test/test_lockstep_equals_batch.py). For each scenario in

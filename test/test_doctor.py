@@ -1,4 +1,4 @@
-"""``tifs doctor``, the pre-flight check (issue 11, item 6; tifs_vss/doctor.py), and its call from ``tifs rig``
+"""``tifs doctor``, the pre-flight check (tifs_vss/doctor.py), and its call from ``tifs rig``
 before engage.
 
 Static checks on the shipped configuration and on broken copies of it (no graph), then the graph checks against

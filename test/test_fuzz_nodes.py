@@ -1,4 +1,4 @@
-"""Fuzzing every subscription of every node over real DDS (issue 11, item 3).
+"""Fuzzing every subscription of every node over real DDS.
 
 One node process per node class (its ros2-run executable, lockstep), fed all its input topics from this one
 process with messages whose values, frame ids, frame counters, string sizes and burst shapes hypothesis

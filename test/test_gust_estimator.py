@@ -1,6 +1,6 @@
 """The gust estimator (tifs_vss/core/gust_estimator.py), report Section 6.1 and Fig. 6.1.
 
-The issue's test, "the estimator recovers a known injected gust from synthetic vane and inertial signals", is
+The requirement, "the estimator recovers a known injected gust from synthetic vane and inertial signals", is
 done with real kinematics: a rigid body flies with rates through a known gust field; the vanes and the pitot
 at their boom positions read the local flow of that field (core/sensors.py, eq. 1, with the field evaluated at
 each probe's position in space); the estimator sees only the AirData and the inertial state.

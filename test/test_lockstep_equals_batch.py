@@ -1,4 +1,4 @@
-"""The node graph in lockstep equals the batch simulator frame for frame (issue 6, graph rule 3).
+"""The node graph in lockstep equals the batch simulator frame for frame (docs/architecture.md, the frame protocol).
 
 `tifs rig` flies the scenario with every node as its own process over DDS and records every topic; the
 batch simulator (tifs_vss/core/batch.py) flies the same scenario and seed in one loop. Every record of every

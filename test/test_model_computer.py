@@ -40,7 +40,7 @@ def _fly_identity(tifs_trim, auto_at, auto, frames=300):
 
 
 def test_identity_model_needs_no_correction(tifs_trim):
-    """Issue 3: "a model that is the TIFS itself: following it must need no correction". The model computer
+    """The identity check, "a model that is the TIFS itself: following it must need no correction". The model computer
     running config/models/tifs_identity.yaml (the very data of config/tifs.yaml), driven by steps and doublets,
     and the TIFS flown with u_p = u_m, agree to rounding every frame."""
     auto = signals.ModelControls(elevator=-1.5 * DEG, aileron=2.0 * DEG, rudder=1.0 * DEG, throttle=5 * DEG)

@@ -69,7 +69,7 @@ def _block(syn, **kw):
 
 
 def test_disengaged_it_tracks_the_safety_pilot_and_engages_smoothly(syn, rec, pilot):
-    """Issue item 6 / Section 2.5: while disengaged the commands are the safety pilot's positions and the
+    """Section 2.5: while disengaged the commands are the safety pilot's positions and the
     integrators hold at zero; on the first engaged frame (vss[k-1] ENGAGED) the command is still exactly the
     safety pilot's -- whatever the model and TIFS states, and whatever gust is blowing -- and only then do the
     increments start."""

@@ -1,5 +1,5 @@
 """``tifs reduce``: a synthetic flight with known modes, delay and gust alleviation is reduced to a report
-whose numbers are the known ones (issue 7: "Reduction of a synthetic second-order response recovers its known
+whose numbers are the known ones ("Reduction of a synthetic second-order response recovers its known
 frequency and damping"), laid out as Figures 5.1-5.7 and 6.2-6.12, readable without explanation.
 """
 

@@ -1,4 +1,4 @@
-"""Crash-safe data (issue 11 item 5): recorded data is never lost beyond the last flush and never corrupted.
+"""Crash-safe data: recorded data is never lost beyond the last flush and never corrupted.
 
 - **kill -9 trials**: the recorder (``tifs record``, as the rig starts it) records a rig bag replayed onto
   real DDS (``bags/elevator_step_rig``: 15 patch-panel topics of a lockstep ``tifs rig`` flight, replayed at

@@ -1,5 +1,5 @@
-"""Fault injection during an engaged lockstep flight, every node a process of its own over real DDS (issue 11,
-item 1; the harness is test/reliability_harness.py, the figures are in docs/reliability.md).
+"""Fault injection during an engaged lockstep flight, every node a process of its own over real DDS (the
+harness is test/reliability_harness.py, the figures are in docs/reliability.md).
 
 Faults: ``kill`` (SIGKILL), ``stop`` (SIGSTOP, SIGCONT 5 s later), ``flood`` (a babbling process replaying the
 node's inputs as fast as it can for 2 s) and ``clock_step`` (the node's system clock stepped back 10 minutes, as
@@ -136,7 +136,7 @@ def test_one_node_per_fault_disengages_within_the_bound_and_stays_tripped(ros_en
 @pytest.mark.slow
 def test_a_dump_no_frame_followed_is_the_cause_when_the_safety_trip_leaves(ros_env, tmp_path_factory):
     """The rig dumps at the end of a run and stops the nodes: the safety trip's farewell status names the dump
-    (CAUSE_DUMP) when no frame processed it, not the node leaving (request C1, the reduce report's last trip)."""
+    (CAUSE_DUMP) when no frame processed it, not the node leaving (the reduce report's last trip)."""
     from tifs_msgs.srv import Disengage
     from tifs_vss.graph_client import wait_for
 

@@ -1,4 +1,4 @@
-"""Recovery of the lockstep frame synchronizer after faults (issue 11; tifs_vss/nodes/base.py FrameSync).
+"""Recovery of the lockstep frame synchronizer after faults (tifs_vss/nodes/base.py FrameSync).
 
 The fault-injection trials (test_reliability_faults.py) found four ways a lockstep node could fail to recover
 after a node was frozen, killed, restarted or flooded; each rule is checked here on the synchronizer alone,
@@ -143,7 +143,7 @@ def test_a_far_future_stream_the_graph_cannot_have_flown_does_not_move_a_node():
 
 
 def test_a_wrong_first_counter_does_not_silence_a_node_for_good():
-    """Request B3 (the fuzzing helper): a stray later frame as the first trigger (frame 5000 before frame 0 of a new
+    """Found by fuzzing: a stray later frame as the first trigger (frame 5000 before frame 0 of a new
     run) left the node waiting for frame 5000 while the graph flew 0, 1, 2, ...: silent for good. A run of 10
     consecutive trigger frames back there, with nothing computed for two stall timeouts, rejoins the graph."""
     s = FrameSync(INPUTS, LOCKSTEP, 1.0)

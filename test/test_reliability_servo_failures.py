@@ -1,4 +1,4 @@
-"""Servo failures injected into the emulation mid-flight, through the servo emulator node (issue 11, item 2).
+"""Servo failures injected into the emulation mid-flight, through the servo emulator node.
 
 The lockstep rig (every node its own process, real DDS) flies the elevator step scenario engaged; at a chosen
 frame the servo emulator fails one servo (``failure.<channel>`` and ``failure_at_frame``, nodes/servo_emulator.py:

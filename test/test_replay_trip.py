@@ -1,4 +1,4 @@
-"""Replay of a bag into a fresh safety-trip node reproduces the recorded trip (issue 7; report Section VIII:
+"""Replay of a bag into a fresh safety-trip node reproduces the recorded trip (report Section VIII:
 "nodes can be re-run against recorded data, for example the safety trip with new limits").
 
 The bags are the sample bags of ``bags/`` (tifs_vss/sample_bags.py), recorded by ``tifs rig`` over DDS:

@@ -1,4 +1,4 @@
-"""``tifs bench <name>``: the performance benchmarks of issue 10, each a figure beside a baseline measured in the
+"""``tifs bench <name>``: the performance benchmarks, each a figure beside a baseline measured in the
 same run, with its target and whether it is met.
 
 ========================  ==============================================================================
@@ -61,13 +61,13 @@ from . import progress as progress_mod
 from . import ros_domain
 from .core.config import config_dir, repo_root
 
-HELP = "performance benchmarks (issue 10): rig latency, lockstep speed, batch vs JSBSim, recorder, reduce, memory"
+HELP = "performance benchmarks: rig latency, lockstep speed, batch vs JSBSim, recorder, reduce, memory"
 
 NAMES = ("rig_latency", "lockstep_rtf", "batch_vs_jsbsim", "recorder", "reduce", "memory")
 BENCH_DIR = repo_root() / "bench"
 RESULTS_DIR = BENCH_DIR / "results"
 
-# --- targets (issue 10) --------------------------------------------------------------------------------------
+# --- targets --------------------------------------------------------------------------------------------------
 LATENCY_P99_100HZ_MS = 5.0  # p99 pilot-force sample to surface command at 100 Hz (5 % of the Level-1 100 ms)
 LATENCY_HOP_FACTOR = 3.0  # p99 latency <= 3 x (hops x per-hop p99 of the ping-pong)
 LATENESS_FACTOR = 1.5  # p99 frame lateness <= 1.5 x the bare loop's
@@ -103,7 +103,7 @@ class Plan:
     """How long and how much each benchmark runs (``FULL`` or ``TINY``)."""
 
     rig_rates: tuple[float, ...] = (100.0, 200.0)
-    rig_duration: float = 60.0  # [s] flown at each rate (issue: >= 60 s)
+    rig_duration: float = 60.0  # [s] flown at each rate (at least 60 s)
     baseline_duration: float = 10.0  # [s] of the sleep loop and of the ping-pong at each rate
     lockstep_scenario: str = "elevator_step"
     lockstep_duration: float | None = None  # [s] (None: the scenario's)
@@ -691,7 +691,7 @@ def _baselines(rate: float, duration: float, env: dict[str, str], progress: Prog
 
 
 def bench_rig_latency(plan: Plan, work: Path, progress: Progress, memory_out: dict | None = None) -> dict[str, Any]:
-    """Figure 1 of issue 10 at each of ``plan.rig_rates``."""
+    """Rig latency (docs/performance.md, "Rig latency") at each of ``plan.rig_rates``."""
     env = ros_env()
     scen = {}
     for rate in plan.rig_rates:

@@ -1,6 +1,6 @@
 """``tifs doctor``: the pre-flight check of the VSS graph, each failure shown with its fix.
 
-Two groups of checks (issue 11, item 6). ``tifs rig`` runs both after bring-up, before it engages (a value out
+Two groups of checks. ``tifs rig`` runs both after bring-up, before it engages (a value out
 of a parameter's range has by then already stopped its node, with its own line and status 2); ``tifs doctor``
 runs both against a graph that is up (or ``--static`` only, nothing started).
 

@@ -1,4 +1,4 @@
-# The model that is the TIFS itself: the identity check of the whole chain (issue 3). Its data is literally
+# The model that is the TIFS itself: the identity check of the whole chain. Its data is literally
 # config/tifs.yaml, so following it must need no correction: the feedforward gains of the model-following
 # controller reduce to u_p = u_m and every following error stays zero.
 name: tifs_identity

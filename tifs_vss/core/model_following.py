@@ -48,7 +48,7 @@ Order of effects in :meth:`ModelFollowing.step` (frame k):
 
 1. **Engage state** from ``vss[k-1]``; ``None`` (no status yet: frame 0 of a run) is disengaged, as for the
    model computer.
-2. **Tracking while disengaged** (Section 2.5, issue item 6): the references follow the current model and TIFS
+2. **Tracking while disengaged** (Section 2.5): the references follow the current model and TIFS
    signals, the command is the safety pilot's surface positions, the integrators hold at zero. So on the first
    engaged frame the references (the gust's too) are that frame's values and the command equals the safety
    pilot's positions: engagement is smooth. (The model computer initializes the model from ``tifs[k]`` on that

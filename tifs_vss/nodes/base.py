@@ -456,7 +456,7 @@ class FrameSync:
                 # resync_frames consecutive trigger frames back there, while this node has computed nothing for
                 # two stall timeouts (a stall would have released its frame), is the graph, and the frame it
                 # waits for a wrong counter's (a stray later frame before frame 0 of a new run): it rejoins the
-                # graph back there (request B3)
+                # graph back there
                 run = self._run_of(self._behind, prefix, k)
                 idle = self.idle_time(now)
                 if prefix != self.trigger or run < self.resync_frames or idle < 2 * self.stall_timeout:

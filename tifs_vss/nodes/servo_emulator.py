@@ -11,7 +11,7 @@ the surfaces start at the safety pilot's positions (the trim), as in the batch s
 computed (frozen, or jumped over to rejoin the graph after a fault) count as missed heartbeats: a thawed emulator
 reverts at once.
 
-**Failure injection** (the emulation's FAILURE_* hooks, Table 4.1 servos; issue 11): the dynamic parameters
+**Failure injection** (the emulation's FAILURE_* hooks, Table 4.1 servos): the dynamic parameters
 ``failure.<channel>`` (``none``, ``stuck``, ``hardover_max``, ``hardover_min``, ``float``, ``hydraulics``,
 ``slow``) fail a servo mid-flight, at the first frame >= ``failure_at_frame`` (-1: the next frame computed), so a
 lockstep run fails it on a chosen frame, as the batch simulator's ``sim.at(frame, ...)`` does::
