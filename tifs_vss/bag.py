@@ -1,44 +1,14 @@
 """rosbag2-compatible MCAP bags, written and read without a ROS runtime (report Section VIII, data system).
 
-A bag is a directory, as rosbag2 makes it::
+A bag is a directory, as rosbag2 makes it (``metadata.yaml`` and one MCAP file per split, profile ``ros2``,
+ros2msg schemas, CDR payloads), so ``ros2 bag info``, ``ros2 bag play``, the Foxglove app and the ``rosbags``
+library open it. :class:`BagWriter` flushes small chunks at least every ``flush_interval`` (a ``kill -9``
+loses at most that) and serves three producers: the DDS recorder (raw CDR), the batch simulator (records
+encoded by :class:`CdrCodec`) and the ground station. :func:`recover` rewrites a truncated file into a valid
+MCAP. :class:`BagReader` decodes from the embedded schemas and tolerates truncated or corrupt files, stating in
+``problems`` what it skipped.
 
-    flight_042/
-        metadata.yaml          # rosbag2 bag information, version 9 (Jazzy/Kilted), storage_identifier mcap
-        flight_042_0.mcap      # MCAP, profile "ros2": ros2msg schemas, CDR payloads
-        flight_042_1.mcap      # the next split, if the bag is split by size or duration
-
-so that ``ros2 bag info``, ``ros2 bag play``, the Foxglove app and the ``rosbags`` library open it.
-
-Format, as rosbag2's MCAP storage plugin writes it (rosbag2_storage_mcap/src/mcap_storage.cpp):
-
-- Schema: name ``tifs_msgs/msg/AircraftState``, encoding ``ros2msg``, data the complete message definition:
-  the ``.msg`` text of the type, then for each dependency (sorted, depth first, each once) a line of 80
-  ``=``, a line ``MSG: std_msgs/Header`` and that type's ``.msg`` text
-  (rosbag2_cpp LocalMessageDefinitionSource::get_full_text; docs/message_definition_encoding.md).
-- Channel: the topic, message encoding ``cdr``, metadata ``offered_qos_profiles`` (YAML) and
-  ``topic_type_hash`` (RIHS01).
-- Message: log time = receive time [ns], publish time = source time [ns], the CDR bytes.
-- A metadata record ``rosbag2`` with the serialized bag information, plus ``tifs_vss`` with this project's
-  custom data (scenario, flight condition, record counts), so a recovered file keeps them.
-
-Crash safety: messages go into small chunks (64 KiB by default) and the chunk in progress is written out
-and flushed to the operating system at least every ``flush_interval`` (0.1 s by default). A recorder killed
-with ``kill -9`` therefore loses at most the last flush interval; :func:`recover` rewrites the truncated
-file into a valid MCAP with a summary, keeping every complete chunk, and rewrites ``metadata.yaml``.
-
-Three producers use one :class:`BagWriter`:
-
-(a) the DDS recorder (:mod:`tifs_vss.record`): raw CDR bytes from ``raw=True`` subscriptions, exact and cheap;
-(b) the batch simulator: :meth:`BagWriter.write_record` with the records of :mod:`tifs_vss.core.signals`,
-    encoded to CDR without ROS by :class:`CdrCodec`, compiled from the same ros2msg definition that goes into
-    the bag. Measured on this project's 2-core VM for an AircraftState (test_bag.py prints it): about 3 us
-    per message, against 22 us for record -> rclpy message -> rclpy.serialization and 28 to 40 us for
-    mcap-ros2-support's encoder from the schema; rclpy and mcap-ros2-support decode its bytes identically;
-(c) the ground station: raw CDR from its downlink, or rclpy messages (:meth:`BagWriter.write_msg`).
-
-:class:`BagReader` decodes from the embedded schemas (mcap-ros2-support), reports progress on long bags, and
-tolerates truncated or corrupt files: it reads every complete record, states in ``problems`` what it
-skipped, and never needs the summary section.
+Design notes (the format record by record, crash safety, the producers): docs/data.md.
 """
 
 from __future__ import annotations

@@ -1,60 +1,14 @@
 """Model aircraft as data: a YAML schema for a simulated airplane and its compiled aerodynamics.
 
 One schema describes every airplane of the project -- the bomber of Table 3.1, any other model, and the TIFS
-itself (``config/tifs.yaml``). The model "that is the TIFS itself" (``config/models/tifs_identity.yaml``)
-names ``tifs.yaml`` as its data, so the identity check of the whole chain (following the TIFS needs no
-correction) compares literally the same numbers. Why one schema rather than a Python module for the TIFS and
-YAML for models: the report states both airplanes the same way (fits in degrees and fps with their equation
-numbers), a reviewer checks a coefficient against the text in one place, and the model-following gains are
-computed from the same linearization code for plant and model, so a discrepancy between them can only come
-from the data.
+itself (``config/tifs.yaml``) -- written like the report (fits in degrees and fps with their equation
+numbers), so plant and model go through the same linearization code and the identity model
+(``config/models/tifs_identity.yaml``) compares literally the same numbers. Expressions are parsed with
+:mod:`ast` into a small checked language, validated and compiled once on load (a bad value, key or name is a
+one-line ConfigError); :meth:`AircraftModel.aero` and :meth:`AircraftModel.thrust` run code generated from
+them (:mod:`.codegen`), with :meth:`AircraftModel.evaluate` as the reference.
 
-A file reads like the report::
-
-    variables: {alpha: deg, q: deg/s, V: ft/s}            # the units the fits take their inputs in
-    controls:
-      elevator: {symbol: delta_e, unit: deg, travel: {value: [-26, 12], unit: deg}, source: "Table 4.1"}
-    aerodynamics:
-      C_L: {expression: "1.47 + .13*alpha + .015*delta_e + 2.39*q/V + .17*alpha_dot/V", source: "Table 3.1"}
-
-Schema (all physical values as ``{value, unit, min, max, source, description}``, read through
-:class:`~tifs_vss.core.config.Section`; a bad value or unknown key is a one-line ConfigError naming file, key,
-value and the expectation):
-
-``name``, ``description``, ``source``
-``mass``: ``weight`` (or ``mass``), ``I_xx``, ``I_yy``, ``I_zz``, ``I_xz`` (body axes at the c.g.)
-``geometry``: ``wing_area``, ``chord``, ``span``
-``points``: body-axis FRD positions relative to the *moment reference point* (MRP) of the aerodynamic data:
-    ``cg`` and ``pilot_station``, each ``{x, y, z}``. The c.g. is configurable: aerodynamic moments are
-    transferred from the MRP to the c.g. exactly, M_cg = M_ref + (r_ref - r_cg) x F.
-``variables``: the unit of every built-in variable an expression uses: ``alpha``, ``beta``, ``alpha_dot``,
-    ``beta_dot``, ``p``, ``q``, ``r`` (total aerodynamic angles and rates, gust included, Section 2.1),
-    ``V`` (true airspeed), ``V_e``, ``mach``, ``qbar``, ``h_p`` (pressure altitude), ``T`` (thrust).
-``controls``: name -> ``{symbol, unit, travel: {value: [lo, hi], unit}, configuration: bool, source,
-    description}``. ``configuration: true`` marks gear and Fowler flap: set by the flight condition, never
-    trimmed. Control names are the ServoStates channels for the TIFS and the ModelControls fields for models.
-``thrust``: ``{expression, unit, point: {x, y, z}, incidence, source}``: static thrust along body x (tilted by
-    ``incidence`` in the x-z plane) acting at ``point`` (relative to the MRP).
-``tables``: name -> ``{breakpoints: [[...]] (one list per input), values: [...] (nested for 2-D),
-    extrapolation: clamp | linear}``; called in expressions as ``name(x)`` or ``name(x, y)``.
-``definitions``: name -> expression, intermediate quantities shared by several coefficients (the DLF shape
-    function, C_L with delta_F = delta_e = 0 of eq. 4.18, ...).
-``aerodynamics``: ``force_axes: wind`` with ``C_L``, ``C_D``, ``C_Y`` (the report's wind-axis coefficients,
-    -C_D, C_Y, -C_L along the wind axes) or ``force_axes: body`` with ``C_X``, ``C_Y``, ``C_Z``; and ``C_l``,
-    ``C_m``, ``C_n``, body axes about the MRP.
-``model``: for model files: ``inputs`` (ModelControls field -> control), ``held`` (control -> value, or
-    ``trim``). A model file may instead give ``aircraft_file: <path>`` to take every other section, unchanged,
-    from another aircraft file.
-
-The expression language is parsed with :mod:`ast` and accepts only numbers, declared names, ``+ - * / **``,
-unary minus, single comparisons (giving 0.0 or 1.0) and calls of ``abs min max sqrt exp log sin cos tan
-sind cosd tand atan atan2 sign clip where`` and of the file's tables. It is validated once on load (an unknown
-name is a ConfigError with the expression's key) and compiled once; evaluation is vectorized over numpy arrays.
-
-:meth:`AircraftModel.aero` and :meth:`AircraftModel.thrust` run code generated once per aircraft from the parsed
-expressions (:mod:`.codegen`: one plain-float function for scalars, one numpy function for arrays); the
-``eval`` of each compiled :class:`Expression` (:meth:`AircraftModel.evaluate`) stays the reference they are
-tested against. ``with_cg`` and ``with_mass`` copies get code generated for their own geometry.
+Design notes (why one schema, the schema, the expression language): docs/physics.md.
 """
 
 from __future__ import annotations

@@ -1,61 +1,9 @@
 """The closed-loop batch simulator: every VSS block in one process, in the frame order of docs/architecture.md.
 
-From a scenario (:mod:`.scenario`) it builds every block from config -- the TIFS trimmed at the scenario's
-flight condition (the airframe node's trim), the model computer, the model-following controller with gains
-synthesized for the condition (:func:`.gain_synthesis.synthesize`) unless a gain file is named, the feel
-system, the servos, the air-data sensors, the gust estimator, the turbulence and the safety trip -- and flies
-the closed loop at a fixed frame rate (the scenario's, 100 Hz by default, Section VIII). It is the reference
-the node graph in lockstep must reproduce frame for frame, and the engine of Monte Carlo work and of the
-capability planner.
-
-One frame k, t_k = k dt (docs/architecture.md; each step is a public function below, which a node calls
-with the same inputs, so the two cannot drift):
-
-====  ==========================  ===================================================================  =========
-step  function                    inputs                                                               outputs
-====  ==========================  ===================================================================  =========
-0     :func:`airframe_output`     x_p[k] (held)                                                        tifs, air
-1     :func:`pilot_source_output` scenario at t_k, tifs[k] (the canned tape runs at the flight's V, h)  pilot,
-                                                                                                       safety_pilot,
-                                                                                                       auto,
-                                                                                                       canned_gust
-2     :func:`feel_system_step`    pilot[k], model[k-1] (bobweight)                                     cockpit,
-                                                                                                       model_ctl
-3     :func:`gust_estimator_step` tifs[k], air[k]                                                      gust
---    :func:`model_gust_input`    the patch panel: gust[k], canned_gust[k] or nothing                  model_gust
-4     :func:`model_computer_step` model_ctl[k], auto[k], model_gust[k], vss[k-1], tifs[k]              model,
-                                                                                                       model_tcg
-5     :func:`model_following_step` model_tcg[k], tifs[k], gust[k], vss[k-1], safety_pilot[k]           cmd, err
-6     :func:`safety_trip_step`    cmd[k], tifs[k], air[k], err[k], servo[k-1], model_ctl[k],           vss, enable
-                                  model_tcg[k], gust[k] (the node reads the last three for node ages)
-7     :func:`servo_emulator_step` cmd[k], enable[k], safety_pilot[k], tifs[k] (q-bar, alpha, V, h)     servo
-8     :func:`airframe_step`       servo[k]                                                             x_p[k+1]
-====  ==========================  ===================================================================  =========
-
-Every output record gets ``frame = k`` and ``stamp = t_k``, as the nodes' base class stamps them. The engage
-request (``Engage.srv``, station ``rig``, ``at_frame`` = the scenario's engage frame) is made after frame 0,
-as ``tifs rig`` makes it once the graph has computed frame 0; the safety trip engages at the first frame >=
-``at_frame`` where its conditions hold, and the model computer and controller see it through vss[k-1].
-
-**Determinism.** Every random stream is its block's own, ``numpy.random.default_rng([seed, block_id])``
-(natural turbulence 41, canned turbulence 42, air-data noise 43), so one block's draws never depend on
-another's, and the same scenario and seed give bitwise the same output.
-
-**Ensembles** (Monte Carlo, the planner). ``BatchSimulator(scenario, ensemble=N)`` runs N members as one
-vectorized loop: every block broadcasts over a leading dimension of N (the airframe, servo, feel, safety,
-sensor and turbulence blocks natively; the model computer through :class:`EnsembleModelComputer`, which
-engages each member from its own TIFS state). The members share the scenario and differ in their random
-streams: one stream per block, ``[seed, block_id]``, drawn with shape (N, ...), so member 0 of an ensemble is
-not the single run of the same seed. :func:`run_ensemble` with ``mode="processes"`` instead runs single runs
-with seeds ``seed, seed + 1, ...`` in worker processes (each member then equals its single run).
-
-**Fault injection.** :meth:`BatchSimulator.at` schedules a call before a frame (a dump, a servo failure, a
-sensor failure), :meth:`BatchSimulator.tap` replaces a block's output record as it leaves the block (an
-injected command, a frozen signal), before any later block reads it.
-
-**Outputs.** :class:`Result`: one array per patch-panel signal (``result.signals["tifs.q"]``,
-``"err.e_q"``, ``"servo.elevator.position"``, ``"vss.state"``; shape (frames,) or (frames, N)), the
-per-frame records by prefix for a bag (single runs), the trip log and :meth:`Result.following_summary`.
+From a scenario (:mod:`.scenario`) it builds every block from config and flies the closed loop at a fixed frame
+rate (the scenario's, 100 Hz by default, Section VIII). It is the reference the node graph in lockstep must
+reproduce frame for frame, and the engine of Monte Carlo work and of the capability planner. Each step of a frame
+is a public function here, which a node calls with the same inputs, so the two cannot drift.
 
 Public API::
 
@@ -63,8 +11,8 @@ Public API::
     sim.at(frame, fn) / sim.tap(prefix, fn) / sim.step() -> {prefix: record} / sim.run(progress=...) -> Result
     run_scenario(scenario, settings=None, *, progress=None) -> Result
     run_ensemble(scenario, n, settings=None, *, mode="vectorized" | "processes", reduce=None) -> EnsembleResult
-    result.signals[name], result.records[prefix][k], result.time, result.engaged, result.trips,
-    result.following_summary(), result.frames_per_second, result.member(i)
+
+Design notes (the frame's steps, determinism, ensembles, fault injection, outputs): docs/batch.md.
 """
 
 from __future__ import annotations

@@ -1,46 +1,14 @@
 """The hot path, generated: an aircraft file compiled into plain Python functions, and the fused RK4 step.
 
-The aircraft expression language (:mod:`.aircraft`) is general and checked, but evaluating it expression by
-expression with numpy on scalars costs milliseconds per RK4 step: one ``eval`` and two dict copies per
-expression, a numpy call per operation on 0-d values, and the same again in the rigid-body equations. This
-module compiles, once per aircraft, the parsed and validated expressions (definitions, thrust, coefficients,
-tables) together with the force and moment assembly and the equations of motion of :mod:`.rigid_body` into
-the source of a few Python functions:
+Once per aircraft, the parsed expressions of :mod:`.aircraft` (definitions, thrust, coefficients, tables),
+the force and moment assembly and the equations of motion of :mod:`.rigid_body` become the source of a few
+functions (``aero``, ``thrust``, ``prep``, ``deriv_p``/``deriv``, ``evaluate``, ``rk4``), compiled twice: with
+:mod:`math` for one airplane (**scalar**) and with numpy ufuncs for an ensemble (**vector**). Same operations in
+the same order as the reference numpy code, so the results agree to rounding; a scalar call that raises falls
+back to the reference path. Mass, geometry and c.g. are constants of the source (:func:`compile_aircraft`
+caches per aircraft).
 
-``aero``
-    the coefficients, thrust and body forces and moments about the c.g. from SI flow quantities and controls
-    (the generated twin of :meth:`.AircraftModel.aero`);
-``thrust``
-    the static thrust fit alone (:meth:`.AircraftModel.thrust`);
-``prep``
-    everything that depends on the controls alone -- the controls in the fits' units, the definitions of the
-    controls only (the TIFS's drag polar C_D0 and k, the DLF shape function) and every sub-expression of the
-    controls (``.012*delta_e``, ``(delta_z/30.)**2``): held over a step, so computed once per step;
-``deriv_p`` / ``deriv``
-    dx/dt of the full or the small-angle equations given ``prep``'s values (``deriv`` runs ``prep`` first), with
-    the implicit alpha-dot / beta-dot terms solved as in :meth:`.FlightDynamics.evaluate` (the aerodynamics
-    probed at a rate step, the affine equation solved, the results combined linearly; the probe recomputes only
-    the expressions that depend on the rate);
-``evaluate``
-    the same, returning everything an :class:`.rigid_body.Evaluation` and an AircraftState hold;
-``rk4``
-    one classical RK4 step: ``prep`` once, ``deriv_p`` four times, unrolled over the 12 states.
-
-The same source is compiled twice: with the :mod:`math` module and plain-float helpers for one airplane
-(**scalar**: no numpy at all, about 100 times faster than the numpy path on 0-d values) and with numpy
-ufuncs for an ensemble (**vector**: every quantity an array over the members, one ufunc call per
-operation). The generated code evaluates the same operations in the same order as the reference numpy
-implementation; the results agree to rounding (the two math libraries may differ in the last bit).
-
-Scalar semantics. Python floats raise where numpy returns NaN or inf (division by zero, ``sqrt`` or ``log`` of
-a negative number, overflow); the callers catch ``ArithmeticError``, ``ValueError`` and ``TypeError`` and fall
-back to the reference numpy path for that call, which then gives its NaN, inf or error, so bad input behaves
-exactly as before. ``min``, ``max``, ``clip`` and ``sign`` are NaN-propagating helpers (as numpy's are), and a
-fractional power of a negative number is NaN (Python would return a complex number).
-
-Mass properties, geometry and the c.g. are constants of the generated source: build it from the aircraft as it
-is (:func:`compile_aircraft` caches per aircraft data and geometry, so :meth:`.AircraftModel.with_cg` copies get
-their own).
+Design notes (why, each generated function, scalar semantics): docs/physics.md.
 """
 
 from __future__ import annotations

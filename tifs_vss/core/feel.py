@@ -3,44 +3,13 @@
 "The TIFS feel system provides the desired force vs. position characteristics at the controls in the cockpit
 by measuring the force applied to the control and commanding its position through its hydraulic actuator."
 Each axis -- column (elevator), wheel (aileron), pedals (rudder) -- is one :class:`FeelAxis`; the
-:class:`FeelSystem` block runs the three and forms the model controls.
+:class:`FeelSystem` block runs the three and forms the model controls. One axis, per frame: force sensor,
+trim, force loop with bobweight, force gradient, the static force-feel map (breakout, hysteresis, split
+hysteresis, deadband), position trim and limit, second-order dynamics, gearing, boosted-control emulation.
 
-Order of effects of one axis, per frame:
-
-1. **Force sensor.** The pilot's force is limited to the maximum force (Table 7.1; ``saturated``). A
-   non-finite force makes this frame's outputs NaN and leaves the state untouched (the model and the
-   safety trip then see it: bad input never passes silently, and never poisons the integrators).
-2. **Trim** (Tables 7.2, 7.3). The trim switch in [-1, 1] drives a *rate* trim (``trim += switch rate dt``,
-   held within ``authority``) or a *proportional* trim (``trim = switch authority``). It is injected into
-   the force loop [N], the position loop [m or rad] or the model surface [rad] (the movable-stabilizer
-   case). Positive trim is nose up / right wing down / nose right in every mode.
-3. **Force loop**: pilot force + bobweight force + force trim. The bobweight (column only) is
-   ``-W_bw (Delta n + l_bw q_dot / g0)`` from the model's load factor and pitch acceleration of frame k-1:
-   pulling g adds a push force.
-4. **Force gradient** ``K``, optionally times a factor scheduled on a model-state signal (q-bar, say):
-   "variation of the force gradient as a nonlinear function of some arbitrary variable" (Section VII).
-5. **Static force-feel map.** Breakout ``B``, hysteresis ``H``, split hysteresis ``S`` and deadband ``D`` are
-   one loop in the force-position plane. Moving outward the pilot must supply the upper branch
-   ``U(x) = K dz(x) + B sgn x + H + S [x > 0]``, moving inward no more than the lower branch
-   ``L(x) = K dz(x) + B sgn x - H - S [x < 0]``, with ``dz`` the deadband (free play). Between the branches
-   the control stays where it is: ``x = clip(x_prev, U^-1(F), L^-1(F))``. Breakout alone gives the classic
-   centring step; hysteresis a friction band of +-H; split hysteresis a band that closes at neutral ("a
-   combination of breakout force and hysteresis"); deadband free play of +-D.
-6. **Position trim**, then the displacement limit (Table 7.1, ``saturated``).
-7. **Dynamics**: the controller follows this commanded position through
-   ``omega_n^2 / (s^2 + 2 zeta omega_n s + omega_n^2)`` ("a second-order transfer function with known,
-   independently variable natural frequency and damping"), integrated exactly with the command ramped
-   across the frame (no added phase lag). ``omega_n = 0`` (inside Table 7.1's range) means no dynamics.
-   The stops hold the position inside the displacement limit.
-8. **Gearing** to the model control, from position or from force (the force after breakout), plus a
-   surface trim. The polarity follows the message conventions: column aft, wheel clockwise and right pedal
-   give negative elevator, aileron and rudder.
-9. **Boosted-control emulation** (optional): a first-order lag with a rate limit on the model control.
-
-Values are SI inside and out; config in the report's units. :data:`TABLE_7_1`, :data:`TABLE_7_2` and
-:data:`TABLE_7_3` are the capability of the hardware, enforced here whatever the YAML's own min/max say.
-Every parameter of :class:`FeelAxis` may be an array along a trailing axis, so the block runs its three
-axes as one bank; state arrays broadcast over a leading ensemble dimension.
+SI inside and out; config in the report's units. :data:`TABLE_7_1`, :data:`TABLE_7_2` and :data:`TABLE_7_3`
+are the hardware's capability, enforced whatever the YAML says; parameters may be arrays along a trailing axis.
+Design notes (the order of effects in full): docs/servo_feel_safety.md.
 """
 
 from __future__ import annotations

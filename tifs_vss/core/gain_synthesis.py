@@ -3,67 +3,14 @@
 Every command of the control law is feedforward of model signals + feedback of model-minus-TIFS errors + gust
 compensation (Section V). This module computes all three for any trim condition from the linearized TIFS
 (:mod:`.linearize`), and holds the gain set that :mod:`.model_following` flies and ``config/gains/*.yaml``
-store.
+store: the feedforward of eq. (2.34) (:class:`FeedforwardSolution`), its lumped form of Tables 5.1 and 5.3
+(:func:`lumped_gains`, :func:`compare`), the equations-of-motion form (5.2)-(5.4) (:class:`EquationsOfMotion`),
+gust compensation (6.2)-(6.5) (:func:`gust_compensation`), the velocity-mismatch pseudo state (2.40)-(2.54)
+(:func:`pseudo_state_matrix`, :func:`pseudo_state_dlf`) and the feedback of Tables 5.2 and 5.4, loaded or
+designed (:func:`design_structured_feedback`, :func:`design_feedback`, :func:`closed_loop`).
 
-**Motion vector.** The model's motion at the TIFS c.g. is written ``z`` = (V-dot, alpha-dot, beta-dot, p-dot,
-q-dot, r-dot, V, alpha, beta, p, q, r, phi, theta, psi, h) (:data:`MOTION`): the rates of the six dynamic states
-and the ten states of :data:`.linearize.STATES`, increments from the trim, inertial (V, alpha, beta of the
-inertial velocity: "The signals compared for model following should be inertial", Section 2.5).
-
-**Feedforward, eq. (2.34).** G_p u_p = x_m-dot - F_p x_m over the six force and moment rows (V, alpha, beta,
-p, q, r), solved by weighted least squares u_p = (W G_p)^+ W (x_m-dot - F_p x_m): exact when G_p is square and
-regular (the six TIFS controls), the least-squares compromise when it is not (a control opened or removed).
-Row weights (the rows have different units): V-dot / V_trim, alpha-dot and beta-dot as they are [rad/s], the
-angular accelerations times 1 s. The solution is ``u = P z`` (:class:`FeedforwardSolution`).
-
-**Lumped form, Tables 5.1 and 5.3.** The report "lumps" the coefficients multiplying each model signal into one
-gain (delta_a/p-dot_m, delta_r/beta-dot_m, delta_y/n_y_m, ...). The same u is represented in any basis of
-16 independent model signals: the identity basis is :data:`MOTION`; a substitution replaces one motion
-variable by another signal, exactly through the linearized rigid-body kinematics (:func:`signal_map`), e.g.
-beta-dot -> n_y for the side-force surface (Table 5.1 feeds n_y_m to delta_y) and theta -> sin(gamma)
-(Table 5.3's delta_T/Delta sin(gamma)). The gains of a control are then K_c = P_c S_B^-1
-(:func:`lumped_gains`); none is dropped, so the lumped law reproduces (2.34) exactly. The report dropped the
-small ones; :func:`compare` prints ours beside the published ones.
-
-**Equations-of-motion form, eqs. (5.2)-(5.4).** The longitudinal law of Refs. 8 and 9 is written with the
-individual dimensional derivatives so they can be changed in flight (Section 5.2). Generalized here to the
-six force and moment equations with every control in each (the report dropped Z_delta_e, M_delta_T, ...):
-
-    x_force  (5.2):  -sum_c D_c du_c = V-dot + g D sin(gamma) + sum_x D_x Dx
-    z_force  (5.3):   sum_c Z_c du_c = (g/V) D n_z,W - sum_x Z_x Dx
-    pitch    (5.4):   sum_c M_c du_c = q-dot - sum_x M_x Dx        (M_alpha-dot alpha-dot_m explicit)
-    y_force:          sum_c Y_c du_c = (g/V) D n_y,W - sum_x Y_x Dx
-    roll, yaw:        sum_c L'_c du_c = p-dot - sum_x L'_x Dx,     sum_c N'_c du_c = r-dot - sum_x N'_x Dx
-
-x over V, alpha, alpha-dot, beta, beta-dot, p, q, r, h (the derivatives of :func:`.linearize.dimensional_derivatives`,
-wind-axis forces: n_W is the specific force in the wind axes of the inertial velocity). V-dot + g sin(gamma) is
-g n_x,W exactly. The h terms are the density feedforward of (5.7); the V terms the velocity feedforward (5.6).
-"Simultaneous solution of these equations will also yield 'lumped' parameter feedforward gains" (Section 5.2):
-:meth:`EquationsOfMotion.lumped` does that solve; it equals the (2.34) solution for consistent model motion at a
-wings-level trim (the form neglects the inertia coupling omega x I omega, zero there).
-
-**Gust compensation, eqs. (6.2)-(6.5).** G_p u_p + J_p v_p = 0, u_p = -(G_p' W G_p)^-1 G_p' W J_p v_p, over
-the same rows and controls (:func:`gust_compensation`); v_p = (V_g, alpha_g, beta_g, p_g, q_g, r_g) as
-:data:`.linearize.GUSTS`. The report used alpha_g and beta_g (Tables 5.1, 5.3).
-
-**Velocity mismatch, eqs. (2.40)-(2.54).** With the model trimmed at V_m and the TIFS at V_p, the pseudo angle
-of attack alpha*_p = alpha_m + (1 - V_m/V_p)(theta_m - alpha_m) (2.47) and its rate (2.46) trade angle-of-attack
-following for load-factor following (Section 2.4). :func:`pseudo_state_matrix` is [I + C] of (2.40)-(2.41) on
-the motion vector; :func:`pseudo_state_dlf` is the closed form (2.54), reconstructed (see its docstring).
-
-**Feedback.** Loaded (Tables 5.2, 5.4) or designed on the error dynamics e-dot = F e - G u_fb (perfect
-feedforward, Section 2.3) with the integrals of the errors fed back, for the quadratic cost of Bryson's rule
-(largest acceptable error and surface increment): :func:`design_structured_feedback` keeps the report's loop
-structure -- each surface on the errors of the degree of freedom it controls, Tables 5.2 and 5.4 (the present
-loops, with the previous flap and throttle integrals) -- and minimizes the cost over those gains (LQ-optimal
-output feedback, from those gains); :func:`design_feedback`
-is the full-state LQR, every error to every surface (it uses the flaps' drag for speed, which the report's
-structure does not). :func:`closed_loop` gives the closed-loop matrix and eigenvalues of any feedback gain set,
-designed or published.
-
-Units: SI everywhere in code. Gain files write the report's units (deg of surface per deg, deg/s, deg/s^2, g,
-ft/s, ft/s^2) as ``{value, unit, source, description}`` with a ratio unit ``"deg/(deg/s^2)"`` parsed by
-:func:`ratio_unit`, and are converted to SI on load (:func:`load_gain_set`).
+SI in code; gain files in the report's units, converted on load (:func:`load_gain_set`, :func:`ratio_unit`).
+Design notes (the motion vector, each form's equations, the feedback design): docs/model_following.md.
 """
 
 from __future__ import annotations

@@ -1,53 +1,12 @@
 """The gust estimator of the TIFS (report Section 6.1, Fig. 6.1): gust = compensated vane minus inertial.
 
-"Vanes have been mounted on the TIFS vehicle which measure the sum of the gust and inertial angle of attack
-and sideslip angle. These signals are compensated for position error and angular rates. In addition, the
-inertial angle of attack and sideslip angle are computed ... These inertial signals are then subtracted from
-the compensated vane signals to determine the gust excitations." (Section 6.1.)
+The vane and pitot signals are compensated for position error and angular rates (the exact inverse of the
+vane kinematics of core/sensors.py), the inertial angles come from the TIFS state's inertial velocity, and
+alpha_g, beta_g, V_g and (u_g, v_g, w_g) are their differences, with no small-angle assumption. q_g and r_g
+come from the frozen-field hypothesis or are NaN; p_g is NaN. Every output passes a first-order lag (6.4 Hz
+by default, Section 6.3). The modes (Section 2.5) choose alleviation and the model's gust input.
 
-Compensation (exact inverse of the vane kinematics of core/sensors.py). With the vanes' local-flow
-calibration removed, tan(alpha_vane) = w_a/u_a and tan(beta_vane) = v_b/u_b at the vanes, and the pitot's
-true airspeed is |v_p| at the pitot probe, where v_i = V_T + omega x r_i (omega from the rate gyros). Writing
-c_i = omega x r_i and U = u_T, the air-relative velocity at the c.g. is
-
-    w_T = tan(alpha_vane) (U + c_a,x) - c_a,z,   v_T = tan(beta_vane) (U + c_b,x) - c_b,y,
-    |(U + c_p,x, v_T + c_p,y, w_T + c_p,z)| = V_pitot    (a quadratic in U; the forward-flight root)
-
-and then alpha_T = atan2(w_T, u_T), beta_T = asin(v_T / V_T). The inertial angles come from the inertial
-body velocity (u, v, w) of the TIFS state (Fig. 2.2): alpha_I = atan2(w, u), beta_I = asin(v / V_I). So
-alpha_g = alpha_T - alpha_I, beta_g = beta_T - beta_I, V_g = V_T - V_I, and the air-mass velocity
-(u_g, v_g, w_g) = V_I - V_T, all exact, with no small-angle assumption.
-
-What is observable from which sensors:
-
-* alpha_g, beta_g, V_g, u_g, v_g, w_g: from the two vanes, the pitot-static airspeed and the inertial
-  velocity. They are the gust at the vanes: the gyros give omega_I, not omega_T = omega_I + omega_g, so the
-  rate-gust flow at the boom (q_g x_v / V in alpha) stays in the estimate. In a frozen field that is the gust
-  the c.g. meets x_v/V seconds later, a preview the alleviation can use.
-* q_g, r_g: a single vane pair measures no gradient. With ``rate_gusts: frozen_field`` they are estimated
-  from Taylor's frozen-turbulence hypothesis, q_g = dw_g/dx = (dw_g/dt)/V and r_g = -(dv_g/dt)/V, smoothed
-  by MIL-F-8785C's spanwise lags 1/(1 + 4b s/(pi V)) and 1/(1 + 3b s/(pi V)), the definitions the canned
-  turbulence uses. With ``unobservable`` they are NaN.
-* p_g = -dw_g/dy needs vanes spread along the span: NaN always.
-
-Filter: every output passes a first-order lag, 6.4 Hz by default (Section 6.3: the gust signal was filtered
-"before inputting it into the gust alleviation gains" after the VSS dumped on DLF rate; 1.6 Hz was used
-with the MIL-F-8785B canned spectra, Section 6.4).
-
-Modes (Section 2.5): the experimenter alleviates the natural gust and chooses what the model is fed.
-
-==================================  ===========  ====================  ======================
-mode                                alleviation  model's gust input    patch panel model_gust
-==================================  ===========  ====================  ======================
-alleviate_only                      measured     none                  none
-alleviate_measured_to_model         measured     measured              measured
-alleviate_canned_to_model           measured     canned                canned
-smooth_air                          none         none                  none
-==================================  ===========  ====================  ======================
-
-``smooth_air`` is for flight in smooth air: no alleviation (so no vane noise reaches the surfaces) and
-nothing to the model. (The report's "smooth-air environment within the capability of the gust alleviation
-system" in rough air is ``alleviate_only``.)
+Design notes (the compensation equations, observability, filter, modes): docs/turbulence_and_gust_estimation.md.
 """
 
 from __future__ import annotations

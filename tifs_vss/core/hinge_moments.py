@@ -1,65 +1,18 @@
 """Aerodynamic hinge moments of the TIFS control surfaces and the deflection limits they impose (Table 4.1).
 
-The servos of the elevator, aileron, rudder, side-force surfaces (SFS) and direct-lift flaps (DLF) are held
-by relief valves to a current hinge-moment limit (Table 4.1, "Current Hinge Moment Limit"). Against the
-aerodynamic hinge moment this limit becomes a deflection limit that shrinks with dynamic pressure; Table 4.1
-tabulates it ("Deflection Limits Due to Hinge Moment Limits", degrees, q-bar in psf):
-
-=========  =================================  ===========================  ==========
-surface    Table 4.1 (as reconstructed)        current hinge-moment limit   travel
-=========  =================================  ===========================  ==========
-elevator   +-632 / q-bar, from trim            207 ft-lb                    -26..+12
-aileron    +-2230 / (q-bar (1 + 2 alpha/30))   148 ft-lb (total aileron)    +-18
-rudder     +-1980 / q-bar                      1205 ft-lb                   +-18
-SFS        +-3200 / q-bar                      1310 ft-lb                   +-30
-DLF        +-10,700 / q-bar - 4.7 (1 + .29 a)  8000 ft-lb                   +-40
-=========  =================================  ===========================  ==========
-
-The model behind every row is a linear, restoring aerodynamic hinge moment about a zero-hinge-moment
-(floating) position ``delta_0``::
+The relief valves hold each servo to a current hinge-moment limit (Table 4.1); against the aerodynamic hinge
+moment, a linear restoring moment about a floating position,
 
     H = -K (1 + k_alpha alpha) q-bar (delta - delta_0(alpha))      [ft-lb; q-bar psf, angles deg]
-    delta_0(alpha) = delta_ref - B (1 + c alpha)
 
-so that ``|H| = H_limit`` at ``delta = delta_0 +- H_limit / (K (1 + k_alpha alpha) q-bar)``, which is the
-table's expression with ``H_limit / K`` equal to the tabulated numerator. ``K`` is therefore fixed by the
-table itself (``K = 207/632`` ft-lb per psf per deg for the elevator, and so on); the hinge-moment limit
-comes from ``config/servos.yaml`` so that a changed relief-valve setting moves the deflection limit as the
-physics says (Section 4.3.2: the SFS valves could be raised to the 3750 ft-lb design level).
+that limit becomes a deflection limit that shrinks with dynamic pressure. ``K`` is fixed by the table's
+numerators; the hinge-moment limit comes from ``config/servos.yaml``. The OCR of Table 4.1 is garbled: the
+elevator, aileron, rudder, SFS and DLF rows are reconstructed and checked against Section 4.4.1's worked
+example (the DLF offset read as 4.7 deg, not 47), as the design notes show.
 
-Reconstruction of the garbled OCR, and the checks that support it (Section 4.4.1, V_e = 190 kt at sea level,
-q-bar = 122.2 psf; the text prints "127.3" but 3200/122.2 = 26.2 deg as printed, and 29.0 q-bar^1/2 = 320.7
-ft/s = 190 kt, so 122.2 is the value used):
-
-* Elevator "+-632. q^-1": Section 4.4.1 reads it as "Delta delta_e = +-5.2 deg available from trim"
-  (632/122.2 = 5.17), so the elevator limit is about the trim position: the trim tab moves the zero-hinge-
-  moment position (``delta_ref`` = trim; the safety pilots "manually retrim ... to keep hinge moments low",
-  Section VIII). The rudder "acts directly on the surface bypassing the spring tab" (Section 4.3.2), so its
-  limit is about zero.
-* Aileron "+-2230. q^-1 ((1 + 2 alpha/30))^-1", confirmed by eq. (4.23): ``delta_a,EXT = 2230 / (q-bar (1 +
-  2 alpha/30))``. At alpha_trim = 0.68 deg (Section 4.4.1) it gives 17.46 deg, printed as 17.4 deg.
-* Rudder +-1980/q-bar: 16.2 deg at 122.2 psf, which with C_n_delta_r = -.0019 gives the printed r-dot =
-  +-27.4 deg/s^2.
-* SFS +-3200/q-bar: 26.2 deg, as printed.
-* DLF "+-10,700. g^-1 - 47(1 + .29 #" is the worst. The form ``A/q-bar - B (1 + c alpha)`` is the hinge
-  moment with a floating offset (the ``C_h0 + C_h_alpha alpha`` terms of a flap). The OCR's "47" cannot be
-  47 deg: then the trailing-edge-down limit at 190 kt would be 87.6 - 47 (1 + .29 x 0.68) = 31 deg, but
-  Section 4.4.1 states that at 190 kt "full surface deflection is available" and moves the DLF from 9 deg
-  to +-35 deg. A dropped decimal point (4.7 deg) is consistent with that (82 deg and -93 deg, beyond the
-  +-40 deg stops), with a flap that floats trailing edge up and more so with angle of attack, and with
-  Section 4.3.1's remark that the DLF moment "will probably be reduced later to be more compatible with the
-  DLF deflection limits at V_e = 240 kt" (at 240 kt the hinge moment still allows about +-50 deg, more than
-  the structure). The variable after ".29" is read as alpha [deg], as in the aileron row. Both numbers are
-  module constants below, documented as reconstructed.
-* The aileron factor ``1 + 2 alpha/30`` is kept above 0.5 (alpha > -7.5 deg); below that the fit, made for
-  the TIFS operating range, would make the hinge moment vanish and then change sign.
-
-Sign convention of :func:`HingeMomentModel.hinge_moment`: the aerodynamic moment about the hinge, positive
-in the direction of positive deflection (so a restoring moment is negative for ``delta > delta_0``). The
-servo must supply the opposite moment; the relief valve caps its magnitude at the hinge-moment limit.
-
-SI at the interface (rad, Pa, N m); the fitted constants are in the report's units (deg, psf, ft-lb) inside.
-Every function broadcasts over numpy arrays (ensemble and channel axes).
+:func:`HingeMomentModel.hinge_moment` is the moment about the hinge, positive toward positive deflection. SI at
+the interface (rad, Pa, N m); fitted constants in the report's units inside; everything broadcasts.
+Design notes (the table, the reconstruction and its checks): docs/servo_feel_safety.md.
 """
 
 from __future__ import annotations

@@ -1,93 +1,16 @@
 """The model-following controller of the TIFS (AFFDL-TR-72-39 Section V, eqs. 5.1 to 5.5; Sections 2.3 to 2.5,
 6.1 to 6.3): docs/architecture.md step 5.
 
-Each command is the sum of three parts (Section 5.1: "a) feedforwards of model states, b) feedbacks of error
-signals based on comparison of the model and plant states, and c) gust alleviation signals"):
+Each command is feedforward of model signals, feedback of model-minus-TIFS errors (with their integrals) and
+gust compensation (Section 5.1), for the elevator, aileron, rudder, throttle, side-force surfaces and
+direct-lift flaps, with the gains of a :class:`~.gain_synthesis.GainSet` (lumped (5.1)/(5.5) or the
+equations-of-motion form (5.2)-(5.4), compiled to one lumped matrix). Signals are inertial and compared in the
+plant's axes (Sections 2.4, 2.5); a velocity mismatch uses the pseudo angle of attack (2.46)-(2.47); the
+direct-lift flaps' (3.12) shape is compensated. :meth:`ModelFollowing.step` documents its order of effects in
+the design notes. A non-finite input makes the commands NaN (the safety trip trips on them); everything
+broadcasts over a leading ensemble dimension.
 
-    delta_c = delta_c,engage + sum_s K_ff[c, s] Ds_m + sum_e K_fb[c, e] e + sum_i K_int[c, i] int(e_i) dt
-              + sum_g K_g[c, g] v_g
-
-for the elevator, aileron, rudder, throttle, side-force surfaces and direct-lift flaps. The gains come from a
-:class:`~.gain_synthesis.GainSet`: the lumped form of (5.1) and (5.5), or the equations-of-motion form
-(5.2)-(5.4), which the gain set compiles to the same lumped matrix (its simultaneous solution), so both forms fly
-through one code path. The law reconstructs (5.1) and (5.5), whose matrices the OCR lost, from Tables 5.1 to 5.4
-(docs/model_following.md).
-
-Signals (:func:`~.gain_synthesis.state_signals`): the model at the TIFS c.g. (``model_tcg``) and the TIFS
-(``tifs``), inertial ("The signals compared for model following should be inertial", Section 2.5): V, alpha,
-beta of the inertial velocity, their rates from the accelerometers and the kinematics, body rates and
-accelerations, attitude, altitude, n_x, n_y, n_z and sin(gamma). Increments Ds are from the values at engage;
-errors are model-minus-TIFS increments, e_p = p_m - p (5.1), with e_psi wrapped to +-pi and the error of
-sin(e_psi) for the heading loop of Table 5.2.
-
-**In the plant's axes** (Sections 2.4, 2.5: "Responses which are axis-sensitive (e.g., angular velocities and
-attitudes) must be compared in a selected axis system, normally that of the plant measurements"; with a trim
-attitude mismatch, "define an axis system in the model which is parallel to the axis system of the plant in its
-trim condition and ... match the states of this rotated axis system"). The model trims at its own attitude --
-the Table 3.1 bomber at the Section 5.3 condition flies at 11.6 deg of alpha, the TIFS with its flaps at 17 deg
-at 1.8 deg -- so its body axes are pitched against the TIFS's. The law takes the model's motion in the axes
-that coincide with the TIFS's body axes at engage, D = C_p,engage' C_m,engage (C body to earth): body rates,
-angular accelerations, velocity and specific force rotated by D, attitude from C_m D'. V, beta, q, h and the
-increments of alpha and theta are unchanged by a pitch offset; n_x and n_z, p and r mix (a roll of the model
-about its own axis is a roll and a yaw of the TIFS: at 9.8 deg, 0.17 deg/s of yaw per deg/s of roll; a change
-of the model's thrust is 0.17 of it in the TIFS's n_z). ``plant_axes=False`` compares the model's own axes.
-
-Velocity mismatch (Section 2.4): with the model trimmed at V_m and the TIFS at V_p, the model's Delta alpha and
-alpha-dot are replaced by the pseudo angle of attack (2.46)-(2.47), k = 1 - V_m/V_p, before the feedforward and
-the errors: the load factor is followed instead of alpha. V_m/V_p is a design quantity, the trim speeds': the
-settings' ``speed_ratio``, else the gain set's ``design.speed_ratio`` (1 without a design point). It is not
-measured at engage: in turbulence the instantaneous speeds differ by the gust.
-
-Gust compensation acts on the gust increment from its value at engage (``gust_reference="engage"``): the
-steady air motion at engage is part of the trim the TIFS is flying (the linearization's perturbation view), a
-vane bias never becomes a steady surface offset, and engagement stays smooth in turbulence (a 4 deg alpha_g at
-engage would otherwise step the flaps by -30 deg with Table 5.3's gain). ``gust_reference="zero"`` alleviates the
-whole measured gust.
-
-Order of effects in :meth:`ModelFollowing.step` (frame k):
-
-1. **Engage state** from ``vss[k-1]``; ``None`` (no status yet: frame 0 of a run) is disengaged, as for the
-   model computer.
-2. **Tracking while disengaged** (Section 2.5): the references follow the current model and TIFS
-   signals, the command is the safety pilot's surface positions, the integrators hold at zero. So on the first
-   engaged frame the references (the gust's too) are that frame's values and the command equals the safety
-   pilot's positions: engagement is smooth. (The model computer initializes the model from ``tifs[k]`` on that
-   same frame, docs/architecture.md step 4, so model and TIFS references agree.)
-3. **Increments and errors**, with the pseudo angle of attack.
-4. **Feedforward, gust compensation, feedback** (each on or off per control; each feedback loop
-   ``<control>.<error>`` openable on its own, as the side-force-surface loop was flown open in Section 6.3).
-   Optionally the feedback gains scale with q-bar_design / q-bar (Section 2.3: "making the feedback gains
-   functions of dynamic pressure").
-5. **Command** = engage position + increments, through the control's shape where it has one (below). Surface
-   commands are not clipped here: a command beyond travel
-   must reach the safety trip (step 6) and the servo's own limits; ``saturated`` reports it. The throttle is the
-   exception: its travel "is limited electronically" (Table 4.1 notes), so its command is held inside the
-   travel, as the VSS electronics did; a command below idle is a saturated loop, not an airframe hazard.
-6. **Integrators, with anti-windup**: forward Euler over the frame (the command of frame k uses the integral up
-   to frame k-1); an integral stops when a control it drives is commanded beyond its travel in the direction the
-   integral pushes (conditional integration), and each is clamped so that no control gets more than its
-   ``integrator_authority`` from it.
-
-**Control shapes.** The gains are a linearization at the trim; a control whose effect is strongly nonlinear
-over the travel it uses would make the law's linear increment the wrong deflection. The direct-lift flaps are
-such a control: the slope of the (3.12) shape function f(z) = z (.3 + z^2)/(.1 + z^2), z = (delta_z + 3.5)/30,
-runs from 3 at delta_z = -3.5 deg to 0.75 at 13 deg, so the flap's lift per degree near zero is four times that
-at the Section 5.3 trim of 17 deg, and a lift increment the gains size at 17 deg overshoots by a factor of two
-to three once the flap passes 5 deg. The law therefore reads a shaped control's increment as an increment of
-its effect at the engage position's slope, and commands the position that produces it:
-
-    delta_c = E^-1( E(delta_c,engage) + E'(delta_c,engage) Delta delta_c )
-
-with E the control's lift coefficient over its travel (:func:`control_shapes`, from the TIFS aircraft file;
-extended linearly beyond the travel, so a command beyond a limit still reaches the safety trip). For a small
-increment it is the linear law; it is the static-nonlinearity compensation of the DLF servo loop.
-``ModelFollowingSettings.shapes = {}`` flies the linear law.
-
-Bad input: a non-finite model, TIFS, safety-pilot or used gust component makes the commands NaN (the safety trip
-trips on non-finite commands, CAUSE_NON_FINITE); nothing raises except a bad ``dt``. Gust components whose gains
-are all zero are ignored, NaN or not (the estimator reports unobservable components as NaN).
-
-Everything broadcasts over a leading ensemble dimension: record fields may be arrays.
+Design notes (signals, axes, gust reference, order of effects, control shapes): docs/model_following.md.
 """
 
 from __future__ import annotations

@@ -2,66 +2,17 @@
 
 The report's stated purpose is "to give the reader the basic information for planning a TIFS experiment";
 Sections III and IV work it out by hand for the Table 3.1 bomber. This module does the same analysis for any
-model aircraft file and flight condition, with the project's physics and limits -- it computes nothing the
-core does not already define:
-
-* aerodynamics, thrust and mass of both airplanes: :mod:`.aircraft` (``config/tifs.yaml``, model files);
-* trims: :mod:`.trim` (6-DOF, the "digital computer" the report mentions in 3.3.1);
-* the six lift limits (3.14)-(3.19), the 1.15 V_s limit, the fin ellipse (4.19)/(4.20): :mod:`.limits`,
-  :mod:`.tifs_aero`;
-* hinge-moment deflection limits (Table 4.1): :mod:`.hinge_moments`; travel and rates: ``config/servos.yaml``;
-* the load-factor envelope and the SFS stall limit the safety trip enforces: ``config/safety.yaml``,
-  :mod:`.envelopes`;
-* the Dryden spectrum and Rice's integrals (4.28)-(4.37): :mod:`.turbulence`.
-
-Two methods, side by side wherever they differ:
-
-``report``
-    The report's own simplifications, so that its worked examples can be checked number by number: lift is
-    matched through W/S with the thrust terms T_zW and the elevator lift C_L_delta_e neglected ("as suggested
-    on page 40", 3.3.1), the direct-lift flap alone trims the lift (3.12), thrust from the drag balance.
-``trim``
-    Both airplanes trimmed by :func:`.trim.trim` in six degrees of freedom at each point (elevator lift,
-    thrust terms, lateral trim and bank included): what the TIFS would actually do.
-
-Sections of the plan (keys of :attr:`PlanReport.sections`): ``speed_and_alpha`` (3.3.1), ``flight_path``
-(3.3.2, Figure 3.4), ``trim_sideslip`` (3.3.3, Figure 3.3, 4.19/4.20), ``crosswind`` (3.28-3.30),
-``mismatch_steady`` (3.4: 3.41-3.46), ``pull_up`` (4.5.2: 4.47-4.50), ``level_turn`` (4.5.3: 4.51-4.53),
-``abrupt`` (4.4.1: 4.21), ``cg_offset`` (4.4.1: 4.5-4.9, 4.22), ``steady_roll`` (4.4.2: 4.23, 4.24),
-``normal_acceleration`` (4.4.3), ``structural`` (4.4.4: 4.26, 4.27, Table 9.2), ``rice`` (4.4.4: 4.28-4.37).
-
-Simulation in the loop (the batch simulator, :mod:`.batch`): :func:`monte_carlo` measures the control-rate
-exceedances of the closed loop in turbulence beside Rice's values; :func:`verify` flies each predicted edge
-just inside and just beyond it and reports the first safety trip or servo saturation.
+model aircraft file and flight condition, with the project's physics and limits (it computes nothing the core
+does not already define), by two methods side by side: ``report`` (the report's own simplifications, so its
+worked examples check number by number) and ``trim`` (both airplanes trimmed in six degrees of freedom).
 
 Public API::
 
     inputs = PlanInputs.load(model_file, condition_or_file, settings="planner.yaml")   # ConfigError on bad input
     report = plan(inputs, sections=None, with_trims=True)   # PlanReport: report["abrupt"]["p_dot_lower"].shown
-    report.to_dict()                                        # JSON-ready (SI and shown values, limits, data)
     monte_carlo(inputs, report, ensemble=None, duration=None) -> dict;  verify(inputs, report) -> dict
-    # the pieces: find_edges, pitch_trim, lateral_trim, dlf_for_lift, matched_trim, abrupt_accelerations,
-    # steady_roll, sinusoid_requirement, rice_cases, dlf_lift_envelope, engage_margins, lift_chart
 
-Reconstructions and corrections of the report's text (each one stated where it is used, and in
-docs/planner.md):
-
-* 3.4 "the TIFS uses delta_z,TRIM = -4 deg": Section 4.5.2 repeats the same trim as "delta_z = 4 deg"; the
-  OCR's minus sign is spurious (-4 deg cannot give C_L = W/q-bar S = .46 at alpha = 1.4 deg by 3.12).
-* 3.4 Delta gamma_min = -6.0, Delta gamma_max = 1.8: (3.44) with the *increments* Delta alpha = alpha_lim -
-  alpha_trim gives -(6.0 - 1.4) and -(-1.8 - 1.4); the report's numbers are -alpha_max and -alpha_min. Both
-  are reported (``gamma_m_min``, ``gamma_m_min_report_form``).
-* 3.3.3 crosswind: the report reads Figure 3.3 at "C_Y = .000723 beta ... about 8.8 deg". With the sign of
-  (3.20) (T_yW = -T beta/57.3, so C_Y = +T beta/(57.3 q-bar S)) the required side force *adds* to the
-  airframe's, so the limit lies inside the 8.2 deg of C_Y = 0 (Section 3.4); 8.8 deg is the reading with the
-  sign reversed. Both are reported (``beta_max``, ``beta_max_thrust_sign_reversed``).
-* 4.4.4 "with delta_z,TRIM = 0 deg ... delta° <= delta_z <= 14°": the range 14 deg is only reachable from the
-  Section 4.4.1 trim of 9 deg (from 0 deg, +-.0458 needs -1.6 to 2.2 deg); the trim is 9 deg, the lower end
-  4.7 deg.
-* 3.3.2 "delta_T,m = 90 giving T_MAX = 50,000 lb": with Table 3.1's T = (delta_T - 30) 1000 lb, 90 deg is
-  60,000 lb, and it is 60,000 lb that reproduces Figure 3.4's "up to a speed of 204 kt even a full throttle
-  go-around can be matched" (204.1 kt; 211.5 kt with 50,000 lb). Both bomber files (flaps down and up) take the
-  report's 90 deg and its thrust formula, so 60,000 lb; the planner uses whatever the model file says.
+Design notes (the sections, the sources, the reconstructions of the report's text): docs/planner.md.
 """
 
 from __future__ import annotations

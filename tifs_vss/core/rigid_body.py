@@ -1,46 +1,15 @@
 """Rigid-body equations of motion (AFFDL-TR-72-39 Section II and eq. 4.1) and fixed-step integration.
 
-Two equation sets, one interface (:class:`FlightDynamics`):
+Two equation sets, one interface (:class:`FlightDynamics`): ``full``, the nonlinear six-degree-of-freedom
+body-axis equations with inertia coupling (flat non-rotating earth, state in SI, NED position, FRD inertial
+velocity and rates, 3-2-1 Euler angles), and ``small_angle``, the model-computer set of Section 2.1, eqs.
+(2.1) to (2.23). Gusts enter only through the total aerodynamic quantities (Section 2.1); implicit alpha-dot
+and beta-dot terms are solved exactly for affine fits. Classical RK4 with controls, thrust and gust held over
+the step; everything broadcasts over a leading ensemble dimension (x has shape (..., 12)). The numpy functions
+here are the reference; :class:`FlightDynamics` runs the code :mod:`.codegen` generates from them
+(``fast=False`` uses the reference).
 
-``full`` -- the nonlinear six-degree-of-freedom body-axis equations with inertia coupling. State (SI):
-    x = [north, east, down, u, v, w, p, q, r, phi, theta, psi]: NED position relative to the run's origin,
-    body FRD *inertial* velocity, body inertial rates, 3-2-1 Euler angles. Flat non-rotating earth, constant
-    gravity g0, as in the report. Forces:  m (v-dot + omega x v) = F_aero+thrust + m g;  moments:
-    I omega-dot + omega x (I omega) = M, which written out is (2.12), (2.20), (2.21) and (4.1):
-        I_xx p' - I_xz r' + (I_zz - I_yy) q r - I_xz p q = L
-        I_yy q' + (I_xx - I_zz) p r + I_xz (p^2 - r^2) = M
-        I_zz r' - I_xz p' + (I_yy - I_xx) p q + I_xz q r = N
-
-``small_angle`` -- the model-computer set of Section 2.1, eqs. (2.1) to (2.23): the x-force along the wind
-    axis (2.2) with sin(gamma) of (2.3), the z- and y-force equations as alpha-dot (2.8) and beta-dot (2.18)
-    with first-order small-angle assumptions on alpha and beta, pitch (2.13) and roll/yaw (2.22, 2.23, the
-    primed coefficients absorbing I_xz) without the inertial-coupling terms, and the exact Euler kinematics
-    (Section 5.3: "a nonlinear kinematic representation ... with small angle assumptions on angle of attack
-    and sideslip"). State: [north, east, down, V_I, alpha_I, beta_I, p, q, r, phi, theta, psi].
-    In (2.8) and (2.18) the body-axis z and y coefficients are C_z = -(C_L + C_D alpha_T) and
-    C_y = C_Y - C_D beta_T (wind to body to first order); the OCR's (2.9) ends in that C_D term.
-
-Gusts (Section 2.1: "expressing the aerodynamic forces and moments ... as functions of the total local flow")
-enter only through the total aerodynamic quantities: V_T = V_I + V_g, alpha_T = alpha_I + alpha_g,
-beta_T = beta_I + beta_g, p_T = p_I + p_g, ... The state stays inertial. A gust is given either as air-mass
-velocity in body axes (u_g, v_g, w_g; total air-relative velocity v_T = v_I - v_g, so alpha_g ~ -w_g/V as in
-eq. 4.32) or as the angle increments; it is held constant over a step (zero-order hold), so d(alpha_g)/dt = 0
-inside a frame.
-
-alpha-dot and beta-dot terms of the fits (C_L,alpha-dot ...) make the equations implicit; they are solved
-exactly for fits affine in alpha-dot and beta-dot (every fit of the report) by evaluating the aerodynamics at
-zero and at a unit rate and solving the resulting linear equation (one Newton step for other fits).
-
-Integration is fixed-step classical Runge-Kutta (RK4) with controls, thrust and gust held over the step.
-Everything broadcasts over a leading ensemble dimension: x has shape (..., 12).
-
-Two implementations, one set of equations. The numpy functions of this module are the reference (readable,
-for any shape); :class:`FlightDynamics` by default runs the code generated from them and from the aircraft
-file by :mod:`.codegen` -- plain floats and the math module for one airplane, one numpy ufunc per operation for
-an ensemble -- with the same operations in the same order, so the two agree to rounding (last-bit differences
-of the math libraries; test_rigid_body checks 1e-12). ``FlightDynamics(..., fast=False)`` uses the reference;
-so does any call the generated code cannot take (aerodynamics off, a small-angle set with body-axis fits, a
-scalar evaluation that meets a division by zero or a domain error: the reference then gives its NaN).
+Design notes (both equation sets, gusts, the implicit terms, the two implementations): docs/physics.md.
 """
 
 from __future__ import annotations

@@ -1,63 +1,18 @@
 """Scenarios: what a run flies, and the input player shared by the batch simulator and the pilot source.
 
-A scenario is ``config/scenarios/<name>.yaml``. Every physical value carries its unit and is checked and
-converted to SI by :class:`tifs_vss.core.config.Section`; a bad file stops with one ``ConfigError`` line::
-
-    name: elevator_step                      # must equal the file name
-    description: "Figure 5.1: automatic elevator step"
-    source: "Section 5.3, Figure 5.1"
-    model: bomber_table_3_1                  # config/models/<model>.yaml (the simulated airplane)
-    condition: section_5_3                   # config/conditions/<name>.yaml (tifs_vss.core.trim schema)
-    duration:   {value: 20.0, unit: s}
-    frame_rate: {value: 100.0, unit: Hz}     # dt = 1/frame_rate (Section VIII: 100 samples/s)
-    seed: 1                                  # every block draws from default_rng([seed, block_id])
-    engage_time: {value: 1.0, unit: s}       # Engage.srv at_frame = round(engage_time * frame_rate)
-    gust:
-      natural_turbulence: false              # the TIFS flies through seeded turbulence (airframe)
-      model_source: none                     # the model's gust input: measured | canned | none
-      turbulence: {...}                      # optional settings for the turbulence block (kept as written)
-    inputs:
-      - {channel: auto.elevator, shape: step, start: {value: 2.0, unit: s}, amplitude: {value: -1.0, unit: deg}}
-
-The model and the condition are named, not copied: the model file and the condition file are the one
-source of truth, shared with ``tifs trim`` and the batch simulator; both must exist when the scenario loads.
-
-**Channels** are ``<prefix>.<field>`` with the patch panel's prefixes: ``pilot.*`` (fields of PilotForces:
-the evaluation pilot's forces and trim switches), ``auto.*`` (ModelControls: automatic inputs added to the
-feel system's model controls, as the report injected its steps) and ``safety_pilot.*`` (SurfaceCommands:
-the safety pilot's control positions, as increments on the trim positions the caller supplies). An
-amplitude's unit must have the dimension of the field's unit in the message definition.
-
-**Shapes** (times from the start of the run, t_k = k dt; several inputs on one channel add up):
-
-=========  ======================================================  ==============================================
-shape      keys                                                    value u(t), t' = t - start
-=========  ======================================================  ==============================================
-step       start, amplitude                                        A for t' >= 0
-pulse      start, width, amplitude                                 A for 0 <= t' < width
-doublet    start, width, amplitude                                 A for t' in [0, w), -A for t' in [w, 2w)
-ramp       start, duration, amplitude                              A t'/duration, held at A after duration
-sine       start, amplitude, frequency, [phase, duration]          A sin(2 pi f t' + phase) for 0 <= t' < duration
-sweep      start, duration, amplitude, f_start, f_end, [law]       A sin(phi(t')), f from f_start to f_end
-                                                                   (law linear or logarithmic), 0 <= t' < duration
-3211       start, width, amplitude                                 +A 3w, -A 2w, +A w, -A w (the classic 3-2-1-1)
-table      time [s list], value [list], [interpolation]            linear or hold through the points; before the
-                                                                   first point its value, after the last the last
-=========  ======================================================  ==============================================
-
-A time ``t`` belongs to a segment starting at ``s`` when ``t >= s - 1e-9 s``, so frames that land on a
-segment edge in exact arithmetic land on it in floating point too (t_k = k dt is not exact).
+A scenario is ``config/scenarios/<name>.yaml``: the model and flight condition it names (the model and
+condition files stay the one source of truth), duration, frame rate (Section VIII: 100 samples/s), seed,
+engage time, gust sources and the inputs, each a shape (step, pulse, doublet, ramp, sine, sweep, 3211, table)
+on a patch-panel channel (``pilot.*``, ``auto.*``, ``safety_pilot.*``). Every value carries its unit and is
+checked and converted to SI by :class:`tifs_vss.core.config.Section`; a bad file stops with one ``ConfigError``.
 
 Public API (used by ``tifs_vss.core.batch`` and ``tifs_vss.nodes.pilot_source``)::
 
     sc = scenario.load("elevator_step")          # or a path; raises ConfigError
-    sc.dt, sc.n_frames, sc.engage_frame, sc.seed, sc.model, sc.condition, sc.gust
-    sc.model_file, sc.condition_file, sc.flight_condition()   # paths, and the trim.FlightCondition
-    sc.channel_values(t)                          # {channel: ndarray} for an array of times
     player = scenario.InputPlayer(sc, base={"safety_pilot": trim_positions})
-    records = player.frame(k, stamp)              # {"pilot": PilotForces, "auto": ModelControls,
-                                                  #  "safety_pilot": SurfaceCommands}, frame = k
-    scenario.names()                              # every scenario in config/scenarios
+    records = player.frame(k, stamp)              # {"pilot": ..., "auto": ..., "safety_pilot": ...}
+
+Design notes (the file format, channels, shapes and the rest of the API): docs/batch.md.
 """
 
 from __future__ import annotations

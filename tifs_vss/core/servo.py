@@ -3,43 +3,13 @@
 Two actuator elements, in the JSBSim FGActuator style (``reset``, ``step``, documented order of effects,
 failure hooks, saturation flags), and the :class:`ServoEmulator` block that drives the eight channels of
 ``ServoStates`` from the VSS surface commands or, when the engage-enable heartbeat is not fresh, from the
-safety pilot's controls.
+safety pilot's controls. :class:`HydraulicServo` (elevator, aileron, rudder, side-force surface, direct-lift
+flap): command and failures, travel limits, the hinge-moment deflection limit (:mod:`.hinge_moments`), a
+load-dependent rate limit, second-order dynamics with valve saturation (omega_n = 2 pi f_90, Table 4.1), stops
+and blow-back. :class:`DriveServo` (throttle, Fowler flap, gear): a rate-limited position drive.
 
-:class:`HydraulicServo` -- elevator, aileron, rudder, side-force surface, direct-lift flap. Per step:
-
-1. **Command.** A non-finite command holds the previous one. Failure overrides: HARDOVER commands the travel
-   stop on the failure's side; FLOAT commands the zero-hinge-moment position (the surface floats; at q-bar = 0
-   nothing moves it, so it holds); STUCK freezes the surface (steps 4 and 5 are skipped).
-2. **Travel limits** clip the command (``position_saturated``).
-3. **Hinge-moment deflection limit.** The relief valve caps the servo's hinge moment, so the command is
-   clipped to where the aerodynamic hinge moment equals the limit (:mod:`.hinge_moments`, the q-bar expressions
-   of Table 4.1; ``hinge_moment_saturated``). Loss of hydraulics (HYDRAULICS) bleeds the supply pressure
-   down over ``hydraulic_bleed_time``: the hinge-moment capability and the rate fall with it.
-4. **Load-dependent rate limit.** Flow through a servo valve goes as the root of the pressure drop across it,
-   so the surface rate limit is ``r(H) = r_0 sqrt(p - H/H_stall)`` with ``H`` the aerodynamic load opposing
-   the motion, ``p`` the supply-pressure fraction and ``H_stall = H_design / (1 - (r_design/r_0)^2)``, which
-   reproduces both of Table 4.1's rates: ``r_0`` at no load, ``r_design`` at the design servo hinge moment.
-   An aiding load is not credited (the table gives no figure; ``r_0`` is the conservative cap). SLOW scales
-   ``r`` by ``slow_factor``.
-5. **Second-order dynamics with valve saturation**: the valve commands a rate ``omega_n/(2 zeta) (u - x)``,
-   limited to ``+-r`` (``rate_saturated``), and the surface rate follows it with the time constant
-   ``1/(2 zeta omega_n)``. Unsaturated this is exactly ``omega_n^2 / (s^2 + 2 zeta omega_n s + omega_n^2)``,
-   whose phase is -90 deg at ``omega_n`` for any damping: ``omega_n = 2 pi f_90`` (Table 4.1). Each regime
-   is integrated exactly (matrix exponential), with the command interpolated linearly across the frame (a
-   triangle hold, which adds no phase lag), so ``position[k]`` is the surface position at ``t_k``.
-6. **Stops and blow-back.** The position is held inside the travel stops (rate zeroed at a stop). If the
-   hinge-moment limit has moved inside the position (q-bar rose, pressure fell), the air load blows the
-   surface back toward it at up to ``r_0``.
-7. **Outputs**: command, position, rate, aerodynamic hinge moment at the new position, the three saturation
-   flags and the failure code (``ServoState``).
-
-:class:`DriveServo` -- throttle lever, Fowler flap, landing gear: a rate-limited position drive with travel
-limits and the same failure hooks (no aerodynamic load model: FLOAT and HYDRAULICS hold the position).
-
-Both elements take parameters that are scalars (one actuator) or arrays along a trailing channel axis (a
-bank of actuators of the same kind): the emulator runs its five hydraulic servos as one bank and its three
-drives as another, so that a frame costs a few dozen numpy operations whatever the ensemble size. State
-arrays have the shape ``batch_shape + channel shape``; a leading ensemble dimension comes for free.
+Parameters are scalars or arrays along a trailing channel axis (a bank); state broadcasts over an ensemble.
+Design notes (the order of effects in full): docs/servo_feel_safety.md.
 """
 
 from __future__ import annotations

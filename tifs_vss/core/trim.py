@@ -1,44 +1,14 @@
 """Trim of the TIFS and of any model aircraft: level flight, climb or glide, steady sideslip, coordinated
 turn and pull-up (AFFDL-TR-72-39 Sections 3.3, 3.4 and 4.4).
 
-A trim is the solution of the six force and moment equations with zero body accelerations (u-dot = v-dot =
-w-dot = p-dot = q-dot = r-dot = 0, or V-dot = alpha-dot = beta-dot = ... for the small-angle set) plus the
-flight-path condition sin(gamma) = -down-dot / V. The unknowns are chosen among the *kinematic* quantities
-alpha, theta, beta, phi and the turn rate, and the free controls. The system must be square (7 equations):
+A trim solves the six force and moment equations with zero body accelerations plus the flight-path
+condition, for kinematic unknowns (alpha, theta, beta, phi, turn rate) and the free controls, by
+Levenberg-Marquardt on the scaled residuals from several starting points. The TIFS matches a model's angle
+of attack with its direct-lift flaps (Section 3.3.1); the pull-up is the quasi-steady one of Section 4.4.3.
+With one force control too many free, the error message says which to fix or what to give.
 
-* theta is always solved (gamma is given; theta = gamma + alpha in level flight);
-* alpha is solved unless the condition gives it -- then one more control is solved for, which is how the
-  TIFS matches a model's angle of attack with its direct-lift flaps (Section 3.3.1: "solve (3.9), (3.11) and
-  (4.18) for delta_z and delta_e");
-* beta is 0 unless given; phi is 0 unless given. If one unknown is still missing, phi is solved (a
-  conventional airplane in a steady sideslip holds it with bank); then, if alpha was given, the airspeed
-  (the condition's airspeed is the first guess); then beta;
-* a coordinated turn is ``coordinated_turn: true`` with ``bank`` given: the turn rate is solved with
-  beta = 0; alternatively give ``turn_rate`` and let phi be solved. Without either the flight is straight;
-* every non-configuration control is solved unless the condition fixes it (``fixed``). Gear and Fowler flap
-  are configuration: always set by the condition.
-
-With six TIFS controls and alpha free, one force control too many is free: the trim asks the caller to fix
-the direct-lift flaps (for example at the value of Section 4.4.1, 9 deg) or to give alpha, and for the
-side-force surfaces to fix them (0) or to give both beta and phi. The error message says which.
-
-Pull-up: ``load_factor`` n gives the instantaneous pitch rate q = g (n - cos gamma) / V of a wings-level
-pull-up; the accelerations are zeroed at that rate (the quasi-steady pull-up of Section 4.4.3).
-
-Solved by Levenberg-Marquardt on the scaled residuals (accelerations / g, angular accelerations in rad/s^2)
-from several starting points; converged when the residual norm is below ``tol``.
-
-The flight-condition file schema (``config/conditions/*.yaml``, all values ``{value, unit, ...}``)::
-
-    name: ...                     description / source: text
-    altitude: {value: 0, unit: ft}                   # pressure altitude
-    airspeed: {value: 190, unit: kt}  airspeed_kind: eas | tas | cas | ias
-    gamma: {value: 0, unit: deg}                     # optional, default 0
-    alpha / beta / bank: {value: .., unit: deg}      # optional
-    turn_rate: {value: .., unit: deg/s}              # optional; or coordinated_turn: true with bank
-    load_factor: 1.2                                 # optional, pull-up
-    configuration: {gear: 1, fowler_flap: {value: 0, unit: deg}}
-    fixed: {direct_lift_flap: {value: 9, unit: deg}, side_force_surface: {value: 0, unit: deg}}
+Flight conditions are ``config/conditions/*.yaml``. Design notes (which unknowns are solved, the file schema):
+docs/physics.md.
 """
 
 from __future__ import annotations

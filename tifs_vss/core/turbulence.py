@@ -3,46 +3,13 @@
 Report AFFDL-TR-72-39, Sections 2.5, 4.4.4 (eqs. 4.28 to 4.37, the Dryden spectrum 4.35) and 6.1 to 6.4;
 MIL-F-8785B(ASG) (the report's Reference 18) and MIL-F-8785C, paragraph 3.7.
 
-Conventions (one set for the whole project, stated in docs/turbulence_and_gust_estimation.md):
+Dryden and von Karman (Campbell's rational filters) forming filters for u, v, w, p, q and r, frozen
+turbulence (Taylor), run as one linear system discretized exactly at the frame interval (Van Loan's method)
+from the stationary distribution; it broadcasts over an ensemble. Sign conventions: ``u_g, v_g, w_g`` are the
+air-mass velocity in body axes FRD [m/s] (a positive ``w_g`` is a downdraft, ``alpha_g = -w_g / V`` as in
+(4.32)); the angle and rate gusts are increments of the air-relative values.
 
-* ``u_g, v_g, w_g`` are the air-mass velocity in body axes FRD [m/s] (a positive ``w_g`` is a downdraft), so the
-  air-relative velocity at the c.g. is ``V_T = V_I - W``. The report's (4.32) uses the same sign:
-  ``alpha_g = -w_g / V``.
-* ``alpha_g, beta_g, airspeed_g`` are increments: ``alpha_T = alpha_I + alpha_g`` etc. (GustEstimate.msg).
-* ``p_g, q_g, r_g`` are increments of the air-relative body rates: ``q_T = q_I + q_g``, so the gust-sensitive
-  derivatives of the gust compensation (6.1 to 6.5) are the plant's own (M_q q_g next to M_alpha alpha_g). In a
-  linear gust field this gives ``q_g = dw_g/dx`` and ``r_g = -dv_g/dx`` (MIL-F-8785C's signs) and
-  ``p_g = -dw_g/dy`` (MIL-F-8785C writes +dw_g/dy; p_g is independent of the other components in the spec, so
-  only its use in the vane kinematics depends on the sign, and there ours is the consistent one). The wind at
-  a point ``r`` of the body is then ``W(r) = W_cg - omega_g x r``; see :func:`wind_at`.
-
-Spectra (two-sided in the circular frequency omega [rad/s], as (4.35): the integral over -inf..inf is sigma^2).
-Turbulence is frozen (Taylor): Omega = omega / V with V the true airspeed.
-
-* Dryden u:   Phi_u(omega) = sigma_u^2 L_u / (pi V) / (1 + (L_u omega / V)^2)
-* Dryden v, w: (4.35)  Phi_w(omega) = sigma_w^2 L_w / (2 pi V) (1 + 3 (L_w omega/V)^2) / (1 + (L_w omega/V)^2)^2
-* von Karman u: sigma_u^2 L_u/(pi V) / (1 + (1.339 L_u omega/V)^2)^(5/6); v, w: sigma^2 L/(2 pi V)
-  (1 + 8/3 (1.339 L omega/V)^2) / (1 + (1.339 L omega/V)^2)^(11/6)  (MIL-F-8785C, its L convention)
-* p: half of MIL-F-8785C's one-sided sigma_w^2/(V L_w) 0.8 (pi L_w/(4 b))^(1/3) / (1 + (4 b omega/(pi V))^2)
-* q: (omega/V)^2 / (1 + (4 b omega/(pi V))^2) Phi_w;  r: (omega/V)^2 / (1 + (3 b omega/(pi V))^2) Phi_v
-
-Forming filters (unit-intensity white noise n, E[n(t) n(t')] = delta(t - t'), so Phi = |H|^2 / (2 pi)):
-H_u = sigma_u sqrt(2 L_u/V) / (1 + tau s); H_w = sigma_w sqrt(L_w/V) (1 + sqrt(3) tau s) / (1 + tau s)^2 with
-tau = L/V; H_q = (s/V) / (1 + 4b s/(pi V)) H_w; H_r = -(s/V) / (1 + 3b s/(pi V)) H_v (q and r share the noise
-of w and v, so their cross-spectra are right too); H_p first order. Von Karman is approximated by Campbell's
-rational filters (the ones MIL-HDBK-1797 and MATLAB's von Karman block use), second order for u and third
-order for v and w: ``H_u = sigma_u sqrt(2L/V) (1 + 0.25 tau s) / (1 + 1.357 tau s + 0.1987 tau^2 s^2)``,
-``H_w = sigma_w sqrt(L/V) (1 + 2.7478 tau s + 0.3398 tau^2 s^2) / (1 + 2.9958 tau s + 1.9754 tau^2 s^2 +
-0.1539 tau^3 s^3)``; they follow the exact spectrum within 5 % for L Omega <= 10 (test_turbulence.py).
-
-Streaming generation: the filters are one linear system (outputs are states, so they stay continuous when the
-airspeed or altitude retunes the filters), discretized exactly at the frame interval (Van Loan's method): the
-samples have exactly the continuous process's covariance at the sample times, whatever the frame rate, and
-the sampled spectrum is exactly the aliased continuous one. The state starts from the stationary
-distribution, so there is no start-up transient. All of it broadcasts over an ensemble.
-
-Section 4.4.4's text puts "most of the power below f = L/(2 pi V) hertz"; that is V/(2 pi L) (0.1 to 1.1 Hz
-for L < 1000 ft, as the text says).
+Design notes (conventions, spectra, forming filters, streaming generation): docs/turbulence_and_gust_estimation.md.
 """
 
 from __future__ import annotations

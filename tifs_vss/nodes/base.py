@@ -1,55 +1,14 @@
 """Common machinery of the VSS nodes: lifecycle, parameters, the frame synchronizer, diagnostics.
 
-A node of the graph is a :class:`VssNode` (an rclpy ``LifecycleNode``) that declares what it reads and
-writes, in the patch panel's vocabulary (``config/patch_panel.yaml``)::
+A node of the graph is a :class:`VssNode` (an rclpy ``LifecycleNode``) that declares its ``INPUTS``,
+``OUTPUTS`` and ``PARAMETERS`` in the patch panel's vocabulary (``config/patch_panel.yaml``), builds its core
+block in ``configure_block`` and computes a frame in ``step``. The base class declares the parameters with
+unit and range (:class:`ParamSpec`; a bad value stops the process with one line, exit status 2), runs the
+lifecycle (subscriptions at configure, publishers at activate, :meth:`VssNode.leave_disengaged` on every way
+down), turns arriving samples into frames (:class:`FrameSync`, lockstep or real time, the frame protocol of
+docs/architecture.md) and publishes health and timing on ``/diagnostics``.
 
-    class FeelSystemNode(VssNode):
-        NAME = "feel_system"
-        INPUTS = (Input("pilot", trigger=True), Input("model", previous=True))
-        OUTPUTS = ("cockpit", "model_ctl")
-        PARAMETERS = (ParamSpec("feel_config", "feel.yaml", description="feel-system config file"),)
-
-        def configure_block(self): self.block = FeelSystem.from_config(...)
-        def step(self, frame): return {"cockpit": ..., "model_ctl": ...}
-
-and the base class does the rest:
-
-* **Parameters** are declared in the constructor with a ``ParameterDescriptor`` stating unit and range
-  (:class:`ParamSpec`). A bad value from ``config/nodes.yaml`` or ``-p`` stops the process at start-up with
-  one line naming the parameter, the value and the allowed range (exit status 2, like a ``ConfigError``).
-  Declaring in the constructor rather than in ``on_configure`` is deliberate: the error then surfaces
-  where a user or the rig starts the node, instead of leaving an unconfigured node waiting for a manager.
-* **configure** reads the parameters and the block's YAML (through :class:`tifs_vss.core.config.Section`),
-  builds the core block and creates the subscriptions, so they match their publishers before any frame
-  flows. A ``ConfigError`` fails the transition with its one-line message (logged and on ``/diagnostics``).
-* **activate** creates the publishers with the QoS profile the patch panel names for each topic. A node's
-  topics are therefore visible as published only while it is active; the safety trip relies on that to
-  refuse engagement unless every node is active.
-* **deactivate, cleanup, shutdown and error** always call :meth:`VssNode.leave_disengaged` first.
-* **The frame synchronizer** (:class:`FrameSync`) turns arriving samples into frames to compute (below).
-* **/diagnostics** (``diagnostic_msgs/DiagnosticArray``) carries health and timing: lifecycle state, the
-  frame, frames computed, skipped and stalled, compute time, and per input the counts of late, missing,
-  duplicated and out-of-order frames, the input age in frames and the transport latency (receive time minus
-  the sample's stamp; real time only, because lockstep stamps are simulated time).
-
-The frame protocol (docs/architecture.md): frame k carries ``frame = k`` and ``stamp = t_k``. An input is
-either of the same frame k or, for the feedbacks of the architecture (engage state, servo states, model
-accelerations), of frame k-1 (``Input(previous=True)``).
-
-* **Lockstep**: frame k is computed when every input of frame k and every k-1 feedback has arrived, in frame
-  order, so the graph repeats the batch simulator exactly. A frame that has started (some of its inputs are
-  in) but still lacks an input after ``stall_timeout`` seconds of wall time declares that input *lost*: the
-  frame is computed with the input's latest sample, its age in frames grows, and the safety trip trips on it.
-  Without this a dead node would freeze the whole graph and nothing downstream could react. A current input
-  not yet heard from in the flight is never lost (only its initial record could stand in): it is waited for.
-* **Real time**: a frame is computed on arrival of the node's trigger input with the latest sample of every
-  other input that is not newer than the frame needs; an older one counts as late and its age is reported.
-
-Lockstep also needs every frame to reach every subscriber. Subscriptions exist from configure on, and the
-frame master (the airframe) re-publishes frame k until the graph answers it (its servo input of frame k is
-in), held or not, so a sample published before a late subscriber matched is sent again. A node that receives
-a duplicate of its trigger input for a frame it has already computed re-publishes that frame's outputs
-(bit-identical, from a cache): resends travel down the graph one per hop and never multiply.
+Design notes (an example node, each lifecycle step, the synchronizer's rules): docs/nodes_and_rig.md.
 """
 
 from __future__ import annotations
