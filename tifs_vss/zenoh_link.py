@@ -2,40 +2,13 @@
 
 Two paths of the rig leave the DDS graph (docs/zenoh.md): the servo box (the servo electronics, or their
 emulation, on another host, where the servo amplifiers would be) and the ground station (the quick look of
-Section VIII: "any 8 of the 58 channels ... on the strip chart"). Both run over Eclipse Zenoh, which routes
-and survives lossy links; DDS stays on the VSS host.
+Section VIII: "any 8 of the 58 channels ... on the strip chart"). Both run over Eclipse Zenoh; DDS stays on
+the VSS host. Keys are ``tifs/<rig>/servo/*``, ``tifs/<rig>/heartbeat/*`` and ``tifs/<rig>/telemetry``;
+payloads are the bytes DDS carries (XCDR1), encoded by :func:`tifs_vss.bag.encode_record` and decoded here,
+strictly, because a link's input is untrusted. ``open_session`` refuses an insecure configuration with
+:class:`LinkSecurityError` before any socket is opened.
 
-Key expressions (``<rig>`` is one chunk, ``[A-Za-z0-9_-]``, default from ``config/zenoh_link.yaml``):
-
-| key expression                        | tifs_msgs type    | from -> to   | what |
-|---------------------------------------|-------------------|--------------|------|
-| ``tifs/<rig>/servo/cmd``              | SurfaceCommands   | VSS -> box   | surface commands cmd[k] |
-| ``tifs/<rig>/servo/enable``           | EngageEnable      | VSS -> box   | the safety trip's engage-enable enable[k] |
-| ``tifs/<rig>/servo/safety_pilot``     | SurfaceCommands   | VSS -> box   | safety-pilot positions to revert to |
-| ``tifs/<rig>/servo/flight_condition`` | AircraftState     | VSS -> box   | tifs[k]: q-bar, alpha (hinge moments) |
-| ``tifs/<rig>/servo/state``            | ServoStates       | box -> VSS   | servo[k] |
-| ``tifs/<rig>/heartbeat/vss``          | EngageEnable      | VSS -> box   | link heartbeat of the VSS side |
-| ``tifs/<rig>/heartbeat/box``          | EngageEnable      | box -> VSS   | link heartbeat of the servo box |
-| ``tifs/<rig>/telemetry``              | SignalSample      | VSS -> ground| the telemetry downlink |
-
-A link heartbeat reuses ``EngageEnable``: ``sequence`` counts heartbeats (a repeated value is a frozen
-sender), ``engage`` says whether the sender hears its peer, ``frame`` is the newest VSS frame the sender
-has handled, ``header.stamp`` its wall-clock send time [s] and ``frame_id`` its station ("vss", "box"); the
-VSS's carries the attachment ``{"clock": "lockstep"|"realtime"}``. ``servo/enable[k]`` is the frame trigger
-of the box; its attachment names the input frames it goes with (:func:`frames_attachment`), because Zenoh
-keeps the order of samples within a key but not across keys.
-
-Payloads are the same bytes DDS carries: XCDR1 little endian with the 4-byte encapsulation header, so a
-raw rclpy subscription can forward them unchanged and any ROS tool can read them. No ROS is needed (the
-servo box host may have none): records of :mod:`tifs_vss.core.signals` are encoded by the project's one
-encoder (:func:`tifs_vss.bag.encode_record`, zero padding where Fast CDR leaves whatever was in memory) and
-decoded here, strictly, from the ``.msg`` definitions, because a link's input is untrusted.
-
-Security (``open_session``): scouting (multicast and gossip) must be off and endpoints explicit. Plain
-TCP is accepted only on a loopback address, with a warning; every other link is TLS with mutual
-authentication (``enable_mtls``, name verification on connect), and access control must be enabled with
-``default_permission: deny``. A configuration that breaks a rule is refused with :class:`LinkSecurityError`
-before any socket is opened.
+Design notes (the key expressions, heartbeats, payloads, security rules): docs/zenoh.md.
 """
 
 from __future__ import annotations

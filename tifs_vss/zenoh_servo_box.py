@@ -1,43 +1,15 @@
 """`tifs servo-box`: the servo emulation as a process of its own on the servo host, talking over Zenoh only.
 
 The box runs the same core block as the graph's ``servo_emulator`` node, :class:`tifs_vss.core.servo.ServoEmulator`
-(Table 4.1), where the servo amplifiers would be. It uses no DDS and no ROS runtime: numpy, scipy and zenoh.
-The VSS side's ``zenoh_servo_bridge`` node sends it, per frame k, ``servo/cmd``, ``servo/safety_pilot``,
-``servo/flight_condition`` and last ``servo/enable`` (key expressions: :mod:`tifs_vss.zenoh_link`), and
-forwards the box's ``servo/state`` to ``/vss/servo_states``.
+(Table 4.1), where the servo amplifiers would be, through the same step function
+(:func:`tifs_vss.core.batch.servo_emulator_step`), with no DDS and no ROS runtime. Each ``servo/enable`` of
+frame k from the VSS side's ``zenoh_servo_bridge`` steps it once and ``servo/state`` of frame k goes back
+(key expressions: :mod:`tifs_vss.zenoh_link`). When the VSS link is lost or falls silent, the box steps on its
+own clock with no engage-enable, so the block's own heartbeat logic hands the surfaces to the safety pilot;
+the box adds no fail-safe logic of its own.
 
-How the box steps (order of effects), mirroring the servo_emulator node (step 7 of the frame, through the
-same function, :func:`tifs_vss.core.batch.servo_emulator_step`, so the box, the node and the batch simulator
-cannot drift):
-
-1. **Driven by the VSS.** Each ``servo/enable`` of frame k is the trigger: the block steps once, with the
-   command, safety-pilot positions and flight condition of frame k (else the newest older ones), and
-   ``servo/state`` of frame k goes back. A frame already stepped (the lockstep resend) re-sends its state;
-   an older one is dropped and counted. The first frame starts the surfaces at the safety pilot's positions.
-2. **On its own when the VSS is gone.** When the VSS link is lost, or no frame has come for the link's
-   heartbeat timeout from a VSS running in real time (``config/zenoh_link.yaml``), the box steps on its own
-   clock at its frame rate with *no* engage-enable, exactly as the node does with a missing heartbeat. A
-   link that comes back before the hand-over ends a free run for a lost link, unless the VSS's silence
-   rule has run out meanwhile: the box waits for the VSS's next frame again (event ``waiting``). After
-   ``heartbeat_timeout_frames`` such frames (``config/servos.yaml``) the block's own heartbeat logic hands
-   the surfaces to the safety pilot (moving there under the servo rate limits) and disarms: a VSS that
-   comes back must send ``engage = false`` before it can engage again. The box adds no fail-safe logic of
-   its own; it only keeps the clock going. While free-running, the safety pilot's positions are the last
-   ones received.
-3. **Link heartbeat.** ``heartbeat/box`` and ``heartbeat/vss`` (:class:`tifs_vss.zenoh_link.LinkWatchdog`)
-   tell each side whether it hears the other; the box reports it, and the VSS side uses it to say "servo
-   link lost" and stop forwarding servo states, so that its safety trip trips on their age.
-
-Fail-safe time of the box: the box starts stepping by itself at the first of (a) the watchdog reporting the
-VSS link lost, at most ``heartbeat.timeout + heartbeat.period`` after the VSS's last heartbeat, and (b) a
-real-time VSS's frames falling silent for ``heartbeat.timeout`` (a lockstep VSS, which says so in its
-heartbeat, may be slow while alive: ``servo_box.lockstep_silence``); the block disengages on its
-``heartbeat_timeout_frames``-th frame with no heartbeat, ``N - 1`` frame periods later. Bound:
-``timeout + period + (N - 1) dt`` after the last VSS frame, plus the box's and the watchdog's own
-scheduling delays, which it measures and reports with the event (docs/zenoh.md gives the figures).
-
-Output: a line per event (``--json``: JSON lines, for tests and logs) and a status line every
-``--status-period`` seconds. SIGINT/SIGTERM stop the box cleanly (the session is closed).
+Output: a line per event (``--json``: JSON lines) and a status line every ``--status-period`` seconds.
+SIGINT/SIGTERM stop the box cleanly. Design notes (order of effects, fail-safe time): docs/zenoh.md.
 """
 
 from __future__ import annotations

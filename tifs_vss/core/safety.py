@@ -2,41 +2,14 @@
 
 "The TIFS variable stability system has built into it a safety trip system that will disengage the variable
 stability system and return control of the aircraft to the safety pilots if the action commanded of a control
-surface would exceed the structural or other preselected limitation of the basic airframe ... Any value of
-one or preselected combination of these parameters can be used to trip the system. Since the safety trip
-system is responsive to surface commands, it also protects equally well against variable stability system
-malfunction. Further, it is fail-safe in that if electrical power is removed, the system automatically
-disengages." (Section VIII)
+surface would exceed the structural or other preselected limitation of the basic airframe" (Section VIII).
+States DISENGAGED, ENGAGE_PENDING, ENGAGED and TRIPPED (``State``); a trip or a dump latches with its cause,
+signal, value, limit, frame and time (VssStatus) and clears only through reset, never straight back to
+ENGAGED. Each ``step`` (docs/architecture.md step 6) returns VssStatus and the EngageEnable heartbeat, so a
+dump or a limit exceedance disengages the servos within one frame.
 
-States and transitions (``State``; VssStatus reports ENGAGE_PENDING as DISENGAGED with a message)::
-
-    DISENGAGED --request_engage(at_frame)--> ENGAGE_PENDING
-    ENGAGE_PENDING --first frame >= at_frame where ready--> ENGAGED        (heartbeat engage = true that frame)
-    ENGAGE_PENDING --timeout_frames after at_frame, not ready--> DISENGAGED
-    ENGAGED --any trip condition (limit, rate, combination, stale, NaN/Inf, node lost, servo link,
-              servo failure, following error)--> TRIPPED                (heartbeat engage = false that frame)
-    any --dump(station)--> TRIPPED                                       (a dump latches like a trip)
-    TRIPPED --reset(station), cause no longer present--> DISENGAGED     (never straight back to ENGAGED)
-
-A trip latches and records cause, signal, value, limit, frame and time (VssStatus). Engagement needs every
-input fresh, every node active (when the graph reports them), no monitor violated and the engage conditions
-(low hinge moments, commands close to the surfaces, no servo failure, servo heartbeat fresh).
-
-Order of effects of ``step(frame, t, ...)`` (docs/architecture.md, step 6):
-
-1. Requests taken since the last frame: a dump latches now.
-2. Input ages (``input_ages`` from the node, else from the records' frame counters) -> stale inputs.
-3. Every check on this frame's records: non-finite values of every signal a check uses, node states,
-   servo link and failures, built-in limits, configured monitors (value and rate), combinations, and the
-   following errors (armed ``arm_delay_frames`` after engagement). Each has a persistence in frames.
-4. State machine: trips (ENGAGED only: the first failing check in the order above is recorded), engagement
-   of a pending request, request timeout.
-5. Outputs: VssStatus and the EngageEnable heartbeat (its ``sequence`` advances every frame; ``engage`` is
-   true only in ENGAGED). The servo emulator reverts to the safety pilot on ``engage = false`` *in the same
-   frame*, so a dump or an injected limit exceedance disengages within one frame.
-
-Everything is an array over ``batch_shape`` (an ensemble of runs, each with its own state and trip record);
-records of a single run hold Python scalars. Signals are SI; limits are read from the configs in SI.
+Arrays over ``batch_shape`` (an ensemble, each member with its own state and trip record); signals and limits
+in SI. Design notes (transitions, engage conditions, order of effects): docs/servo_feel_safety.md.
 """
 
 from __future__ import annotations
