@@ -1,0 +1,255 @@
+"""Simulation in the loop: the planner's own batch scenarios, and the control-rate exceedances of Section 4.4.4
+measured by a Monte Carlo ensemble beside Rice's. The batch simulator is imported inside the functions, to
+keep it out of the start-up of a plan that does not fly it."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .. import signals, trim
+from ..units import DEG, KT
+from .inputs import PlanInputs
+from .operating_points import matched_trim, model_condition, trim_operating_point
+from .results import PlanReport
+from .rice import rice_section
+
+
+def planned_scenario(
+    inputs: PlanInputs,
+    condition: trim.FlightCondition,
+    *,
+    name: str,
+    duration: float,
+    inputs_: Sequence[Any] = (),
+    gust: Any = None,
+    seed: int = 0,
+    frame_rate: float = 100.0,
+    engage_time: float = 1.0,
+) -> Any:
+    """A batch-simulator scenario for the plan's model and a condition of the planner's own (not a config file):
+    the scenario schema names its model and condition files, so this subclass answers both from the plan."""
+    from .. import scenario as scenario_mod
+
+    @dataclass(frozen=True)
+    class PlannedScenario(scenario_mod.Scenario):
+        planned_condition: Any = None
+        planned_model_file: str = ""
+
+        def flight_condition(self):
+            return self.planned_condition
+
+        @property
+        def model_file(self):
+            from pathlib import Path
+
+            return Path(self.planned_model_file)
+
+    return PlannedScenario(
+        name=name,
+        description=f"tifs plan: {name}",
+        source="tifs_vss/core/planner/simulation.py",
+        model=inputs.model.name,
+        condition=condition.name or "planned",
+        duration=duration,
+        frame_rate=frame_rate,
+        seed=seed,
+        engage_time=engage_time,
+        gust=gust or scenario_mod.GustSettings(),
+        inputs=tuple(inputs_),
+        planned_condition=condition,
+        planned_model_file=inputs.model.file,
+    )
+
+
+def one_to_one_condition(inputs: PlanInputs, ve: float | None = None) -> trim.FlightCondition:
+    """The plan's condition at ``ve`` with the TIFS's alpha matched to the model's (the DLF solved, the SFS at
+    zero): what the batch simulator trims the TIFS at before engaging (3.9)-(3.11)."""
+    ve = inputs.equivalent_airspeed if ve is None else ve
+    mt = trim.require_converged(trim.trim(inputs.model, model_condition(inputs, ve)))
+    c = model_condition(inputs, ve).replace(
+        alpha=mt.outputs["alpha"],
+        configuration=dict(inputs.configuration),
+        fixed={"side_force_surface": 0.0},
+        name=f"one-to-one at {ve / KT:.1f} KEAS",
+    )
+    return c
+
+
+def _poisson_interval(k: int, exposure: float, confidence: float = 0.95) -> tuple[float, float]:
+    """Exact (Garwood) confidence interval of a Poisson rate from ``k`` events in ``exposure`` seconds."""
+    from scipy import stats
+
+    a = 1.0 - confidence
+    lo = 0.0 if k == 0 else stats.chi2.ppf(a / 2, 2 * k) / 2
+    hi = stats.chi2.ppf(1 - a / 2, 2 * k + 2) / 2
+    return lo / exposure, hi / exposure
+
+
+def monte_carlo(
+    inputs: PlanInputs,
+    report: PlanReport | None = None,
+    *,
+    ensemble: int | None = None,
+    duration: float | None = None,
+    seed: int | None = None,
+    settle: float = 2.0,
+    progress: Callable[[str], None] | None = None,
+) -> dict[str, Any]:
+    """Section 4.4.4's exceedance rates measured: the closed loop flown by the batch simulator as one
+    vectorized ensemble, the model in the canned turbulence of the plan (Dryden, sigma and L of
+    config/planner.yaml; v and w; no output filter, as (4.35)), the TIFS in still air, velocity matched --
+    the gust simulation of (4.36), (4.37). The DLF and SFS surface rates are counted against each level and
+    shown beside Rice's prediction for the same levels (from the plan's ``rice`` section, or computed), and
+    beside Rice's equation with the measured sigma and N_0 (is the measured process Gaussian?)."""
+    from .. import batch
+    from .. import scenario as scenario_mod
+
+    st = inputs.settings
+    n = st.mc_ensemble if ensemble is None else int(ensemble)
+    dur = st.mc_duration if duration is None else float(duration)
+    engage = 1.0
+    gust = scenario_mod.GustSettings(
+        natural_turbulence=False,
+        model_source="canned",
+        turbulence={
+            "canned": {
+                "enabled": {"value": True},
+                "model": {"value": "dryden"},
+                "intensity": {"value": "given"},
+                "sigma": {"value": st.gust_sigma, "unit": "m/s"},
+                "scale_length": {"value": st.gust_scale_length, "unit": "m"},
+                "wingspan": {"value": inputs.model.span, "unit": "m"},
+                "components": {"value": ["v", "w"]},
+                "output_filter": {"enabled": {"value": False}},
+                "discrete_gusts": [],
+            }
+        },
+    )
+    cond = one_to_one_condition(inputs)
+    sc = planned_scenario(
+        inputs,
+        cond,
+        name="plan_monte_carlo",
+        duration=engage + settle + dur,
+        gust=gust,
+        seed=st.mc_seed if seed is None else int(seed),
+        engage_time=engage,
+    )
+    if progress:
+        progress(f"Monte Carlo: {n} runs x {dur:g} s in turbulence (one vectorized batch)")
+    names = [f"servo.{s}.{f}" for s in ("direct_lift_flap", "side_force_surface") for f in ("rate", "rate_saturated")]
+    sim = batch.BatchSimulator(
+        sc,
+        ensemble=n,
+        signals=[*names, "vss.state", "vss.trip_latched", "vss.trip_frame", "vss.cause", "vss.value", "vss.limit"],
+        keep_records=False,
+    )
+    res = sim.run()
+    safety = sim.blocks.safety  # the latched trip of each member: which check (its signal name)
+    k0 = int(round((engage + settle) / sc.dt))
+    engaged = np.asarray(res.engaged)[k0:]
+    engaged = engaged if engaged.ndim > 1 else engaged[:, None]
+    exposure = float(np.sum(engaged)) * sc.dt  # engaged time only: a tripped run counts until its trip
+    pair = engaged[1:] & engaged[:-1]
+    if report is not None and "rice" in report.sections and not report["rice"].error:
+        rice = report["rice"]
+    else:
+        rice = rice_section(inputs, trim_operating_point(matched_trim(inputs, inputs.equivalent_airspeed)[1]))
+    rows, points, summary = [], [], []
+    for surface, tag in (("direct_lift_flap", "dlf"), ("side_force_surface", "sfs")):
+        rate = np.asarray(res.signals[f"servo.{surface}.rate"])[k0:]
+        rate = rate if rate.ndim > 1 else rate[:, None]
+        sat = np.asarray(res.signals[f"servo.{surface}.rate_saturated"])[k0:]
+        sat = (sat if sat.ndim > 1 else sat[:, None]) > 0.5
+        live = rate[engaged]
+        sigma = float(np.sqrt(np.mean(live**2))) if live.size else math.nan
+        zero_up = float(np.sum((rate[1:] > 0) & (rate[:-1] <= 0) & pair)) / exposure if exposure > 0 else math.nan
+        n_sat = int(np.sum(sat[1:] & ~sat[:-1] & pair))
+        p = inputs.servos.hydraulic[surface]
+        fixed = {*st.rate_levels, float(p.rate_design_load), float(p.rate_no_load)}
+        levels = sorted(fixed | ({0.5 * sigma, sigma, 2 * sigma, 3 * sigma} if math.isfinite(sigma) else set()))
+        q = rice.data["cases"][0 if tag == "dlf" else 1]
+        for lv in levels:
+            above = np.abs(rate) > lv
+            k = int(np.sum(above[1:] & ~above[:-1] & pair))
+            r = k / exposure if exposure > 0 else math.nan
+            lo, hi = _poisson_interval(k, exposure) if exposure > 0 else (math.nan, math.nan)
+            rice_plan = 2 * q["n0"] * math.exp(-(lv**2) / (2 * q["sigma"] ** 2))
+            rice_meas = 2 * zero_up * math.exp(-(lv**2) / (2 * sigma**2)) if sigma > 0 else math.nan
+            rows.append([surface, lv / DEG, k, r, lo, hi, rice_plan, rice_meas])
+            if tag == "dlf":
+                points.append(
+                    {"level_deg_s": lv / DEG, "rate": r, "low": lo, "high": hi, "count": k, "rice": rice_plan}
+                )
+        summary.append(
+            f"{surface}: measured sigma_rate {sigma / DEG:.3g} deg/s (Rice/plan {q['sigma'] / DEG:.3g}), "
+            f"N_0 {zero_up:.3g}/s (plan {q['n0']:.3g}/s), rate-limit encounters {n_sat} in {exposure:.0f} s"
+        )
+    trips = res.trip_summary()
+    tripped = np.atleast_1d(trips["tripped"])
+    causes = {v: k[len("CAUSE_") :].lower() for k, v in vars(signals.VssStatus).items() if k.startswith("CAUSE_")}
+    cols = [np.atleast_1d(trips[x]) for x in ("cause", "value", "limit", "trip_frame")]
+    trip_rows = [
+        [
+            int(i),
+            causes.get(int(cols[0][i]), str(cols[0][i])),
+            safety.names[int(np.atleast_1d(safety.trip_index)[i])],
+            float(cols[1][i]),
+            float(cols[2][i]),
+            int(cols[3][i]) * sc.dt,
+        ]
+        for i in np.nonzero(tripped)[0]
+    ]
+    whole = int(np.sum(engaged.all(axis=0)))
+    trip_text = ", ".join(f"{r[2]} ({r[1]}) at {r[5]:.1f} s" for r in trip_rows) or "none"
+    return {
+        "title": "Monte Carlo exceedance rates (batch simulator) beside Rice's equation (Section 4.4.4)",
+        "ensemble": n,
+        "duration_s": dur,
+        "exposure_s": exposure,
+        "members_engaged_throughout": whole,
+        "members_tripped": len(trip_rows),
+        "trips": trip_rows,
+        "frames_per_second": res.frames_per_second,
+        "points": points,
+        "summary": [
+            *summary,
+            f"{whole} of {n} runs engaged throughout; trips: {trip_text}; "
+            f"{res.frames_per_second:.0f} frames/s for the whole ensemble",
+        ],
+        "tables": [
+            {
+                "caption": "Exceedances of |surface rate| per second: measured (counts, 95 % Poisson interval, over "
+                "the engaged time), Rice from the (4.37) transfer function, Rice with the measured sigma and N_0",
+                "columns": [
+                    "surface",
+                    "level [deg/s]",
+                    "count",
+                    "measured [1/s]",
+                    "low",
+                    "high",
+                    "Rice (4.37) [1/s]",
+                    "Rice, measured sigma, N_0 [1/s]",
+                ],
+                "rows": rows,
+            },
+            {
+                "caption": "Runs that tripped (their exceedances count until the trip)",
+                "columns": ["member", "cause", "signal", "value [SI]", "limit [SI]", "time [s]"],
+                "rows": trip_rows,
+            },
+        ],
+        "notes": [
+            "The TIFS flies the model-following law of core/model_following.py with gains synthesized for the "
+            "condition; Rice's (4.36)/(4.37) assume the DLF cancels the gust lift through its servo alone. The "
+            "difference between the two columns is what the real law adds (feedback, the model's short-period "
+            "response to the gust, the servo's load-dependent rate).",
+            "Levels at or above a servo's rate limit cannot be exceeded by the surface itself: the encounters of "
+            "its rate limit (rate_saturated onsets) are given in the summary.",
+        ],
+    }
