@@ -4,7 +4,7 @@ the c.g.'s apart (4.5)-(4.9), (4.22), the steady roll (4.23), (4.24), one-to-one
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -196,21 +196,7 @@ def cg_offset(inputs: PlanInputs, op: OperatingPoint, model_trim: trim.TrimResul
         for tag, rr in (("", r), ("_coincident", np.zeros(3))):
             need = np.concatenate([t.mass * (d_force_m / m.mass + np.cross(omega_dot, rr)), t.inertia @ omega_dot])
             du, *_ = np.linalg.lstsq(jac, need, rcond=None)
-            s_max, lim, sign = math.inf, "", -1.0
-            for j, ch in enumerate(names):
-                if abs(du[j]) < 1e-12:
-                    continue
-                ref = op.controls[ch] if ch == "elevator" else 0.0
-                if ch == "direct_lift_flap":
-                    (lo, llim), (hi, hlim) = dlf_lift_envelope(inputs, op)
-                else:
-                    (lo, llim), (hi, hlim) = available_range(inputs, ch, qbar=op.qbar, alpha=op.alpha, reference=ref)
-                u0 = op.controls[ch]
-                room = min((hi - u0) / abs(du[j]), (u0 - lo) / abs(du[j]))  # the step may have either sign
-                if room < s_max:
-                    up = (hi - u0) <= (u0 - lo)  # the control's binding end is its upper one
-                    s_max, lim = room, hlim if up else llim
-                    sign = 1.0 if up == (du[j] > 0) else -1.0  # the model step's sign that drives it there
+            s_max, lim, sign = _largest_step(inputs, op, names, du)
             mlo, mhi = m.controls[mc_name].travel
             room_m = min(mhi - mo.controls[mc_name], mo.controls[mc_name] - mlo) / step
             if room_m < s_max:
@@ -241,28 +227,7 @@ def cg_offset(inputs: PlanInputs, op: OperatingPoint, model_trim: trim.TrimResul
                     du[names.index(ch)] / step,
                 )
         if mc_name == "elevator":
-            qd = omega_dot[1]
-            am = model_trim.outputs["alpha"]
-            sec.add("model_q_dot_per_deg", "model q-dot per degree of elevator", qd / (step / DEG), "deg/s^2")
-            sec.add(
-                "lift_term",
-                "q-dot_m (alpha_m z-bar - x-bar) per degree",
-                qd * (am * r[2] - r[0]) / (step / DEG),
-                "ft/s^2",
-                equation="(4.22), lift",
-            )
-            sec.add(
-                "drag_term",
-                "q-dot_m (z-bar - alpha_m x-bar) per degree",
-                qd * (r[2] - am * r[0]) / (step / DEG),
-                "ft/s^2",
-                equation="(4.22), drag",
-            )
-            sec.add(
-                "lift_coefficient_term",
-                "TIFS Delta C_L for the offset, per degree",
-                -t.mass * qd * (am * r[2] - r[0]) / (op.qbar * t.wing_area) / (step / DEG),
-            )
+            _elevator_offset_terms(sec, op, t, model_trim, r, omega_dot, step)
     sec.tables["steps"] = {
         "caption": "TIFS control increments [deg per deg of model control] that match an abrupt model input",
         "columns": ["model control", "c.g. offset", *names, "largest step [deg]", "limit"],
@@ -279,6 +244,61 @@ def cg_offset(inputs: PlanInputs, op: OperatingPoint, model_trim: trim.TrimResul
     }
     sec.notes.append("linear in the step about the trim: the TIFS control effectiveness is taken at the trim")
     return sec
+
+
+def _largest_step(inputs: PlanInputs, op: OperatingPoint, names: Sequence[str], du: np.ndarray):
+    """For :func:`cg_offset`: the largest multiple of the TIFS control increments ``du`` (per unit model step)
+    that every control can reach from ``op``, the limit met first, and the model step's sign that meets it."""
+    s_max, lim, sign = math.inf, "", -1.0
+    for j, ch in enumerate(names):
+        if abs(du[j]) < 1e-12:
+            continue
+        ref = op.controls[ch] if ch == "elevator" else 0.0
+        if ch == "direct_lift_flap":
+            (lo, llim), (hi, hlim) = dlf_lift_envelope(inputs, op)
+        else:
+            (lo, llim), (hi, hlim) = available_range(inputs, ch, qbar=op.qbar, alpha=op.alpha, reference=ref)
+        u0 = op.controls[ch]
+        room = min((hi - u0) / abs(du[j]), (u0 - lo) / abs(du[j]))  # the step may have either sign
+        if room < s_max:
+            up = (hi - u0) <= (u0 - lo)  # the control's binding end is its upper one
+            s_max, lim = room, hlim if up else llim
+            sign = 1.0 if up == (du[j] > 0) else -1.0  # the model step's sign that drives it there
+    return s_max, lim, sign
+
+
+def _elevator_offset_terms(
+    sec: PlanSection,
+    op: OperatingPoint,
+    t: AircraftModel,
+    model_trim: trim.TrimResult,
+    r: np.ndarray,
+    omega_dot: np.ndarray,
+    step: float,
+) -> None:
+    """For :func:`cg_offset`: the lift and drag terms of (4.22) for an abrupt model elevator step, per degree."""
+    qd = omega_dot[1]
+    am = model_trim.outputs["alpha"]
+    sec.add("model_q_dot_per_deg", "model q-dot per degree of elevator", qd / (step / DEG), "deg/s^2")
+    sec.add(
+        "lift_term",
+        "q-dot_m (alpha_m z-bar - x-bar) per degree",
+        qd * (am * r[2] - r[0]) / (step / DEG),
+        "ft/s^2",
+        equation="(4.22), lift",
+    )
+    sec.add(
+        "drag_term",
+        "q-dot_m (z-bar - alpha_m x-bar) per degree",
+        qd * (r[2] - am * r[0]) / (step / DEG),
+        "ft/s^2",
+        equation="(4.22), drag",
+    )
+    sec.add(
+        "lift_coefficient_term",
+        "TIFS Delta C_L for the offset, per degree",
+        -t.mass * qd * (am * r[2] - r[0]) / (op.qbar * t.wing_area) / (step / DEG),
+    )
 
 
 def steady_roll(inputs: PlanInputs, op: OperatingPoint) -> dict[str, float]:
@@ -410,31 +430,7 @@ def normal_acceleration(inputs: PlanInputs, *, with_trims: bool = True) -> PlanS
     sec.add("envelope_min", "75 % envelope n_min at this speed (derived)", float(nlo), "g")
     sec.add("envelope_max", "75 % envelope n_max at this speed (derived)", float(nhi), "g")
     if with_trims:
-        sweep = TrimSweep(lambda n, near: matched_trim(inputs, ve, load_factor=n, near=near))
-        tres = find_edges(
-            lambda n: trim_margins(inputs, sweep(n)[1], load_factor=n),
-            1.0,
-            0.0,
-            3.0,
-            10,
-            xtol=1e-4,
-            stop_at_first=True,
-            guess=(res["lower"].value, res["upper"].value),
-        )
-        sec.add(
-            "load_factor_min_trim",
-            "lowest load factor (6-DOF trims)",
-            tres["lower"].value,
-            "g",
-            limit=tres["lower"].limit,
-        )
-        sec.add(
-            "load_factor_max_trim",
-            "highest load factor (6-DOF trims)",
-            tres["upper"].value,
-            "g",
-            limit=tres["upper"].limit,
-        )
+        _load_factor_trim_range(inputs, sec, res)
     sec.data["points"] = [points[k] for k in sorted(points)]
     sec.data["envelope"] = {"n_min": float(nlo), "n_max": float(nhi)}
     sec.notes.append(
@@ -442,3 +438,33 @@ def normal_acceleration(inputs: PlanInputs, *, with_trims: bool = True) -> PlanS
         "the safety trip enforces (config/safety.yaml: derived from the C-131H design values at 75 %)."
     )
     return sec
+
+
+def _load_factor_trim_range(inputs: PlanInputs, sec: PlanSection, res: Mapping[str, Any]) -> None:
+    """The 6-DOF pull-up trims of :func:`normal_acceleration`, searched near the report method's edges ``res``."""
+    ve = inputs.equivalent_airspeed
+    sweep = TrimSweep(lambda n, near: matched_trim(inputs, ve, load_factor=n, near=near))
+    tres = find_edges(
+        lambda n: trim_margins(inputs, sweep(n)[1], load_factor=n),
+        1.0,
+        0.0,
+        3.0,
+        10,
+        xtol=1e-4,
+        stop_at_first=True,
+        guess=(res["lower"].value, res["upper"].value),
+    )
+    sec.add(
+        "load_factor_min_trim",
+        "lowest load factor (6-DOF trims)",
+        tres["lower"].value,
+        "g",
+        limit=tres["lower"].limit,
+    )
+    sec.add(
+        "load_factor_max_trim",
+        "highest load factor (6-DOF trims)",
+        tres["upper"].value,
+        "g",
+        limit=tres["upper"].limit,
+    )

@@ -43,10 +43,25 @@ def speed_and_alpha_range(inputs: PlanInputs, *, with_trims: bool = True) -> Pla
     Trim method: both airplanes trimmed in 6 DOF at each V_e, alpha matched (3.9)-(3.11) with the DLF.
     """
     sec = PlanSection("speed_and_alpha", "Range in V and alpha, one-to-one unaccelerated flight", "Section 3.3.1")
+    _report_speed_range(inputs, sec)
+    sec.notes.append(
+        "Report method: T_zW and C_L_delta_e neglected (3.3.1, 'as suggested on page 40'); 6-DOF trims include "
+        "the TIFS elevator's lift (.012/deg), which lowers the DLF needed and moves the aft-fuselage edge."
+    )
+    if inputs.condition.fixed:
+        sec.notes.append("the condition's fixed controls are not used here: the DLF is solved to match alpha")
+    if not with_trims:
+        return sec
+    _trim_speed_range(inputs, sec)
+    return sec
+
+
+def _report_speed_range(inputs: PlanInputs, sec: PlanSection) -> None:
+    """The report-method half of :func:`speed_and_alpha_range`: alpha and V_e edges, the trim lines, Figure 3.2."""
     st = inputs.settings
     cfg = inputs.configuration
     ratio = inputs.wing_loading_ratio()
-    tas0, ve0 = inputs.true_airspeed, inputs.equivalent_airspeed
+    tas0 = inputs.true_airspeed
     cl0 = inputs.tifs.weight * math.cos(inputs.condition.gamma) / (inputs.dynamic_pressure * inputs.tifs.wing_area)
     alpha0 = _model_alpha_for_lift(inputs, cl0 / ratio, tas=tas0)
     points: dict[float, dict] = {}
@@ -109,14 +124,12 @@ def speed_and_alpha_range(inputs: PlanInputs, *, with_trims: bool = True) -> Pla
         }
         for a, p in sorted(points.items())
     ]
-    sec.notes.append(
-        "Report method: T_zW and C_L_delta_e neglected (3.3.1, 'as suggested on page 40'); 6-DOF trims include "
-        "the TIFS elevator's lift (.012/deg), which lowers the DLF needed and moves the aft-fuselage edge."
-    )
-    if inputs.condition.fixed:
-        sec.notes.append("the condition's fixed controls are not used here: the DLF is solved to match alpha")
-    if not with_trims:
-        return sec
+
+
+def _trim_speed_range(inputs: PlanInputs, sec: PlanSection) -> None:
+    """The 6-DOF half of :func:`speed_and_alpha_range`: matched trims along V_e, and where the VSS can be engaged."""
+    st = inputs.settings
+    ve0 = inputs.equivalent_airspeed
     # the six-degree-of-freedom trims along V_e
     trims = TrimSweep(lambda ve, near: matched_trim(inputs, ve, near=near))
 
@@ -190,7 +203,6 @@ def speed_and_alpha_range(inputs: PlanInputs, *, with_trims: bool = True) -> Pla
         }
         for ve, (mt, tt) in sorted(trims.done.items())
     ]
-    return sec
 
 
 def lift_chart(inputs: PlanInputs, configuration: Mapping[str, float] | None = None) -> dict[str, Any]:

@@ -138,37 +138,7 @@ def mismatch_steady(inputs: PlanInputs, *, with_trims: bool = True) -> PlanSecti
     lo, hi = res["lower"], res["upper"]
     sec.add("alpha_min", "TIFS alpha_min (report method)", lo.value, "deg", limit=lo.limit, equation="Figure 3.2")
     sec.add("alpha_max", "TIFS alpha_max (report method)", hi.value, "deg", limit=hi.limit, equation="Figure 3.2")
-    ap = {
-        "alpha": mc.alpha,
-        "tas": mc.tas,
-        "qbar": 0.5 * _RHO0 * mc.ve**2,
-        "delta_z": mc.delta_z,
-        "configuration": inputs.configuration,
-    }
-    point = _sideslip_point(inputs, mc.alpha, ap)
-    tq = mc.thrust_coefficient
-    cases = (
-        ("", point, lambda b: 0.0, "C_Y = 0 (thrust neglected)"),
-        ("_thrust", point, lambda b: tq * math.sin(b), "C_Y = T/(q-bar S) sin beta"),
-        (
-            "_figure_alpha",
-            _sideslip_point(inputs, st.figure_alpha, ap),
-            lambda b: 0.0,
-            f"C_Y = 0 at alpha = {st.figure_alpha / DEG:g} deg (Figure 3.3)",
-        ),
-    )
-    for tag, pt, req, what in cases:
-        r = _beta_limits(inputs, pt, req, st.beta_max)
-        e = r["upper"]
-        sec.add(f"beta_max{tag}", f"TIFS |beta|_max, {what}", e.value, "deg", limit=e.limit, equation="(3.45)")
-        for lim in ("sfs_stall", "vertical_tail", "hinge_moment.side_force_surface"):
-            sec.add(
-                f"beta[{lim}]{tag}",
-                f"beta where {limit_label(lim)} is reached, {what}",
-                r["upper_crossings"].get(lim, math.nan),
-                "deg",
-                limit=lim,
-            )
+    _mismatch_sideslip(inputs, sec, mc)
     beta0, beta_t = sec["beta_max"], sec["beta_max_thrust"]
     if abs(k) < 1e-6:
         sec.notes.append("velocity matched (V_m = V): no flight-path or heading limit from (3.43), (3.44)")
@@ -218,6 +188,42 @@ def mismatch_steady(inputs: PlanInputs, *, with_trims: bool = True) -> PlanSecti
         s: {kk: v / DEG for kk, v in res[f"{s}_crossings"].items()} for s in ("lower", "upper")
     }
     return sec
+
+
+def _mismatch_sideslip(inputs: PlanInputs, sec: PlanSection, mc: MismatchCase) -> None:
+    """The TIFS sideslip limits of :func:`mismatch_steady` at its own speed (3.45): C_Y = 0, with thrust, Figure 3.3."""
+    st = inputs.settings
+    ap = {
+        "alpha": mc.alpha,
+        "tas": mc.tas,
+        "qbar": 0.5 * _RHO0 * mc.ve**2,
+        "delta_z": mc.delta_z,
+        "configuration": inputs.configuration,
+    }
+    point = _sideslip_point(inputs, mc.alpha, ap)
+    tq = mc.thrust_coefficient
+    cases = (
+        ("", point, lambda b: 0.0, "C_Y = 0 (thrust neglected)"),
+        ("_thrust", point, lambda b: tq * math.sin(b), "C_Y = T/(q-bar S) sin beta"),
+        (
+            "_figure_alpha",
+            _sideslip_point(inputs, st.figure_alpha, ap),
+            lambda b: 0.0,
+            f"C_Y = 0 at alpha = {st.figure_alpha / DEG:g} deg (Figure 3.3)",
+        ),
+    )
+    for tag, pt, req, what in cases:
+        r = _beta_limits(inputs, pt, req, st.beta_max)
+        e = r["upper"]
+        sec.add(f"beta_max{tag}", f"TIFS |beta|_max, {what}", e.value, "deg", limit=e.limit, equation="(3.45)")
+        for lim in ("sfs_stall", "vertical_tail", "hinge_moment.side_force_surface"):
+            sec.add(
+                f"beta[{lim}]{tag}",
+                f"beta where {limit_label(lim)} is reached, {what}",
+                r["upper_crossings"].get(lim, math.nan),
+                "deg",
+                limit=lim,
+            )
 
 
 def pull_up(inputs: PlanInputs, *, with_trims: bool = True) -> PlanSection:

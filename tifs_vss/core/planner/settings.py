@@ -71,44 +71,12 @@ def load_settings(path: str | os.PathLike = "planner.yaml") -> PlanSettings:
     speed_max = oo.si("speed_max", "speed")
     if not speed_max > speed_min:
         raise oo.error("speed_max", speed_max, f"a speed above speed_min = {speed_min:g} m/s")
-    options = []
-    raw_options = oo.raw("flight_path_options")
-    if not isinstance(raw_options, list) or not raw_options:
-        raise oo.error("flight_path_options", raw_options, "a non-empty list of {name, gear, fowler_flap}")
-    for i, raw in enumerate(raw_options):
-        s = Section(raw, sec.file, f"one_to_one.flight_path_options[{i}]")
-        gear = s.choice("gear", ("up", "down"))
-        options.append(
-            FlightPathOption(
-                s.text("name"),
-                {
-                    "gear": 1.0 if gear == "down" else 0.0,
-                    "fowler_flap": s.si("fowler_flap", "angle", bounds=(0, 40), bounds_unit="deg"),
-                },
-                s.text("source", required=False, default=""),
-            )
-        )
-        s.finish()
+    options = _flight_path_options(sec, oo)
     ss = sec.section("sideslip")
     vm = sec.section("velocity_mismatch")
     dy = sec.section("dynamic")
     st = sec.section("structural")
-    modes = []
-    raw_modes = st.raw("modes")
-    if not isinstance(raw_modes, list):
-        raise st.error("modes", raw_modes, "a list of {name, frequency, damping_ratio, symmetric}")
-    for i, raw in enumerate(raw_modes):
-        s = Section(raw, sec.file, f"structural.modes[{i}]")
-        modes.append(
-            StructuralMode(
-                s.text("name"),
-                s.si("frequency", "frequency", bounds=(0.0, None)),
-                s.number("damping_ratio", bounds=(0.0, 1.0)),
-                s.flag("symmetric"),
-                s.text("source", required=False, default=""),
-            )
-        )
-        s.finish()
+    modes = _structural_modes(sec, st)
     gs = sec.section("gust")
     rc = gs.section("reference_case")
     mc = sec.section("monte_carlo")
@@ -155,3 +123,47 @@ def load_settings(path: str | os.PathLike = "planner.yaml") -> PlanSettings:
         raise st.error("frequency_max", out.frequency_max, "frequency_min < frequency_max")
     sec.finish()
     return out
+
+
+def _flight_path_options(sec: Section, oo: Section) -> list[FlightPathOption]:
+    """``one_to_one.flight_path_options`` of config/planner.yaml."""
+    options = []
+    raw_options = oo.raw("flight_path_options")
+    if not isinstance(raw_options, list) or not raw_options:
+        raise oo.error("flight_path_options", raw_options, "a non-empty list of {name, gear, fowler_flap}")
+    for i, raw in enumerate(raw_options):
+        s = Section(raw, sec.file, f"one_to_one.flight_path_options[{i}]")
+        gear = s.choice("gear", ("up", "down"))
+        options.append(
+            FlightPathOption(
+                s.text("name"),
+                {
+                    "gear": 1.0 if gear == "down" else 0.0,
+                    "fowler_flap": s.si("fowler_flap", "angle", bounds=(0, 40), bounds_unit="deg"),
+                },
+                s.text("source", required=False, default=""),
+            )
+        )
+        s.finish()
+    return options
+
+
+def _structural_modes(sec: Section, st: Section) -> list[StructuralMode]:
+    """``structural.modes`` of config/planner.yaml (Table 9.2)."""
+    modes = []
+    raw_modes = st.raw("modes")
+    if not isinstance(raw_modes, list):
+        raise st.error("modes", raw_modes, "a list of {name, frequency, damping_ratio, symmetric}")
+    for i, raw in enumerate(raw_modes):
+        s = Section(raw, sec.file, f"structural.modes[{i}]")
+        modes.append(
+            StructuralMode(
+                s.text("name"),
+                s.si("frequency", "frequency", bounds=(0.0, None)),
+                s.number("damping_ratio", bounds=(0.0, 1.0)),
+                s.flag("symmetric"),
+                s.text("source", required=False, default=""),
+            )
+        )
+        s.finish()
+    return modes

@@ -141,7 +141,6 @@ def trim_sideslip_range(inputs: PlanInputs, *, with_trims: bool = True) -> PlanS
         "Range in trim sideslip, one-to-one",
         "Section 3.3.3, Figure 3.3, (3.24)-(3.27), (4.19), (4.20)",
     )
-    st = inputs.settings
     ap = approach_point(inputs)
     h = 1.0 * DEG
     ms = model_sideslip(inputs, h, ap)
@@ -150,8 +149,32 @@ def trim_sideslip_range(inputs: PlanInputs, *, with_trims: bool = True) -> PlanS
     sec.add("model_side_force_slope", "model C_Y,m,trim per beta_m", ms["C_Y"] / h, "1/deg", equation="(3.26)")
     slope = required_side_force(inputs, h, ap) / h
     sec.add("required_side_force_slope", "TIFS C_Y needed per beta", slope, "1/deg", equation="(3.25), (3.27)")
-    bmax = st.beta_max
     required = lambda b: required_side_force(inputs, b, ap)  # noqa: E731
+    _sideslip_limits(inputs, sec, ap, required)
+    sec.add("alpha", "TIFS alpha at the approach point", ap["alpha"], "deg")
+    q = ap["qbar"]
+    sec.add(
+        "tail_limit_4_20",
+        "vertical-tail trim-sideslip limit 1010/q-bar (4.20)",
+        float(limits.vertical_tail_trim_sideslip_limit(q)),
+        "deg",
+        equation="(4.20)",
+    )
+    _figure_3_3(inputs, sec, ap, required)
+    if with_trims:
+        _sideslip_trim_range(inputs, sec, ap)
+    sec.notes.append(
+        "C_Y,TRIM (Figure 3.3) is the side force with aileron and rudder trimming C_l = C_n = 0 (4.16), (4.17); "
+        "'SFS stall' is its extreme over the SFS travel. The report draws Figure 3.3 at alpha = 5 deg; both that "
+        "and the approach alpha are computed."
+    )
+    return sec
+
+
+def _sideslip_limits(inputs: PlanInputs, sec: PlanSection, ap: Mapping[str, Any], required: Callable[[float], float]):
+    """The trim-sideslip limits of :func:`trim_sideslip_range` at the trim alpha and at Figure 3.3's alpha."""
+    st = inputs.settings
+    bmax = st.beta_max
     for tag, alpha in (("", ap["alpha"]), ("_figure_alpha", st.figure_alpha)):
         point = _sideslip_point(inputs, alpha, ap)
         res = _beta_limits(inputs, point, required, bmax)
@@ -183,15 +206,13 @@ def trim_sideslip_range(inputs: PlanInputs, *, with_trims: bool = True) -> PlanS
         sec.data[f"crossings{tag}_deg"] = {
             s: {k: v / DEG for k, v in res[f"{s}_crossings"].items()} for s in ("lower", "upper")
         }
-    sec.add("alpha", "TIFS alpha at the approach point", ap["alpha"], "deg")
+
+
+def _figure_3_3(inputs: PlanInputs, sec: PlanSection, ap: Mapping[str, Any], required: Callable[[float], float]):
+    """Figure 3.3's curves for :func:`trim_sideslip_range`: the side force needed and the trimmed C_Y capability."""
+    st = inputs.settings
+    bmax = st.beta_max
     q = ap["qbar"]
-    sec.add(
-        "tail_limit_4_20",
-        "vertical-tail trim-sideslip limit 1010/q-bar (4.20)",
-        float(limits.vertical_tail_trim_sideslip_limit(q)),
-        "deg",
-        equation="(4.20)",
-    )
     # Figure 3.3 curves
     betas = np.linspace(-bmax, bmax, 49)
     fig = {"beta_deg": (betas / DEG).tolist(), "required": [required(b) for b in betas]}
@@ -222,55 +243,52 @@ def trim_sideslip_range(inputs: PlanInputs, *, with_trims: bool = True) -> PlanS
             "C_Y_sfs_zero": zero,
         }
     sec.data["figure_3_3"] = fig
-    if with_trims:
-        trims = TrimSweep(
-            lambda b, near: matched_trim(
-                inputs,
-                inputs.equivalent_airspeed,
-                gamma=st.glide_slope,
-                beta=b,
-                configuration=ap["configuration"],
-                near=near,
-            )
+
+
+def _sideslip_trim_range(inputs: PlanInputs, sec: PlanSection, ap: Mapping[str, Any]) -> None:
+    """The 6-DOF trims of :func:`trim_sideslip_range`: matched trims in a steady sideslip on the glide slope."""
+    st = inputs.settings
+    bmax = st.beta_max
+    trims = TrimSweep(
+        lambda b, near: matched_trim(
+            inputs,
+            inputs.equivalent_airspeed,
+            gamma=st.glide_slope,
+            beta=b,
+            configuration=ap["configuration"],
+            near=near,
         )
-        tres = find_edges(
-            lambda b: trim_margins(inputs, trims(b)[1]),
-            0.0,
-            -bmax,
-            bmax,
-            12,
-            xtol=1e-5,
-            stop_at_first=True,
-            guess=(sec.items["beta_min"].value, sec.items["beta_max"].value),
-        )
-        for side in ("upper", "lower"):
-            e = tres[side]
-            sec.add(
-                f"beta_{'max' if side == 'upper' else 'min'}_trim",
-                f"trim sideslip limit ({side}, 6-DOF trims)",
-                e.value,
-                "deg",
-                limit=e.limit,
-            )
-        e = tres["upper"]
-        if e.limit not in ("no_trim", "search_end"):
-            mt, tt = trims(e.value)
-            sec.add("model_bank_at_beta_max_trim", "model bank at that sideslip (6-DOF trim)", mt.outputs["phi"], "deg")
-            sec.add(
-                "rudder_at_beta_max_trim", "TIFS rudder at that sideslip (6-DOF trim)", tt.controls["rudder"], "deg"
-            )
-            sec.add(
-                "sfs_at_beta_max_trim",
-                "TIFS SFS at that sideslip (6-DOF trim)",
-                tt.controls["side_force_surface"],
-                "deg",
-            )
-    sec.notes.append(
-        "C_Y,TRIM (Figure 3.3) is the side force with aileron and rudder trimming C_l = C_n = 0 (4.16), (4.17); "
-        "'SFS stall' is its extreme over the SFS travel. The report draws Figure 3.3 at alpha = 5 deg; both that "
-        "and the approach alpha are computed."
     )
-    return sec
+    tres = find_edges(
+        lambda b: trim_margins(inputs, trims(b)[1]),
+        0.0,
+        -bmax,
+        bmax,
+        12,
+        xtol=1e-5,
+        stop_at_first=True,
+        guess=(sec.items["beta_min"].value, sec.items["beta_max"].value),
+    )
+    for side in ("upper", "lower"):
+        e = tres[side]
+        sec.add(
+            f"beta_{'max' if side == 'upper' else 'min'}_trim",
+            f"trim sideslip limit ({side}, 6-DOF trims)",
+            e.value,
+            "deg",
+            limit=e.limit,
+        )
+    e = tres["upper"]
+    if e.limit not in ("no_trim", "search_end"):
+        mt, tt = trims(e.value)
+        sec.add("model_bank_at_beta_max_trim", "model bank at that sideslip (6-DOF trim)", mt.outputs["phi"], "deg")
+        sec.add("rudder_at_beta_max_trim", "TIFS rudder at that sideslip (6-DOF trim)", tt.controls["rudder"], "deg")
+        sec.add(
+            "sfs_at_beta_max_trim",
+            "TIFS SFS at that sideslip (6-DOF trim)",
+            tt.controls["side_force_surface"],
+            "deg",
+        )
 
 
 def crosswind_limits(inputs: PlanInputs) -> PlanSection:
@@ -280,8 +298,32 @@ def crosswind_limits(inputs: PlanInputs) -> PlanSection:
     sec = PlanSection(
         "crosswind", "Crosswind simulation: crab sideslip and decrab bank", "Section 3.3.3, (3.28)-(3.30)"
     )
-    st = inputs.settings
     ap = approach_point(inputs)
+    g = ap["gamma"]
+    _crab_limits(inputs, sec, ap)
+    # the model's bank for a wing-down decrab at beta_m: (3.28) with C_l,m = C_n,m = 0
+    m = inputs.model
+    qsm = ap["qbar"] * m.wing_area
+
+    def model_bank(beta):
+        cym = model_sideslip(inputs, beta, ap)["C_Y"]
+        t_yw = -ap["thrust_coefficient_model"] * qsm * math.sin(beta)
+        return math.asin(-(t_yw + qsm * cym) / (m.weight * math.cos(g)))
+
+    h = 1.0 * DEG
+    sec.add("model_bank_per_beta", "model decrab bank mu_m / beta_m", model_bank(h) / h, equation="(3.28), (3.29)")
+    b = sec.items["beta_max"].value
+    sec.add("model_bank_for_beta_max", "model bank for a decrab of the largest crab sideslip", model_bank(b), "deg")
+    sec.notes.append(
+        "(3.20): T_yW = -T sin beta, so a wings-level crab needs C_Y = +T/(q-bar S) sin beta: the SFS must also "
+        "balance the thrust's side component, and the limit lies inside the C_Y = 0 limit of Section 3.4."
+    )
+    return sec
+
+
+def _crab_limits(inputs: PlanInputs, sec: PlanSection, ap: Mapping[str, Any]) -> None:
+    """The crab sideslip, crosswind and decrab bank of :func:`crosswind_limits`, at the trim alpha and Figure 3.3's."""
+    st = inputs.settings
     tq, g, v = ap["thrust_coefficient"], ap["gamma"], ap["tas"]
     for tag, alpha in (("", ap["alpha"]), ("_figure_alpha", st.figure_alpha)):
         point = _sideslip_point(inputs, alpha, ap)
@@ -348,21 +390,3 @@ def crosswind_limits(inputs: PlanInputs) -> PlanSection:
             "deg",
             equation="(3.30)",
         )
-    # the model's bank for a wing-down decrab at beta_m: (3.28) with C_l,m = C_n,m = 0
-    m = inputs.model
-    qsm = ap["qbar"] * m.wing_area
-
-    def model_bank(beta):
-        cym = model_sideslip(inputs, beta, ap)["C_Y"]
-        t_yw = -ap["thrust_coefficient_model"] * qsm * math.sin(beta)
-        return math.asin(-(t_yw + qsm * cym) / (m.weight * math.cos(g)))
-
-    h = 1.0 * DEG
-    sec.add("model_bank_per_beta", "model decrab bank mu_m / beta_m", model_bank(h) / h, equation="(3.28), (3.29)")
-    b = sec.items["beta_max"].value
-    sec.add("model_bank_for_beta_max", "model bank for a decrab of the largest crab sideslip", model_bank(b), "deg")
-    sec.notes.append(
-        "(3.20): T_yW = -T sin beta, so a wings-level crab needs C_Y = +T/(q-bar S) sin beta: the SFS must also "
-        "balance the thrust's side component, and the limit lies inside the C_Y = 0 limit of Section 3.4."
-    )
-    return sec

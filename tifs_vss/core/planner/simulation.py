@@ -15,7 +15,7 @@ from .. import signals, trim
 from ..units import DEG, KT
 from .inputs import PlanInputs
 from .operating_points import matched_trim, model_condition, trim_operating_point
-from .results import PlanReport
+from .results import PlanReport, PlanSection
 from .rice import rice_section
 
 
@@ -107,29 +107,12 @@ def monte_carlo(
     shown beside Rice's prediction for the same levels (from the plan's ``rice`` section, or computed), and
     beside Rice's equation with the measured sigma and N_0 (is the measured process Gaussian?)."""
     from .. import batch
-    from .. import scenario as scenario_mod
 
     st = inputs.settings
     n = st.mc_ensemble if ensemble is None else int(ensemble)
     dur = st.mc_duration if duration is None else float(duration)
     engage = 1.0
-    gust = scenario_mod.GustSettings(
-        natural_turbulence=False,
-        model_source="canned",
-        turbulence={
-            "canned": {
-                "enabled": {"value": True},
-                "model": {"value": "dryden"},
-                "intensity": {"value": "given"},
-                "sigma": {"value": st.gust_sigma, "unit": "m/s"},
-                "scale_length": {"value": st.gust_scale_length, "unit": "m"},
-                "wingspan": {"value": inputs.model.span, "unit": "m"},
-                "components": {"value": ["v", "w"]},
-                "output_filter": {"enabled": {"value": False}},
-                "discrete_gusts": [],
-            }
-        },
-    )
+    gust = _canned_gust(inputs)
     cond = one_to_one_condition(inputs)
     sc = planned_scenario(
         inputs,
@@ -155,11 +138,98 @@ def monte_carlo(
     engaged = np.asarray(res.engaged)[k0:]
     engaged = engaged if engaged.ndim > 1 else engaged[:, None]
     exposure = float(np.sum(engaged)) * sc.dt  # engaged time only: a tripped run counts until its trip
-    pair = engaged[1:] & engaged[:-1]
     if report is not None and "rice" in report.sections and not report["rice"].error:
         rice = report["rice"]
     else:
         rice = rice_section(inputs, trim_operating_point(matched_trim(inputs, inputs.equivalent_airspeed)[1]))
+    rows, points, summary = _exceedances(inputs, res, rice, k0, engaged, exposure)
+    trip_rows = _trip_rows(res, safety, sc.dt)
+    whole = int(np.sum(engaged.all(axis=0)))
+    trip_text = ", ".join(f"{r[2]} ({r[1]}) at {r[5]:.1f} s" for r in trip_rows) or "none"
+    return {
+        "title": "Monte Carlo exceedance rates (batch simulator) beside Rice's equation (Section 4.4.4)",
+        "ensemble": n,
+        "duration_s": dur,
+        "exposure_s": exposure,
+        "members_engaged_throughout": whole,
+        "members_tripped": len(trip_rows),
+        "trips": trip_rows,
+        "frames_per_second": res.frames_per_second,
+        "points": points,
+        "summary": [
+            *summary,
+            f"{whole} of {n} runs engaged throughout; trips: {trip_text}; "
+            f"{res.frames_per_second:.0f} frames/s for the whole ensemble",
+        ],
+        "tables": _exceedance_tables(rows, trip_rows),
+        "notes": [
+            "The TIFS flies the model-following law of core/model_following.py with gains synthesized for the "
+            "condition; Rice's (4.36)/(4.37) assume the DLF cancels the gust lift through its servo alone. The "
+            "difference between the two columns is what the real law adds (feedback, the model's short-period "
+            "response to the gust, the servo's load-dependent rate).",
+            "Levels at or above a servo's rate limit cannot be exceeded by the surface itself: the encounters of "
+            "its rate limit (rate_saturated onsets) are given in the summary.",
+        ],
+    }
+
+
+def _exceedance_tables(rows: list, trip_rows: list) -> list[dict[str, Any]]:
+    """The two tables of :func:`monte_carlo`: exceedances beside Rice's, and the runs that tripped."""
+    return [
+        {
+            "caption": "Exceedances of |surface rate| per second: measured (counts, 95 % Poisson interval, over "
+            "the engaged time), Rice from the (4.37) transfer function, Rice with the measured sigma and N_0",
+            "columns": [
+                "surface",
+                "level [deg/s]",
+                "count",
+                "measured [1/s]",
+                "low",
+                "high",
+                "Rice (4.37) [1/s]",
+                "Rice, measured sigma, N_0 [1/s]",
+            ],
+            "rows": rows,
+        },
+        {
+            "caption": "Runs that tripped (their exceedances count until the trip)",
+            "columns": ["member", "cause", "signal", "value [SI]", "limit [SI]", "time [s]"],
+            "rows": trip_rows,
+        },
+    ]
+
+
+def _canned_gust(inputs: PlanInputs) -> Any:
+    """The model's canned Dryden turbulence of :func:`monte_carlo` (v and w, no output filter, as (4.35))."""
+    from .. import scenario as scenario_mod
+
+    st = inputs.settings
+    gust = scenario_mod.GustSettings(
+        natural_turbulence=False,
+        model_source="canned",
+        turbulence={
+            "canned": {
+                "enabled": {"value": True},
+                "model": {"value": "dryden"},
+                "intensity": {"value": "given"},
+                "sigma": {"value": st.gust_sigma, "unit": "m/s"},
+                "scale_length": {"value": st.gust_scale_length, "unit": "m"},
+                "wingspan": {"value": inputs.model.span, "unit": "m"},
+                "components": {"value": ["v", "w"]},
+                "output_filter": {"enabled": {"value": False}},
+                "discrete_gusts": [],
+            }
+        },
+    )
+    return gust
+
+
+def _exceedances(
+    inputs: PlanInputs, res: Any, rice: PlanSection, k0: int, engaged: np.ndarray, exposure: float
+) -> tuple[list, list, list]:
+    """The DLF and SFS rate exceedances of :func:`monte_carlo` per level (engaged frames from ``k0``), beside Rice's."""
+    st = inputs.settings
+    pair = engaged[1:] & engaged[:-1]
     rows, points, summary = [], [], []
     for surface, tag in (("direct_lift_flap", "dlf"), ("side_force_surface", "sfs")):
         rate = np.asarray(res.signals[f"servo.{surface}.rate"])[k0:]
@@ -190,6 +260,11 @@ def monte_carlo(
             f"{surface}: measured sigma_rate {sigma / DEG:.3g} deg/s (Rice/plan {q['sigma'] / DEG:.3g}), "
             f"N_0 {zero_up:.3g}/s (plan {q['n0']:.3g}/s), rate-limit encounters {n_sat} in {exposure:.0f} s"
         )
+    return rows, points, summary
+
+
+def _trip_rows(res: Any, safety: Any, dt: float) -> list[list[Any]]:
+    """The members of a batch result ``res`` that tripped: member, cause, check, value, limit, time [s]."""
     trips = res.trip_summary()
     tripped = np.atleast_1d(trips["tripped"])
     causes = {v: k[len("CAUSE_") :].lower() for k, v in vars(signals.VssStatus).items() if k.startswith("CAUSE_")}
@@ -201,55 +276,8 @@ def monte_carlo(
             safety.names[int(np.atleast_1d(safety.trip_index)[i])],
             float(cols[1][i]),
             float(cols[2][i]),
-            int(cols[3][i]) * sc.dt,
+            int(cols[3][i]) * dt,
         ]
         for i in np.nonzero(tripped)[0]
     ]
-    whole = int(np.sum(engaged.all(axis=0)))
-    trip_text = ", ".join(f"{r[2]} ({r[1]}) at {r[5]:.1f} s" for r in trip_rows) or "none"
-    return {
-        "title": "Monte Carlo exceedance rates (batch simulator) beside Rice's equation (Section 4.4.4)",
-        "ensemble": n,
-        "duration_s": dur,
-        "exposure_s": exposure,
-        "members_engaged_throughout": whole,
-        "members_tripped": len(trip_rows),
-        "trips": trip_rows,
-        "frames_per_second": res.frames_per_second,
-        "points": points,
-        "summary": [
-            *summary,
-            f"{whole} of {n} runs engaged throughout; trips: {trip_text}; "
-            f"{res.frames_per_second:.0f} frames/s for the whole ensemble",
-        ],
-        "tables": [
-            {
-                "caption": "Exceedances of |surface rate| per second: measured (counts, 95 % Poisson interval, over "
-                "the engaged time), Rice from the (4.37) transfer function, Rice with the measured sigma and N_0",
-                "columns": [
-                    "surface",
-                    "level [deg/s]",
-                    "count",
-                    "measured [1/s]",
-                    "low",
-                    "high",
-                    "Rice (4.37) [1/s]",
-                    "Rice, measured sigma, N_0 [1/s]",
-                ],
-                "rows": rows,
-            },
-            {
-                "caption": "Runs that tripped (their exceedances count until the trip)",
-                "columns": ["member", "cause", "signal", "value [SI]", "limit [SI]", "time [s]"],
-                "rows": trip_rows,
-            },
-        ],
-        "notes": [
-            "The TIFS flies the model-following law of core/model_following.py with gains synthesized for the "
-            "condition; Rice's (4.36)/(4.37) assume the DLF cancels the gust lift through its servo alone. The "
-            "difference between the two columns is what the real law adds (feedback, the model's short-period "
-            "response to the gust, the servo's load-dependent rate).",
-            "Levels at or above a servo's rate limit cannot be exceeded by the surface itself: the encounters of "
-            "its rate limit (rate_saturated onsets) are given in the summary.",
-        ],
-    }
+    return trip_rows

@@ -5,7 +5,8 @@ report's range "with delta_z,TRIM = 0" is reachable only from a 9 deg trim: docs
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 from scipy import optimize
@@ -84,42 +85,9 @@ def structural(inputs: PlanInputs, ops: Sequence[OperatingPoint]) -> PlanSection
         "Section 4.4.4, (4.26), (4.27), Tables 4.1 and 9.2",
     )
     st = inputs.settings
-    f0, dn = st.structural_frequency, st.structural_acceleration
+    dn = st.structural_acceleration
     surfaces = (("side_force_surface", "delta_y", "(4.26)"), ("direct_lift_flap", "delta_z", "(4.27)"))
-    for op, tag in zip(ops, ("", "_trim"), strict=False):
-        cl = op.lift_coefficient
-        dc = dn * cl
-        sec.add(f"lift_coefficient{tag}", f"C_L,trim ({op.label})", cl)
-        sec.add(f"delta_coefficient{tag}", f"Delta C for {dn:g} g ({op.label})", dc, equation="(4.26), (4.27)")
-        for surface, sym, eq in surfaces:
-            r = sinusoid_requirement(inputs, op, surface, dc, f0)
-            sec.add(f"{sym}_lower{tag}", f"{sym} lowest for +-{dn:g} g ({op.label})", r["lower"], "deg", equation=eq)
-            sec.add(f"{sym}_upper{tag}", f"{sym} highest for +-{dn:g} g ({op.label})", r["upper"], "deg", equation=eq)
-            sec.add(f"{sym}_rate{tag}", f"peak {sym} rate at {f0:g} Hz ({op.label})", r["peak_rate"], "deg/s")
-            p = inputs.servos.hydraulic[surface]
-            sec.add(
-                f"{sym}_rate_margin{tag}",
-                f"{sym} rate / design-load rate limit ({op.label})",
-                r["peak_rate"] / float(p.rate_design_load),
-            )
-    if st.figure_alpha is not None and ops:
-        op = ops[0]
-        fop = OperatingPoint(
-            f"alpha = {st.figure_alpha / DEG:g} deg",
-            st.figure_alpha,
-            op.tas,
-            op.altitude,
-            op.controls,
-            op.beta,
-            op.lift_coefficient,
-        )
-        r = sinusoid_requirement(inputs, fop, "side_force_surface", dn * op.lift_coefficient, f0)
-        sec.add(
-            "delta_y_upper_figure_alpha", f"delta_y highest for +-{dn:g} g at the Figure 3.3 alpha", r["upper"], "deg"
-        )
-        sec.add(
-            "delta_y_rate_figure_alpha", f"peak delta_y rate at {f0:g} Hz, Figure 3.3 alpha", r["peak_rate"], "deg/s"
-        )
+    _sinusoid_requirements(inputs, sec, ops, surfaces)
     # capability against frequency, and the structural modes
     op = ops[-1]
     freqs = np.geomspace(st.frequency_min, st.frequency_max, 40)
@@ -155,6 +123,60 @@ def structural(inputs: PlanInputs, ops: Sequence[OperatingPoint]) -> PlanSection
         f_rate = _crossover(freqs, curves[f"{sym}_rate_design_load"], dn)
         sec.add(f"{sym}_rate_limited_above", f"{dn:g} g becomes rate limited (design load) above", f_rate, "Hz")
     sec.data["capability"] = curves
+    _modes_table(inputs, sec, op, curves)
+    sec.notes.append(
+        "Above the servo's 90-degree frequency (Table 4.1) the surface lags and attenuates; the Table 9.2 modes "
+        "(3.35 to 6.6 Hz) lie at or beyond the DLF's 4.1 Hz and the elevator's 2 Hz, where 'both the capacity to "
+        "produce control motion and the ability to analyze the cockpit motion on a rigid-body basis deteriorate'."
+    )
+    return sec
+
+
+def _sinusoid_requirements(
+    inputs: PlanInputs, sec: PlanSection, ops: Sequence[OperatingPoint], surfaces: Sequence[tuple[str, str, str]]
+) -> None:
+    """The deflections and rates of :func:`structural` for the sinusoidal Delta n at each operating point."""
+    st = inputs.settings
+    f0, dn = st.structural_frequency, st.structural_acceleration
+    for op, tag in zip(ops, ("", "_trim"), strict=False):
+        cl = op.lift_coefficient
+        dc = dn * cl
+        sec.add(f"lift_coefficient{tag}", f"C_L,trim ({op.label})", cl)
+        sec.add(f"delta_coefficient{tag}", f"Delta C for {dn:g} g ({op.label})", dc, equation="(4.26), (4.27)")
+        for surface, sym, eq in surfaces:
+            r = sinusoid_requirement(inputs, op, surface, dc, f0)
+            sec.add(f"{sym}_lower{tag}", f"{sym} lowest for +-{dn:g} g ({op.label})", r["lower"], "deg", equation=eq)
+            sec.add(f"{sym}_upper{tag}", f"{sym} highest for +-{dn:g} g ({op.label})", r["upper"], "deg", equation=eq)
+            sec.add(f"{sym}_rate{tag}", f"peak {sym} rate at {f0:g} Hz ({op.label})", r["peak_rate"], "deg/s")
+            p = inputs.servos.hydraulic[surface]
+            sec.add(
+                f"{sym}_rate_margin{tag}",
+                f"{sym} rate / design-load rate limit ({op.label})",
+                r["peak_rate"] / float(p.rate_design_load),
+            )
+    if st.figure_alpha is not None and ops:
+        op = ops[0]
+        fop = OperatingPoint(
+            f"alpha = {st.figure_alpha / DEG:g} deg",
+            st.figure_alpha,
+            op.tas,
+            op.altitude,
+            op.controls,
+            op.beta,
+            op.lift_coefficient,
+        )
+        r = sinusoid_requirement(inputs, fop, "side_force_surface", dn * op.lift_coefficient, f0)
+        sec.add(
+            "delta_y_upper_figure_alpha", f"delta_y highest for +-{dn:g} g at the Figure 3.3 alpha", r["upper"], "deg"
+        )
+        sec.add(
+            "delta_y_rate_figure_alpha", f"peak delta_y rate at {f0:g} Hz, Figure 3.3 alpha", r["peak_rate"], "deg/s"
+        )
+
+
+def _modes_table(inputs: PlanInputs, sec: PlanSection, op: OperatingPoint, curves: Mapping[str, Any]) -> None:
+    """The Table 9.2 modes of :func:`structural` against the rate-limited capability ``curves`` at ``op``."""
+    st = inputs.settings
     rows = []
     for mode in st.modes:
         surface, sym = ("direct_lift_flap", "delta_z") if mode.symmetric else ("side_force_surface", "delta_y")
@@ -189,12 +211,6 @@ def structural(inputs: PlanInputs, ops: Sequence[OperatingPoint]) -> PlanSection
         ],
         "rows": rows,
     }
-    sec.notes.append(
-        "Above the servo's 90-degree frequency (Table 4.1) the surface lags and attenuates; the Table 9.2 modes "
-        "(3.35 to 6.6 Hz) lie at or beyond the DLF's 4.1 Hz and the elevator's 2 Hz, where 'both the capacity to "
-        "produce control motion and the ability to analyze the cockpit motion on a rigid-body basis deteriorate'."
-    )
-    return sec
 
 
 def _crossover(freqs: np.ndarray, values: Sequence[float], level: float) -> float:

@@ -1,6 +1,6 @@
 """``tifs plan --verify``: fly the batch simulator just inside and just beyond each predicted edge and report the
 first safety trip, engage refusal or servo saturation beside the predicted limit. The batch simulator is
-imported inside :func:`verify`, to keep it out of the start-up of a plan that does not fly it."""
+imported inside the functions that fly it, to keep it out of the start-up of a plan that does not."""
 
 from __future__ import annotations
 
@@ -108,89 +108,17 @@ def verify(
       ``beyond`` fraction of its distance from the condition;
     * the largest abrupt model elevator step (4.4.1 with the c.g. offset, 4.22): the step at (1 -/+ beyond).
     """
-    from .. import batch
-    from .. import scenario as scenario_mod
-
     st = inputs.settings
     dur = st.verify_duration if duration is None else float(duration)
     frac = st.verify_beyond
     cases = []
-    sa = report.sections.get("speed_and_alpha")
-    ve0 = inputs.equivalent_airspeed
-    if sa is not None and not sa.error and "ve_min_trim" in sa.items:
-        for key in ("ve_min_trim", "ve_max_trim"):
-            e = sa[key]
-            if e.limit in ("search_end", "no_trim"):
-                continue
-            for where, f in (("inside", 1 - frac), ("beyond", 1 + frac)):
-                ve = ve0 + f * (e.value - ve0)
-                cases.append(
-                    {
-                        "edge": key,
-                        "predicted": e.value,
-                        "limit": e.limit,
-                        "where": where,
-                        "value": ve,
-                        "unit": "kt",
-                        "condition": lambda ve=ve: one_to_one_condition(inputs, ve),
-                        "inputs": (),
-                    }
-                )
-    cg = report.sections.get("cg_offset")
-    step_time = 2.0  # one second after engagement (planned_scenario engages at 1 s)
-    if cg is not None and not cg.error and "largest_elevator_step" in cg.items:
-        e = cg["largest_elevator_step"]
-        sign = cg.data.get("elevator_step_sign", -1.0)
-        for where, f in (("inside", 1 - frac), ("beyond", 1 + frac)):
-            amp = sign * f * e.value
-            sig = scenario_mod.InputSignal(channel="auto.elevator", shape="step", start=step_time, amplitude=amp)
-            cases.append(
-                {
-                    "edge": "largest_elevator_step",
-                    "predicted": e.value,
-                    "limit": e.limit,
-                    "where": where,
-                    "value": abs(amp),
-                    "unit": "deg",
-                    "condition": lambda: one_to_one_condition(inputs),
-                    "inputs": (sig,),
-                    "watch": {
-                        ch: cg[f"{ch}_per_model_elevator"].value * amp for ch in ("direct_lift_flap", "elevator")
-                    },
-                    "watch_from": step_time,
-                }
-            )
+    cases.extend(_speed_cases(inputs, report, frac))
+    cases.extend(_elevator_step_cases(inputs, report, frac))
     rows, summary = [], []
     for c in cases:
         if progress:
             progress(f"verify {c['edge']} {c['where']}: {to_display(c['value'], c['unit']):.4g} {c['unit']}")
-        sc = planned_scenario(
-            inputs, c["condition"](), name=f"verify_{c['edge']}_{c['where']}", duration=dur, inputs_=c["inputs"]
-        )
-        messages: list[str] = []
-
-        def grab(k, rec, messages=messages):
-            msg = getattr(rec, "message", "")
-            if msg and (not messages or messages[-1] != msg):
-                messages.append(msg)
-            return rec
-
-        try:
-            sim = batch.BatchSimulator(sc, keep_records=False)
-            sim.tap("vss", grab)
-            res = sim.run()
-            ev = _first_event(res, sc.engage_frame)
-            if c.get("watch"):
-                k1 = int(round(c["watch_from"] / sc.dt))
-                kt = res.trips[0].frame if res.trips else res.n_frames
-                for ch, pred in c["watch"].items():
-                    cmd = np.asarray(res.signals[f"cmd.{ch}"])
-                    seg = cmd[k1 : max(kt + 1, k1 + 1)] - cmd[k1 - 1]
-                    peak = float(seg[np.argmax(np.abs(seg))]) if seg.size else math.nan
-                    ev[f"peak_command_increment.{ch}"] = peak
-                    ev[f"predicted_increment.{ch}"] = float(pred)
-        except (trim.TrimError, ConfigError, ValueError) as exc:
-            ev = {"engaged": False, "tripped": False, "error": f"{type(exc).__name__}: {exc}"}
+        ev, messages = _fly_case(inputs, c, dur)
         expected = safety_checks_for(c["limit"])
         verdict, agrees, reached = _verdict(c["where"], expected, ev, messages)
         row = {
@@ -218,39 +146,137 @@ def verify(
         "title": "Verification with the batch simulator: just inside and just beyond each predicted edge",
         "cases": rows,
         "summary": summary,
-        "tables": [
-            {
-                "caption": "Each predicted edge flown in the closed loop (core/batch.py)",
-                "columns": [
-                    "edge",
-                    "where",
-                    "value",
-                    "unit",
-                    "predicted limit",
-                    "engaged",
-                    "first trip (signal)",
-                    "first servo saturation",
-                    "as predicted",
-                ],
-                "rows": [
-                    [
-                        r["edge"],
-                        r["where"],
-                        to_display(r["value"], r["unit"]),
-                        r["unit"],
-                        limit_label(r["limit"]),
-                        "yes" if r.get("engaged") else "no",
-                        r.get("reached", ""),
-                        r.get("saturation", ""),
-                        "yes" if r["agrees"] else "NO",
-                    ]
-                    for r in rows
-                ],
-            }
-        ],
+        "tables": _verify_tables(rows),
         "notes": [
             "'Inside' agrees when the run engages and does not trip; 'beyond' when the safety trip fires (or "
             "refuses to engage) on the check that enforces the predicted limit. 1.15 V_s is an operational limit "
             "with no safety-trip monitor: beyond it the run is expected not to trip.",
         ],
     }
+
+
+def _verify_tables(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The table of :func:`verify`: each predicted edge flown, the first trip and saturation, the verdict."""
+    return [
+        {
+            "caption": "Each predicted edge flown in the closed loop (core/batch.py)",
+            "columns": [
+                "edge",
+                "where",
+                "value",
+                "unit",
+                "predicted limit",
+                "engaged",
+                "first trip (signal)",
+                "first servo saturation",
+                "as predicted",
+            ],
+            "rows": [
+                [
+                    r["edge"],
+                    r["where"],
+                    to_display(r["value"], r["unit"]),
+                    r["unit"],
+                    limit_label(r["limit"]),
+                    "yes" if r.get("engaged") else "no",
+                    r.get("reached", ""),
+                    r.get("saturation", ""),
+                    "yes" if r["agrees"] else "NO",
+                ]
+                for r in rows
+            ],
+        }
+    ]
+
+
+def _speed_cases(inputs: PlanInputs, report: PlanReport, frac: float) -> list[dict[str, Any]]:
+    """The runs of :func:`verify` for the one-to-one speed range of the 6-DOF trims (3.3.1): inside and beyond."""
+    cases = []
+    sa = report.sections.get("speed_and_alpha")
+    ve0 = inputs.equivalent_airspeed
+    if sa is not None and not sa.error and "ve_min_trim" in sa.items:
+        for key in ("ve_min_trim", "ve_max_trim"):
+            e = sa[key]
+            if e.limit in ("search_end", "no_trim"):
+                continue
+            for where, f in (("inside", 1 - frac), ("beyond", 1 + frac)):
+                ve = ve0 + f * (e.value - ve0)
+                cases.append(
+                    {
+                        "edge": key,
+                        "predicted": e.value,
+                        "limit": e.limit,
+                        "where": where,
+                        "value": ve,
+                        "unit": "kt",
+                        "condition": lambda ve=ve: one_to_one_condition(inputs, ve),
+                        "inputs": (),
+                    }
+                )
+    return cases
+
+
+def _elevator_step_cases(inputs: PlanInputs, report: PlanReport, frac: float) -> list[dict[str, Any]]:
+    """The runs of :func:`verify` for the largest abrupt model elevator step (4.4.1, (4.22)): inside and beyond."""
+    from .. import scenario as scenario_mod
+
+    cases = []
+    cg = report.sections.get("cg_offset")
+    step_time = 2.0  # one second after engagement (planned_scenario engages at 1 s)
+    if cg is not None and not cg.error and "largest_elevator_step" in cg.items:
+        e = cg["largest_elevator_step"]
+        sign = cg.data.get("elevator_step_sign", -1.0)
+        for where, f in (("inside", 1 - frac), ("beyond", 1 + frac)):
+            amp = sign * f * e.value
+            sig = scenario_mod.InputSignal(channel="auto.elevator", shape="step", start=step_time, amplitude=amp)
+            cases.append(
+                {
+                    "edge": "largest_elevator_step",
+                    "predicted": e.value,
+                    "limit": e.limit,
+                    "where": where,
+                    "value": abs(amp),
+                    "unit": "deg",
+                    "condition": lambda: one_to_one_condition(inputs),
+                    "inputs": (sig,),
+                    "watch": {
+                        ch: cg[f"{ch}_per_model_elevator"].value * amp for ch in ("direct_lift_flap", "elevator")
+                    },
+                    "watch_from": step_time,
+                }
+            )
+    return cases
+
+
+def _fly_case(inputs: PlanInputs, c: Mapping[str, Any], dur: float) -> tuple[dict[str, Any], list[str]]:
+    """One run of :func:`verify`: its first event (engagement, trip, saturation, peak commands) and the messages."""
+    from .. import batch
+
+    sc = planned_scenario(
+        inputs, c["condition"](), name=f"verify_{c['edge']}_{c['where']}", duration=dur, inputs_=c["inputs"]
+    )
+    messages: list[str] = []
+
+    def grab(k, rec, messages=messages):
+        msg = getattr(rec, "message", "")
+        if msg and (not messages or messages[-1] != msg):
+            messages.append(msg)
+        return rec
+
+    try:
+        sim = batch.BatchSimulator(sc, keep_records=False)
+        sim.tap("vss", grab)
+        res = sim.run()
+        ev = _first_event(res, sc.engage_frame)
+        if c.get("watch"):
+            k1 = int(round(c["watch_from"] / sc.dt))
+            kt = res.trips[0].frame if res.trips else res.n_frames
+            for ch, pred in c["watch"].items():
+                cmd = np.asarray(res.signals[f"cmd.{ch}"])
+                seg = cmd[k1 : max(kt + 1, k1 + 1)] - cmd[k1 - 1]
+                peak = float(seg[np.argmax(np.abs(seg))]) if seg.size else math.nan
+                ev[f"peak_command_increment.{ch}"] = peak
+                ev[f"predicted_increment.{ch}"] = float(pred)
+    except (trim.TrimError, ConfigError, ValueError) as exc:
+        ev = {"engaged": False, "tripped": False, "error": f"{type(exc).__name__}: {exc}"}
+    return ev, messages
