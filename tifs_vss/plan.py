@@ -421,7 +421,7 @@ def render_html(report: planner.PlanReport, figures: dict[str, str], extras: dic
         f"<style>{_CSS}</style></head><body>",
         f"<h1>TIFS capability plan: {e(s['model'])}</h1>",
         "<p>AFFDL-TR-72-39 Sections III and IV, computed by <code>tifs plan</code> "
-        "(<code>tifs_vss/core/planner.py</code>, docs/planner.md).</p>",
+        "(<code>tifs_vss/core/planner/</code>, docs/planner.md).</p>",
         "<table>",
     ]
     for k in (
