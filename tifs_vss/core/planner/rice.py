@@ -5,10 +5,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-from .. import atmosphere, turbulence
+from .. import atmosphere, model_following, turbulence
 from ..units import DEG, FT
 from .aero import coefficients, pitch_trim
 from .inputs import PlanInputs
@@ -156,3 +157,48 @@ def rice_section(inputs: PlanInputs, op: OperatingPoint) -> PlanSection:
         "evaluated by quadrature of the spectra and checked against the exact Lyapunov solution."
     )
     return sec
+
+
+def shaped_flap_rate(inputs: PlanInputs, case: dict, trim_position: float, levels) -> dict[str, Any]:
+    """The DLF rate of a gust-simulation case through the (3.12) lift shape: the rate sigma and the exceedance
+    rates of |rate| > each level [1/s].
+
+    (4.36) asks the flap for a lift increment; (4.37) takes it linear, delta = C_L/C_L,delta_z at the trim. The
+    flap that makes that lift sits at y = E^-1(E(delta_0) + E'(delta_0) x), E the TIFS C_L over the flap travel
+    (``model_following.control_shapes``), x the (4.37) Gaussian position: a monotone memoryless map, so its
+    rate y' = g'(x) x' is not Gaussian (a flap below the trim, where (3.12) is steep, moves less; above it,
+    more). Rice's level-crossing integral for y' (x' is independent of x and x''; x'' given x is Gaussian,
+    mean -lam2/lam0 x, variance lam4 - lam2^2/lam0):
+    nu(L) = integral p(x) p_x'(L/g') / g' E[(y'')+ | x, x' = L/g'] dx, y'' = g'' x'^2 + g' x'', with the
+    spectral moments lam0, lam2, lam4 of x from the case (``rice_section``'s ``data["cases"]``: its rate
+    transfer function, k s / den, and its quadrature sigma and sigma_rate). For a linear flap it is (4.28).
+    The servo filters the shaped command rather than shaping the filtered one; its bandwidth (4 Hz) is well
+    above the motion that sets g', so the two agree (test_monte_carlo_beside_rice)."""
+    from scipy import stats
+
+    num = np.asarray(case["num"], dtype=float)
+    if num[-1] != 0.0:
+        raise ValueError("a rate transfer function k s / den is needed for the position statistics")
+    st = inputs.settings
+    spec = turbulence.TurbulenceSpec.isotropic(st.gust_sigma, st.gust_scale_length, inputs.tifs.span)
+    pos = turbulence.gust_response_statistics(num[:-1], case["den"], spec, case["airspeed"], case["component"])
+    lam0, lam2, lam4 = pos.sigma**2, case["sigma"] ** 2, case["sigma_rate"] ** 2
+    shape = model_following.control_shapes(inputs.tifs)[case["surface"]]
+    x = np.linspace(-8.0, 8.0, 3201) * pos.sigma
+    g1 = np.gradient(shape.position(trim_position, x), x)
+    g2 = np.gradient(g1, x)
+    px = stats.norm.pdf(x, scale=pos.sigma)
+    s = g1 * math.sqrt(max(lam4 - lam2**2 / lam0, 0.0))
+    rates = []
+    for level in np.atleast_1d(np.asarray(levels, dtype=float)):
+        xd = level / g1  # x' where |y'| = level
+        density = stats.norm.pdf(xd / math.sqrt(lam2)) / (g1 * math.sqrt(lam2))
+        m = g2 * xd**2 - g1 * (lam2 / lam0) * x  # mean of y'' at y' = +level (and at -level: x'^2 the same)
+        up = m * stats.norm.cdf(m / s) + s * stats.norm.pdf(m / s)  # y' rises through +level
+        down = -m * stats.norm.cdf(-m / s) + s * stats.norm.pdf(m / s)  # y' falls through -level
+        rates.append(float(np.trapezoid(px * density * (up + down), x)))
+    return {
+        "position_sigma": pos.sigma,
+        "sigma": math.sqrt(lam2 * float(np.trapezoid(px * g1**2, x))),
+        "exceedance_rate": rates,
+    }

@@ -16,7 +16,7 @@ from ..units import DEG, KT
 from .inputs import PlanInputs
 from .operating_points import matched_trim, model_condition, trim_operating_point
 from .results import PlanReport, PlanSection
-from .rice import rice_section
+from .rice import rice_section, shaped_flap_rate
 
 
 def planned_scenario(
@@ -142,7 +142,8 @@ def monte_carlo(
         rice = report["rice"]
     else:
         rice = rice_section(inputs, trim_operating_point(matched_trim(inputs, inputs.equivalent_airspeed)[1]))
-    rows, points, summary = _exceedances(inputs, res, rice, k0, engaged, exposure)
+    dlf_trim = float(sim.blocks.tifs_trim.controls["direct_lift_flap"])
+    rows, points, summary = _exceedances(inputs, res, rice, k0, engaged, exposure, dlf_trim)
     trip_rows = _trip_rows(res, safety, sc.dt)
     whole = int(np.sum(engaged.all(axis=0)))
     trip_text = ", ".join(f"{r[2]} ({r[1]}) at {r[5]:.1f} s" for r in trip_rows) or "none"
@@ -188,6 +189,7 @@ def _exceedance_tables(rows: list, trip_rows: list) -> list[dict[str, Any]]:
                 "high",
                 "Rice (4.37) [1/s]",
                 "Rice, measured sigma, N_0 [1/s]",
+                "Rice (4.37) through the (3.12) flap [1/s]",
             ],
             "rows": rows,
         },
@@ -225,9 +227,16 @@ def _canned_gust(inputs: PlanInputs) -> Any:
 
 
 def _exceedances(
-    inputs: PlanInputs, res: Any, rice: PlanSection, k0: int, engaged: np.ndarray, exposure: float
+    inputs: PlanInputs,
+    res: Any,
+    rice: PlanSection,
+    k0: int,
+    engaged: np.ndarray,
+    exposure: float,
+    dlf_trim: float,
 ) -> tuple[list, list, list]:
-    """The DLF and SFS rate exceedances of :func:`monte_carlo` per level (engaged frames from ``k0``), beside Rice's."""
+    """The DLF and SFS rate exceedances of :func:`monte_carlo` per level (engaged frames from ``k0``), beside Rice's
+    (4.37) and, for the DLF trimmed at ``dlf_trim``, Rice's through the (3.12) lift shape (:func:`shaped_flap_rate`)."""
     st = inputs.settings
     pair = engaged[1:] & engaged[:-1]
     rows, points, summary = [], [], []
@@ -244,21 +253,32 @@ def _exceedances(
         fixed = {*st.rate_levels, float(p.rate_design_load), float(p.rate_no_load)}
         levels = sorted(fixed | ({0.5 * sigma, sigma, 2 * sigma, 3 * sigma} if math.isfinite(sigma) else set()))
         q = rice.data["cases"][0 if tag == "dlf" else 1]
-        for lv in levels:
+        shaped = shaped_flap_rate(inputs, q, dlf_trim, levels) if tag == "dlf" else None
+        for i, lv in enumerate(levels):
             above = np.abs(rate) > lv
             k = int(np.sum(above[1:] & ~above[:-1] & pair))
             r = k / exposure if exposure > 0 else math.nan
             lo, hi = _poisson_interval(k, exposure) if exposure > 0 else (math.nan, math.nan)
             rice_plan = 2 * q["n0"] * math.exp(-(lv**2) / (2 * q["sigma"] ** 2))
             rice_meas = 2 * zero_up * math.exp(-(lv**2) / (2 * sigma**2)) if sigma > 0 else math.nan
-            rows.append([surface, lv / DEG, k, r, lo, hi, rice_plan, rice_meas])
+            rice_shaped = shaped["exceedance_rate"][i] if shaped else math.nan
+            rows.append([surface, lv / DEG, k, r, lo, hi, rice_plan, rice_meas, rice_shaped])
             if tag == "dlf":
                 points.append(
-                    {"level_deg_s": lv / DEG, "rate": r, "low": lo, "high": hi, "count": k, "rice": rice_plan}
+                    {
+                        "level_deg_s": lv / DEG,
+                        "rate": r,
+                        "low": lo,
+                        "high": hi,
+                        "count": k,
+                        "rice": rice_plan,
+                        "rice_shaped": rice_shaped,
+                    }
                 )
         summary.append(
             f"{surface}: measured sigma_rate {sigma / DEG:.3g} deg/s (Rice/plan {q['sigma'] / DEG:.3g}), "
             f"N_0 {zero_up:.3g}/s (plan {q['n0']:.3g}/s), rate-limit encounters {n_sat} in {exposure:.0f} s"
+            + (f"; through the (3.12) flap: sigma_rate {shaped['sigma'] / DEG:.3g} deg/s" if shaped else "")
         )
     return rows, points, summary
 
