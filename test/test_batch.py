@@ -265,25 +265,39 @@ def _in_section_4_4_4_turbulence(name: str) -> batch.Result:
     return batch.run_scenario(sc, batch.Settings(duration=5.0), keep_records=False)
 
 
+# What each turbulent flight does in its first 5 s of Section 4.4.4's air, as measured (the scenarios' seeds): the
+# two doublets put the flaps past their (3.14) operational limit, as Rice's rate above predicts; the 9-deg flaps of
+# the approach stay inside in these 5 s. A change of any outcome is a finding.
+SECTION_4_4_4_OUTCOME = {
+    "rudder_doublet_flight_1": ("cmd.direct_lift_flap", 178),
+    "rudder_doublet_flight_2": ("cmd.direct_lift_flap", 498),
+    "landing_approach": None,
+}
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("name", TURBULENT)
 def test_section_4_4_4_turbulence_trips_only_on_a_genuine_limit(name):
-    """Either outcome is checked: a trip must be a genuine command-envelope or following-error exceedance after the
-    engage transient, while following; a flight without one must stay engaged."""
+    """The measured outcome of SECTION_4_4_4_OUTCOME; a trip is a genuine command-envelope exceedance after the
+    engage transient, while following; a flight without one stays engaged."""
     result = _in_section_4_4_4_turbulence(name)
     sc = result.scenario
     assert result.signals["vss.state"][sc.engage_frame] == VSS.STATE_ENGAGED
-    if not result.trips:
+    expected = SECTION_4_4_4_OUTCOME[name]
+    if expected is None:
         print(f"\n{name}: no trip in 5 s of sigma_w 8 ft/s")
+        assert not result.trips, result.trips[0].message
         assert_engaged_to_the_end(result)
-    for trip in result.trips:
-        print(f"\n{name}: {trip.message}")
-        genuine = (trip.cause == VSS.CAUSE_LIMIT and trip.signal in COMMAND_ENVELOPE) or (
-            trip.cause == VSS.CAUSE_FOLLOWING_ERROR and trip.signal in FOLLOWING_LIMITS
-        )
-        assert genuine, trip.message
-        assert abs(trip.value) > abs(trip.limit) or trip.signal.startswith("limits.")
-        assert trip.frame > sc.engage_frame + 1, "a trip on the engage transient is a false trip"
+        return
+    assert result.trips, f"{name}: no trip in Section 4.4.4 turbulence (expected on {expected[0]})"
+    trip = result.trips[0]
+    print(f"\n{name}: {trip.message}")
+    assert (trip.signal, trip.frame) == expected, trip.message
+    assert trip.cause == VSS.CAUSE_LIMIT and trip.signal in COMMAND_ENVELOPE
+    assert abs(trip.value) > abs(trip.limit)
+    assert trip.frame > sc.engage_frame + 1, "a trip on the engage transient is a false trip"
+    before = result.signals["err.e_q"][sc.engage_frame + 1 : trip.frame]
+    assert np.all(np.abs(before) < TRIP_LIMITS["e_q"])  # it was following when the limit came
 
 
 def _inputs(name: str) -> tuple:

@@ -26,7 +26,10 @@ FIGURES = {  # Section 5.3, the table of inputs: figure -> (scenario, channel, s
 }
 
 
-@pytest.mark.parametrize("name", scenario.names())
+APPROACH = "landing_approach"  # Section 3.3's emergency approach, not a Section 5.3 flight
+
+
+@pytest.mark.parametrize("name", [n for n in scenario.names() if n != APPROACH])
 def test_every_shipped_scenario_loads_at_the_section_5_3_condition(name):
     sc = scenario.load(name)
     assert sc.model == "bomber_table_3_1" and sc.model_file.exists()  # Table 3.1 bomber
@@ -39,6 +42,17 @@ def test_every_shipped_scenario_loads_at_the_section_5_3_condition(name):
     assert sc.frame_rate == 100.0 and sc.dt == 0.01  # Section VIII: 100 samples/s
     assert 0 < sc.engage_frame < sc.n_frames
     assert all(sig.start >= sc.engage_time for sig in sc.inputs if sig.shape != "table")
+
+
+def test_the_landing_approach_flies_at_the_section_3_3_glide_slope():
+    sc = scenario.load(APPROACH)
+    assert sc.model == "bomber_table_3_1"
+    c = sc.flight_condition()  # Section 3.3.2: 190 kt, 3-deg glide slope, gear down, delta_F 0; delta_z 9 deg (4.4.1)
+    assert c.airspeed == pytest.approx(190.0 * units.KT) and c.airspeed_kind == "eas" and c.altitude == 0.0
+    assert c.gamma == pytest.approx(math.radians(-3.0)) and c.configuration["fowler_flap"] == 0.0
+    assert c.fixed["direct_lift_flap"] == pytest.approx(math.radians(9.0))
+    assert sc.gust.natural_turbulence and sc.gust.model_source == "measured"
+    assert sc.frame_rate == 100.0 and 0 < sc.engage_frame < sc.n_frames
 
 
 @pytest.mark.parametrize("figure", sorted(FIGURES))

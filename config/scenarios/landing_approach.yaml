@@ -1,13 +1,14 @@
 # The landing approach of Sections 3.3 and 4.4: "the one-to-one simulation of a large bomber on an emergency
 # landing approach" (the Table 3.1 bomber at 190 kt on a three-degree glide slope, the TIFS with gear down,
-# Fowler flaps up and its direct-lift flaps at the 9 deg of Section 4.4.1), flown through natural turbulence of
-# the intensity Section 4.4.4's analysis assumes (TIFS Memo 130: sigma_w = 8 ft/s, L = 1000 ft, the Dryden form
-# 4.35) with the measured gust fed to the model, as the evaluation approaches of Section 5.3 were flown "in
-# varying levels of turbulence" (Section 2.5: "the experimenter can use the same measured gust signals as
-# disturbances to the model"). The pilot's inputs are small representative glide-slope corrections, not read
-# from a record (the report gives none).
+# Fowler flaps up and its direct-lift flaps at the 9 deg of Section 4.4.1), flown through natural turbulence with
+# the measured gust fed to the model, as the evaluation approaches of Section 5.3 were flown "in varying levels
+# of turbulence" (Section 2.5: "the experimenter can use the same measured gust signals as disturbances to the
+# model"). sigma_w = 6 ft/s, not the 8 ft/s Section 4.4.4's analysis assumes (TIFS Memo 130): in that air the
+# flaps reach their limits every 13 s on average by Rice's (4.28) on the report's own numbers, and 3 of 4
+# 30-s approaches trip on a genuine limit (docs/batch.md, "Turbulence"). The pilot's inputs are small
+# representative glide-slope corrections, not read from a record (the report gives none).
 name: landing_approach
-description: "Section 3.3 emergency landing approach of the Table 3.1 bomber in Section 4.4.4's turbulence"
+description: "Section 3.3 emergency landing approach of the Table 3.1 bomber in natural turbulence, sigma_w 6 ft/s"
 source: "Sections 3.3, 4.4.1, 4.4.4 and 5.3"
 model: bomber_table_3_1
 condition: section_3_3_glide_slope   # 190 KEAS, sea level, 3 deg glide slope, gear down, delta_z 9 deg
@@ -21,7 +22,7 @@ gust:
   turbulence:
     natural:
       intensity: {value: given}
-      sigma: {value: 8.0, unit: ft/s, source: "Section 4.4.4 (TIFS Memo 130)"}
+      sigma: {value: 6.0, unit: ft/s, source: "below Section 4.4.4's 8 ft/s (TIFS Memo 130): air the approach can fly"}
       scale_length: {value: 1000.0, unit: ft, source: "Section 4.4.4 (TIFS Memo 130), Dryden (4.35)"}
 inputs:
   - channel: pilot.column_force     # + aft: a glide-slope correction, up and back
