@@ -55,7 +55,7 @@ class LiveViews:
         return {"pilot_input": "cockpit", "cockpit_timeout": self.lost_after}
 
     def start(self, say, log_dir: Path, env: Any = None) -> None:
-        from .rig import Child, NodeSpec
+        from .rig_processes import Child
 
         py = [sys.executable, "-m", "tifs_vss.cli"]
         plans = []
@@ -73,7 +73,7 @@ class LiveViews:
         self.log_dir = Path(log_dir)
         self.log_dir.mkdir(parents=True, exist_ok=True)
         for name, cmd, _ in plans:
-            self.children[name] = Child(NodeSpec(name, cmd[2]), cmd, self.log_dir / f"{name}.log", env)
+            self.children[name] = Child(name, [], cmd, self.log_dir / f"{name}.log", env)
         for name, _, ready in plans:
             self.urls[name] = self._wait_ready(name, ready)
             say(f"{name}: {self.urls[name]} (log {self.log_dir / f'{name}.log'})")
