@@ -137,7 +137,9 @@ def test_lockstep_batch_recorder_reduce_memory_fields(tiny_all):
     assert Path(red["tifs_reduce"]["report"]).name == "index.html"
     assert "/tifs/state" in red["tifs_reduce"]["topics_read"]
     mem = r["memory"]
-    assert set(bench.NODE_TOPICS) <= set(mem["processes"]) and "rig" in mem["processes"]
+    # every node measured: alone in its process, or in a composed process of the default layout
+    in_processes = set(mem["processes"]) | {n for p in mem["hosted"] if p in mem["processes"] for n in mem["hosted"][p]}
+    assert set(bench.NODE_TOPICS) <= in_processes and "rig" in mem["processes"]
     assert mem["bare_rclpy_node"]["rss_mb"] > 0
     for rec in mem["processes"].values():
         assert rec["rss_mb"] > 0 and rec["runs"]

@@ -369,6 +369,8 @@ def _process_name(pid: int) -> str:
     for a in args:
         if a.startswith("__node:="):
             return a.split(":=", 1)[1]
+        if a.endswith(".params.yaml"):  # a composed process: the rig names its parameter file after it
+            return Path(a).name[: -len(".params.yaml")]
     if "record" in args and "tifs_vss.cli" in args:
         return "recorder"
     return Path(args[0]).name if args else str(pid)
@@ -1291,23 +1293,34 @@ def bench_memory(plan: Plan, work: Path, progress: Progress, samples: dict | Non
     progress("baseline: a bare rclpy node process")
     idle = _idle_node_rss(env)
     res: dict[str, Any] = {"benchmark": "memory", "bare_rclpy_node": idle, "processes": samples, "targets": []}
+    hosted = composed_processes()
+    res["hosted"] = hosted
     for name in sorted(samples):
         rec = samples[name]
         peak = max(rec["rss_mb"], rec["hwm_mb"])
-        is_node = name in NODE_TOPICS or name == "zenoh_servo_bridge"
+        n = len(hosted.get(name, ())) or (1 if name in NODE_TOPICS or name == "zenoh_servo_bridge" else 0)
+        what = f"{name} ({n} nodes)" if n > 1 else name if n else f"{name} (not a node)"
         res["targets"].append(
             target(
-                f"resident set, {name}" + ("" if is_node else " (not a node)"),
+                f"resident set, {what}",
                 peak,
-                NODE_RSS_MB if is_node else None,
+                NODE_RSS_MB * n if n else None,
                 unit="MB",
                 baseline=idle["rss_mb"],
                 baseline_name="bare rclpy node",
-                target_text=f"<= {NODE_RSS_MB:g} MB" if is_node else "-",
+                target_text=(f"<= {NODE_RSS_MB:g} MB a node" if n > 1 else f"<= {NODE_RSS_MB:g} MB") if n else "-",
                 note=f"PSS {rec['pss_mb']:.0f} MB, private {rec['private_mb']:.0f} MB",
             )
         )
     return res
+
+
+def composed_processes() -> dict[str, list[str]]:
+    """The processes of config/rig.yaml's default layout that host more than one node: name -> nodes."""
+    from . import rig
+
+    desc = rig.load(rig.RIG_FILE)
+    return {p: list(m) for p, m in desc.processes(desc.layout).items() if len(m) > 1}
 
 
 # --- all -----------------------------------------------------------------------------------------------------
