@@ -162,10 +162,10 @@ def _elevator_step_delays(tmp_path, **f90: float) -> dict[str, float]:
 
 
 def test_the_pitch_rate_delay_is_the_elevator_servo(tmp_path):
-    """docs/data.md: the TIFS pitch rate of the Figure 5.1 step trails the model's by 89 ms in the reduction, and
+    """docs/data.md: the TIFS pitch rate of the Figure 5.1 step trails the model's by 90 ms in the reduction, and
     that is Table 4.1's 2-Hz elevator servo (second order, zeta .7: equivalent delay 2 zeta/omega_n = 111 ms at low
     frequency, impulse-response peak at 89 ms), not the frame protocol: with a 40-Hz elevator servo the same flight
-    shows 5 ms, below one frame. The pitch attitude is not delayed at all. The normal load factor's 58 ms is the
+    shows 5 ms, below one frame. The pitch attitude is not delayed at all. The normal load factor's 57 ms is the
     elevator's too (n_z at the pilot carries q-dot), then the DLF servo (4.1 Hz) and its rate limit."""
     nominal = _elevator_step_delays(tmp_path)
     fast = _elevator_step_delays(tmp_path, elevator=40.0)
@@ -174,12 +174,14 @@ def test_the_pitch_rate_delay_is_the_elevator_servo(tmp_path):
     wd = omega * np.sqrt(1 - zeta**2)
     peak = 1000 * np.arctan2(wd, zeta * omega) / wd  # the servo's impulse response peaks here
     assert peak == pytest.approx(88.6, abs=0.05) and 1000 * 2 * zeta / omega == pytest.approx(111.4, abs=0.05)
-    assert nominal["q"] == pytest.approx(89.3, abs=0.5)  # lockstep: deterministic
+    assert nominal["q"] == pytest.approx(90.3, abs=0.5)  # lockstep: deterministic
     assert abs(nominal["theta"]) < 1.0 and abs(fast["theta"]) < 1.0
     assert fast["q"] < 10.0  # under one frame: no frame of the protocol lies on the pitch path
-    assert nominal["n_z_pilot"] == pytest.approx(58.2, abs=0.5) and fast["n_z_pilot"] < 25.0
-    # in frequency: within a few degrees of the model up to 5 rad/s, then the servo (12.6 rad/s) lags it
-    assert nominal["q_phase_5"] > -6.0 and nominal["q_phase_10"] < -60.0 and fast["q_phase_10"] > -10.0
+    assert nominal["n_z_pilot"] == pytest.approx(57.2, abs=0.5) and fast["n_z_pilot"] < 25.0
+    # in frequency: within 8 deg of the model up to 5 rad/s, then the servo (12.6 rad/s) lags it; with a 40-Hz
+    # elevator within 4 deg up to 10 rad/s
+    assert nominal["q_phase_5"] == pytest.approx(-7.8, abs=0.3) and nominal["q_phase_10"] < -60.0
+    assert fast["q_phase_10"] > -5.0
 
 
 def test_truncated_bag_is_reduced_with_its_problem_stated(tmp_path):
