@@ -28,6 +28,7 @@ The long trials fly each fault several times in flights of their own and write t
 from __future__ import annotations
 
 import json
+import math
 import os
 import socket
 import subprocess
@@ -203,7 +204,8 @@ def test_the_two_host_rig_flies_through_link_faults(lab, certs, tmp_path):
     phases = {ph["name"]: ph for ph in r.phases}
     table = phase_table(r)
     box = box_outcome(r)
-    ground = ground_accounting(r, [phases["ground link partition 2 s"]])
+    cut = phases["servo link partition 2 s"]
+    ground = ground_accounting(r, [phases["ground link partition 2 s"]], disturbed_at=cut["t0"])
     print("\n" + "\n".join(json.dumps(row) for row in table))
     print(json.dumps({"box": box, "ground": ground, "relay": r.relay}))
     out = r.rig_output
@@ -223,7 +225,6 @@ def test_the_two_host_rig_flies_through_link_faults(lab, certs, tmp_path):
     assert r.trips() and r.rig_status == 1 and "error" not in r.summary, out
 
     # the partition cut the box off from the VSS, and the link came back: the VSS drives the box again
-    cut = phases["servo link partition 2 s"]
     assert cut["dropped"] > 0 and any(in_span(e, cut) for e in r.box("vss_link_lost")), box
     assert any(t > cut["m1"] for t in box["link_ups"]), box
     assert any(e["t"] > cut["m1"] for e in r.box("driven")), box
@@ -233,8 +234,10 @@ def test_the_two_host_rig_flies_through_link_faults(lab, certs, tmp_path):
     assert ground["recorded"] == ground["reported_samples"] == ground["received"], ground
     assert ground["first"] == 0 and ground["last"] == ground["last_expected"], ground
     assert ground["unexplained"] == [], ground
+    assert ground["lost_on_link"] == ground["missing_in_outage"], ground
     assert ground["reported_gaps"] == ground["missing"], "the station reports every sample it lost"
     assert r.downlink["downlink.dropped_queue_full"] == "0" and r.downlink["downlink.send_errors"] == "0"
+    assert ground["downlink_queued"] == ground["downlink_sent"], ground
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -311,6 +314,7 @@ def test_long_trials_of_each_link_fault(lab, certs, tmp_path, fault):
         finally:
             flight.close()
         outages = [ph for ph in r.phases if ph["name"] == "ground partition"]
+        cuts = [ph["t0"] for ph in r.phases if ph["name"] == "servo partition"]
         row = {
             "fault": fault,
             "trial": trial,
@@ -318,7 +322,7 @@ def test_long_trials_of_each_link_fault(lab, certs, tmp_path, fault):
             "trips": r.trips(),
             "phases": phase_table(r),
             "box": box_outcome(r),
-            "ground": ground_accounting(r, outages),
+            "ground": ground_accounting(r, outages, min(cuts, default=math.inf)),
             "bridge": {k: v for k, v in r.bridge().items() if k.startswith("servo_link")},
             "downlink": {k: v for k, v in r.downlink.items() if k.startswith("downlink")},
             "relay": r.relay,
@@ -332,4 +336,5 @@ def test_long_trials_of_each_link_fault(lab, certs, tmp_path, fault):
             assert revert_within_bound(rev, bound), (rev, bound)
         assert not box["reverts"] or r.trips(), "a hand-over to the safety pilot trips the VSS"
         assert ground["unexplained"] == [] and ground["reported_gaps"] == ground["missing"], ground
+        assert ground["lost_on_link"] == ground["missing_in_outage"], ground
     print(json.dumps(long_summary(results)), flush=True)

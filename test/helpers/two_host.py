@@ -11,6 +11,7 @@ its bag. Nothing here asserts; the tests and the long trials do.
 from __future__ import annotations
 
 import json
+import math
 import os
 import shutil
 import signal
@@ -159,6 +160,15 @@ class FlightResult:
     rig_bag: RigBag
     relay: dict | None = None
     phases: list[dict] = field(default_factory=list)
+    bridge_link_lost: list[float] = field(default_factory=list)  # [s] wall clock, from the bridge's log
+    wall_minus_monotonic: float = 0.0
+
+    @property
+    def servo_link_lost_at(self) -> float:
+        """When either end first saw the servo link lost [s, wall clock] (the box's events are on the shared
+        monotonic clock; the bridge logs with ROS wall-clock stamps)."""
+        box = [e["t"] + self.wall_minus_monotonic for e in self.box("vss_link_lost")]
+        return min(box + self.bridge_link_lost, default=math.inf)
 
     def box(self, name: str) -> list[dict]:
         return [e for e in self.box_events if e.get("event") == name]
@@ -337,6 +347,7 @@ class TwoHostFlight:
             relay = (self.procs["delay_relay"].events("stopped") or [None])[0]
         box = self.procs["servo_box"]
         box.stop(signal.SIGTERM)
+        (self.out / "phases.json").write_text(json.dumps(self.phases, indent=1))
         summary_path = self.out / "rig" / "summary.json"
         summary = json.loads(summary_path.read_text()) if summary_path.exists() else {}
         frames, values, times = read_ground_bag(self.out / "ground_bag")
@@ -353,6 +364,8 @@ class TwoHostFlight:
             rig_bag=read_rig_bag(summary.get("bag")),
             relay=relay,
             phases=list(self.phases),
+            bridge_link_lost=bridge_link_losses(self.out / "rig" / "logs" / "zenoh_servo_bridge.log"),
+            wall_minus_monotonic=time.time() - time.monotonic(),
         )
 
     def close(self) -> None:
@@ -361,6 +374,17 @@ class TwoHostFlight:
             if p.popen.poll() is None:
                 p.stop(signal.SIGKILL, 10)
         self.lab.stop_all()
+
+
+def bridge_link_losses(log: Path) -> list[float]:
+    """Wall-clock stamps [s] of the bridge's "servo link lost" log lines (``[ERROR] [<stamp>] [node]: ...``)."""
+    if not log.exists():
+        return []
+    out = []
+    for line in log.read_text(errors="replace").splitlines():
+        if "servo link lost" in line and line.startswith("[ERROR] ["):
+            out.append(float(line.split("]", 2)[1].lstrip(" [")))
+    return out
 
 
 def read_ground_bag(path: Path) -> tuple[list[int], dict[int, list[float]], dict[int, float]]:
@@ -387,6 +411,7 @@ class RigBag:
 
     times: dict[str, dict[int, float]]
     q: dict[int, float]
+    tripped_at: float = math.inf  # [s] when the first tripped /vss/status was recorded
 
     def frames(self, topic: str) -> set[int]:
         return set(self.times.get(topic, {}))
@@ -406,6 +431,7 @@ def read_rig_bag(bag_path: str | None) -> RigBag:
 
     times: dict[str, dict[int, float]] = {}
     q: dict[int, float] = {}
+    tripped_at = math.inf
     if not bag_path or not Path(bag_path).exists():
         return RigBag(times, q)
     with AnyReader([Path(bag_path)]) as reader:
@@ -415,4 +441,6 @@ def read_rig_bag(bag_path: str | None) -> RigBag:
             times.setdefault(c.topic, {}).setdefault(k, t * 1e-9)  # a lockstep resend keeps the first
             if c.topic == "/tifs/state":
                 q.setdefault(k, float(m.q))
-    return RigBag(times, q)
+            elif c.topic == "/vss/status" and m.state == m.STATE_TRIPPED:
+                tripped_at = min(tripped_at, t * 1e-9)
+    return RigBag(times, q, tripped_at)

@@ -9,38 +9,41 @@ import math
 
 import numpy as np
 
-from helpers.two_host import CHANNELS, FlightResult
+from helpers.two_host import FlightResult
 
-# the downlink's input topics: the prefixes of its channels (config/patch_panel.yaml)
-DOWNLINK_TOPICS = {"tifs": "/tifs/state", "model_tcg": "/model/state_tcg", "servo": "/vss/servo_states"}
-assert {c.split(".")[0] for c in CHANNELS.split(",")} == set(DOWNLINK_TOPICS)
 OUTAGE_LEAD = 1.0  # [s] a sample made this long before a ground-link outage may still be queued when it starts
 
 
-def ground_accounting(r: FlightResult, outages: list[dict] = ()) -> dict:
+def ground_accounting(r: FlightResult, outages: list[dict] = (), disturbed_at: float = math.inf) -> dict:
     """Every telemetry sample the ground station should have, against what its bag holds.
 
-    Expected: every even frame (decimation 2) from 0 to the rig's last frame. A missing sample is explained
-    when the graph never made one of its inputs (the rig's bag lacks that frame of the topic: a frame the
-    servo link's partition ate from the lockstep graph, which the downlink cannot sample), or when its frame
-    was made while a ground-link outage in ``outages`` (phases) kept the link down: from OUTAGE_LEAD before
-    the outage began to the first sample the station received after it ended.
+    Expected: every even frame (decimation 2) from 0 to the rig's last frame. Two causes of loss are
+    allowed, and each is counted exactly:
+
+    * lost on the ground link: samples the downlink sent that the station never received, only when a
+      ground-link outage (``outages``, phases) cut the link; their frames were made from OUTAGE_LEAD before
+      the outage to the first sample the station received after it;
+    * never sampled: once the servo link was disturbed (``disturbed_at``, either end seeing the link lost, or
+      the rig's first trip), the lockstep graph stalls on the missing servo states and its nodes jump frames
+      to rejoin it, the downlink among them; the frames it skipped are in no sample (``expected - queued``).
+
+    ``unexplained`` lists the missing frames that neither explains: made before the disturbance and outside
+    every outage. ``lost_on_link`` must equal the missing frames inside the outages.
     """
     frames = r.ground_frames
-    made_tifs = r.rig_bag.frames("/tifs/state")
-    last = max(made_tifs, default=-1)
-    expected = set(range(0, last + 1, 2))
-    got = set(frames)
-    missing = sorted(expected - got)
-    made_all = set.intersection(*(r.rig_bag.frames(t) for t in DOWNLINK_TOPICS.values())) if made_tifs else set()
     made_at = r.rig_bag.times.get("/tifs/state", {})
+    last = max(made_at, default=-1)
+    expected = set(range(0, last + 1, 2))
+    missing = sorted(expected - set(frames))
     windows = []
     for ph in outages:
         resumed = min((t for t in r.ground_times.values() if t > ph["t1"]), default=math.inf)
         windows.append((ph["t0"] - OUTAGE_LEAD, resumed))
-    ungraphed = [k for k in missing if k not in made_all]
-    link = [k for k in missing if k in made_all and any(a <= made_at.get(k, -1) <= b for a, b in windows)]
-    unexplained = sorted(set(missing) - set(ungraphed) - set(link))
+    in_outage = [k for k in missing if any(a <= made_at.get(k, math.inf) <= b for a, b in windows)]
+    disturbed = min(disturbed_at, r.rig_bag.tripped_at, r.servo_link_lost_at)
+    after = [k for k in missing if k not in in_outage and made_at.get(k, math.inf) >= disturbed]
+    unexplained = sorted(set(missing) - set(in_outage) - set(after))
+    queued, sent = int(r.downlink.get("downlink.queued", -1)), int(r.downlink.get("downlink.sent", -1))
     mismatched = [k for k in frames if k in r.rig_bag.q and r.ground_values[k][0] != r.rig_bag.q[k]]
     return {
         "expected": len(expected),
@@ -50,9 +53,13 @@ def ground_accounting(r: FlightResult, outages: list[dict] = ()) -> dict:
         "reported_gaps": r.ground_stopped.get("gaps"),
         "missing": len(missing),
         "missing_head_or_tail": sum(1 for k in missing if not frames or k < min(frames) or k > max(frames)),
-        "missing_ungraphed": len(ungraphed),
-        "missing_ground_link": len(link),
+        "missing_in_outage": len(in_outage),
+        "missing_after_disturbance": len(after),
         "unexplained": unexplained,
+        "downlink_queued": queued,
+        "downlink_sent": sent,
+        "never_sampled": len(expected) - queued,
+        "lost_on_link": sent - len(frames),
         "in_order": frames == sorted(frames) and len(set(frames)) == len(frames),
         "value_mismatches": mismatched,
         "first": min(frames, default=None),
@@ -176,8 +183,8 @@ def long_summary(rows: list[dict]) -> dict:
         "packets_dropped": [ph.get("dropped") for ph in fault_phases if "dropped" in ph],
         "tbf_overlimits": [ph["tbf_vss"]["overlimits"] for ph in fault_phases if "tbf_vss" in ph],
         "ground_missing": [g["missing"] for g in ground],
-        "ground_missing_ungraphed": [g["missing_ungraphed"] for g in ground],
-        "ground_missing_ground_link": [g["missing_ground_link"] for g in ground],
+        "ground_never_sampled": [g["never_sampled"] for g in ground],
+        "ground_lost_on_link": [g["lost_on_link"] for g in ground],
         "ground_reported_every_loss": all(g["reported_gaps"] == g["missing"] for g in ground),
         "ground_unexplained": sum(len(g["unexplained"]) for g in ground),
     }
