@@ -15,9 +15,10 @@ What must hold, whatever the load of the machine does to the lockstep graph:
   a safety requirement, docs/zenoh.md), and the safety trip trips;
 * the servo partition makes the box lose the VSS, and the link comes back after it (the VSS flies on
   through the box again, disengaged);
-* the ground station's bag holds every telemetry sample of the flight except those whose frame the graph
-  never made (the servo partition ate them) and those sent while the ground link was cut, and the station
-  reports every one it lost; the rest equal the rig's own bag;
+* the ground station's bag holds every telemetry sample of the flight except those sent while the ground
+  link was cut and those the downlink never sampled once the servo link was disturbed (the lockstep graph
+  stalls and its nodes jump frames), each counted exactly against the downlink's own counters, and the
+  station reports every one it lost; the rest equal the rig's own bag;
 * nothing but the two Zenoh links crosses between the hosts (no DDS, no multicast), and nothing is left
   behind: namespaces, processes.
 
@@ -235,6 +236,7 @@ def test_the_two_host_rig_flies_through_link_faults(lab, certs, tmp_path):
     assert ground["first"] == 0 and ground["last"] == ground["last_expected"], ground
     assert ground["unexplained"] == [], ground
     assert ground["lost_on_link"] == ground["missing_in_outage"], ground
+    assert ground["never_sampled"] == ground["missing_after_disturbance"], ground
     assert ground["reported_gaps"] == ground["missing"], "the station reports every sample it lost"
     assert r.downlink["downlink.dropped_queue_full"] == "0" and r.downlink["downlink.send_errors"] == "0"
     assert ground["downlink_queued"] == ground["downlink_sent"], ground
@@ -337,4 +339,5 @@ def test_long_trials_of_each_link_fault(lab, certs, tmp_path, fault):
         assert not box["reverts"] or r.trips(), "a hand-over to the safety pilot trips the VSS"
         assert ground["unexplained"] == [] and ground["reported_gaps"] == ground["missing"], ground
         assert ground["lost_on_link"] == ground["missing_in_outage"], ground
+        assert ground["never_sampled"] == ground["missing_after_disturbance"], ground
     print(json.dumps(long_summary(results)), flush=True)

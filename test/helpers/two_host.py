@@ -406,19 +406,24 @@ def read_ground_bag(path: Path) -> tuple[list[int], dict[int, list[float]], dict
 
 @dataclass
 class RigBag:
-    """What the rig's own bag recorded: frames of each topic with their log (receive) times [s, wall clock],
-    and the pitch rate q of /tifs/state (the downlink's first channel) by frame."""
+    """What the rig's own bag recorded: frames of each topic with their publish times [s, wall clock], and the
+    pitch rate q of /tifs/state (the downlink's first channel) by frame.
+
+    Publish times, not log times: a lockstep rig records in simulated time (``tifs record --use-sim-time``),
+    while the faults, the ground station's bag and the stations' logs are on the wall clock. The publish
+    time is the DDS source timestamp the recorder keeps beside each message, stamped by the publisher's
+    wall clock (one machine: the same clock in every namespace)."""
 
     times: dict[str, dict[int, float]]
     q: dict[int, float]
-    tripped_at: float = math.inf  # [s] when the first tripped /vss/status was recorded
+    tripped_at: float = math.inf  # [s] when the first tripped /vss/status was published
 
     def frames(self, topic: str) -> set[int]:
         return set(self.times.get(topic, {}))
 
     def servo_round_trips(self, t0: float = -1.0, t1: float = 1e300) -> list[float]:
-        """Engage-enable[k] recorded to servo[k] recorded [s], for the frames whose enable was recorded in
-        [t0, t1]: the servo path, bridge + link + box + the DDS hops (what the airframe waits for)."""
+        """Engage-enable[k] published to servo[k] published [s], for the frames whose enable was published in
+        [t0, t1]: the servo path, a DDS hop + bridge + link + box (what the airframe waits for)."""
         en, sv = self.times.get("/vss/engage_enable", {}), self.times.get("/vss/servo_states", {})
         return sorted(sv[k] - t for k, t in en.items() if k in sv and t0 <= t <= t1)
 
@@ -427,20 +432,25 @@ class RigBag:
 
 
 def read_rig_bag(bag_path: str | None) -> RigBag:
-    from rosbags.highlevel import AnyReader
+    """The rig's bag read by the mcap library's own reader and ROS 2 decoder (rosbags gives log times only)."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    from tifs_msgs.msg import VssStatus
 
     times: dict[str, dict[int, float]] = {}
     q: dict[int, float] = {}
     tripped_at = math.inf
     if not bag_path or not Path(bag_path).exists():
         return RigBag(times, q)
-    with AnyReader([Path(bag_path)]) as reader:
-        for c, t, raw in reader.messages():
-            m = reader.deserialize(raw, c.msgtype)
-            k = int(m.frame)
-            times.setdefault(c.topic, {}).setdefault(k, t * 1e-9)  # a lockstep resend keeps the first
-            if c.topic == "/tifs/state":
-                q.setdefault(k, float(m.q))
-            elif c.topic == "/vss/status" and m.state == m.STATE_TRIPPED:
-                tripped_at = min(tripped_at, t * 1e-9)
+    for path in Path(bag_path).glob("*.mcap"):
+        with open(path, "rb") as fh:
+            for _, channel, msg, m in make_reader(fh, decoder_factories=[DecoderFactory()]).iter_decoded_messages():
+                k, t = int(m.frame), msg.publish_time * 1e-9
+                seen = times.setdefault(channel.topic, {})
+                seen[k] = min(t, seen.get(k, t))  # a lockstep resend keeps the first
+                if channel.topic == "/tifs/state":
+                    q.setdefault(k, float(m.q))
+                elif channel.topic == "/vss/status" and m.state == VssStatus.STATE_TRIPPED:
+                    tripped_at = min(tripped_at, t)
     return RigBag(times, q, tripped_at)

@@ -17,8 +17,9 @@ OUTAGE_LEAD = 1.0  # [s] a sample made this long before a ground-link outage may
 def ground_accounting(r: FlightResult, outages: list[dict] = (), disturbed_at: float = math.inf) -> dict:
     """Every telemetry sample the ground station should have, against what its bag holds.
 
-    Expected: every even frame (decimation 2) from 0 to the rig's last frame. Two causes of loss are
-    allowed, and each is counted exactly:
+    Expected: every even frame (decimation 2) from 0 to the rig's last frame. A frame is made when the rig
+    published its /tifs/state (the downlink's trigger), on the wall clock of the faults. Two causes of loss
+    are allowed, and each is counted exactly:
 
     * lost on the ground link: samples the downlink sent that the station never received, only when a
       ground-link outage (``outages``, phases) cut the link; their frames were made from OUTAGE_LEAD before
@@ -28,7 +29,8 @@ def ground_accounting(r: FlightResult, outages: list[dict] = (), disturbed_at: f
       to rejoin it, the downlink among them; the frames it skipped are in no sample (``expected - queued``).
 
     ``unexplained`` lists the missing frames that neither explains: made before the disturbance and outside
-    every outage. ``lost_on_link`` must equal the missing frames inside the outages.
+    every outage. ``lost_on_link`` must equal the missing frames inside the outages and ``never_sampled`` those
+    after the disturbance; a sample lost anywhere else breaks one of the three.
     """
     frames = r.ground_frames
     made_at = r.rig_bag.times.get("/tifs/state", {})
