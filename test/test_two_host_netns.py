@@ -237,6 +237,7 @@ def test_the_two_host_rig_flies_through_link_faults(lab, certs, tmp_path):
     assert ground["unexplained"] == [], ground
     assert ground["lost_on_link"] == ground["missing_in_outage"], ground
     assert ground["never_sampled"] == ground["missing_after_disturbance"], ground
+    assert ground["downlink_frames"] == ground["frames_made"], ground
     assert ground["reported_gaps"] == ground["missing"], "the station reports every sample it lost"
     assert r.downlink["downlink.dropped_queue_full"] == "0" and r.downlink["downlink.send_errors"] == "0"
     assert ground["downlink_queued"] == ground["downlink_sent"], ground
@@ -340,4 +341,5 @@ def test_long_trials_of_each_link_fault(lab, certs, tmp_path, fault):
         assert ground["unexplained"] == [] and ground["reported_gaps"] == ground["missing"], ground
         assert ground["lost_on_link"] == ground["missing_in_outage"], ground
         assert ground["never_sampled"] == ground["missing_after_disturbance"], ground
+        assert ground["downlink_frames"] == ground["frames_made"], ground
     print(json.dumps(long_summary(results)), flush=True)

@@ -26,7 +26,8 @@ def ground_accounting(r: FlightResult, outages: list[dict] = (), disturbed_at: f
       the outage to the first sample the station received after it;
     * never sampled: once the servo link was disturbed (``disturbed_at``, either end seeing the link lost, or
       the rig's first trip), the lockstep graph stalls on the missing servo states and its nodes jump frames
-      to rejoin it, the downlink among them; the frames it skipped are in no sample (``expected - queued``).
+      to rejoin it, the downlink among them; the frames it skipped are in no sample (``expected - queued``),
+      and by its own counters it computed or jumped every frame the rig made (``downlink_frames``).
 
     ``unexplained`` lists the missing frames that neither explains: made before the disturbance and outside
     every outage. ``lost_on_link`` must equal the missing frames inside the outages and ``never_sampled`` those
@@ -62,6 +63,8 @@ def ground_accounting(r: FlightResult, outages: list[dict] = (), disturbed_at: f
         "downlink_sent": sent,
         "never_sampled": len(expected) - queued,
         "lost_on_link": sent - len(frames),
+        "frames_made": last + 1,
+        "downlink_frames": int(r.downlink.get("frames_computed", -1)) + int(r.downlink.get("frames_jumped", -1)),
         "in_order": frames == sorted(frames) and len(set(frames)) == len(frames),
         "value_mismatches": mismatched,
         "first": min(frames, default=None),
