@@ -11,6 +11,7 @@ its bag. Nothing here asserts; the tests and the long trials do.
 from __future__ import annotations
 
 import json
+import math
 import os
 import shutil
 import signal
@@ -159,6 +160,15 @@ class FlightResult:
     rig_bag: RigBag
     relay: dict | None = None
     phases: list[dict] = field(default_factory=list)
+    bridge_link_lost: list[float] = field(default_factory=list)  # [s] wall clock, from the bridge's log
+    wall_minus_monotonic: float = 0.0
+
+    @property
+    def servo_link_lost_at(self) -> float:
+        """When either end first saw the servo link lost [s, wall clock] (the box's events are on the shared
+        monotonic clock; the bridge logs with ROS wall-clock stamps)."""
+        box = [e["t"] + self.wall_minus_monotonic for e in self.box("vss_link_lost")]
+        return min(box + self.bridge_link_lost, default=math.inf)
 
     def box(self, name: str) -> list[dict]:
         return [e for e in self.box_events if e.get("event") == name]
@@ -337,6 +347,7 @@ class TwoHostFlight:
             relay = (self.procs["delay_relay"].events("stopped") or [None])[0]
         box = self.procs["servo_box"]
         box.stop(signal.SIGTERM)
+        (self.out / "phases.json").write_text(json.dumps(self.phases, indent=1))
         summary_path = self.out / "rig" / "summary.json"
         summary = json.loads(summary_path.read_text()) if summary_path.exists() else {}
         frames, values, times = read_ground_bag(self.out / "ground_bag")
@@ -353,6 +364,8 @@ class TwoHostFlight:
             rig_bag=read_rig_bag(summary.get("bag")),
             relay=relay,
             phases=list(self.phases),
+            bridge_link_lost=bridge_link_losses(self.out / "rig" / "logs" / "zenoh_servo_bridge.log"),
+            wall_minus_monotonic=time.time() - time.monotonic(),
         )
 
     def close(self) -> None:
@@ -361,6 +374,17 @@ class TwoHostFlight:
             if p.popen.poll() is None:
                 p.stop(signal.SIGKILL, 10)
         self.lab.stop_all()
+
+
+def bridge_link_losses(log: Path) -> list[float]:
+    """Wall-clock stamps [s] of the bridge's "servo link lost" log lines (``[ERROR] [<stamp>] [node]: ...``)."""
+    if not log.exists():
+        return []
+    out = []
+    for line in log.read_text(errors="replace").splitlines():
+        if "servo link lost" in line and line.startswith("[ERROR] ["):
+            out.append(float(line.split("]", 2)[1].lstrip(" [")))
+    return out
 
 
 def read_ground_bag(path: Path) -> tuple[list[int], dict[int, list[float]], dict[int, float]]:
@@ -382,18 +406,24 @@ def read_ground_bag(path: Path) -> tuple[list[int], dict[int, list[float]], dict
 
 @dataclass
 class RigBag:
-    """What the rig's own bag recorded: frames of each topic with their log (receive) times [s, wall clock],
-    and the pitch rate q of /tifs/state (the downlink's first channel) by frame."""
+    """What the rig's own bag recorded: frames of each topic with their publish times [s, wall clock], and the
+    pitch rate q of /tifs/state (the downlink's first channel) by frame.
+
+    Publish times, not log times: a lockstep rig records in simulated time (``tifs record --use-sim-time``),
+    while the faults, the ground station's bag and the stations' logs are on the wall clock. The publish
+    time is the DDS source timestamp the recorder keeps beside each message, stamped by the publisher's
+    wall clock (one machine: the same clock in every namespace)."""
 
     times: dict[str, dict[int, float]]
     q: dict[int, float]
+    tripped_at: float = math.inf  # [s] when the first tripped /vss/status was published
 
     def frames(self, topic: str) -> set[int]:
         return set(self.times.get(topic, {}))
 
     def servo_round_trips(self, t0: float = -1.0, t1: float = 1e300) -> list[float]:
-        """Engage-enable[k] recorded to servo[k] recorded [s], for the frames whose enable was recorded in
-        [t0, t1]: the servo path, bridge + link + box + the DDS hops (what the airframe waits for)."""
+        """Engage-enable[k] published to servo[k] published [s], for the frames whose enable was published in
+        [t0, t1]: the servo path, a DDS hop + bridge + link + box (what the airframe waits for)."""
         en, sv = self.times.get("/vss/engage_enable", {}), self.times.get("/vss/servo_states", {})
         return sorted(sv[k] - t for k, t in en.items() if k in sv and t0 <= t <= t1)
 
@@ -402,17 +432,25 @@ class RigBag:
 
 
 def read_rig_bag(bag_path: str | None) -> RigBag:
-    from rosbags.highlevel import AnyReader
+    """The rig's bag read by the mcap library's own reader and ROS 2 decoder (rosbags gives log times only)."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    from tifs_msgs.msg import VssStatus
 
     times: dict[str, dict[int, float]] = {}
     q: dict[int, float] = {}
+    tripped_at = math.inf
     if not bag_path or not Path(bag_path).exists():
         return RigBag(times, q)
-    with AnyReader([Path(bag_path)]) as reader:
-        for c, t, raw in reader.messages():
-            m = reader.deserialize(raw, c.msgtype)
-            k = int(m.frame)
-            times.setdefault(c.topic, {}).setdefault(k, t * 1e-9)  # a lockstep resend keeps the first
-            if c.topic == "/tifs/state":
-                q.setdefault(k, float(m.q))
-    return RigBag(times, q)
+    for path in Path(bag_path).glob("*.mcap"):
+        with open(path, "rb") as fh:
+            for _, channel, msg, m in make_reader(fh, decoder_factories=[DecoderFactory()]).iter_decoded_messages():
+                k, t = int(m.frame), msg.publish_time * 1e-9
+                seen = times.setdefault(channel.topic, {})
+                seen[k] = min(t, seen.get(k, t))  # a lockstep resend keeps the first
+                if channel.topic == "/tifs/state":
+                    q.setdefault(k, float(m.q))
+                elif channel.topic == "/vss/status" and m.state == VssStatus.STATE_TRIPPED:
+                    tripped_at = min(tripped_at, t)
+    return RigBag(times, q, tripped_at)
