@@ -4,9 +4,10 @@
   real DDS (``bags/elevator_step_rig``: 15 patch-panel topics of a lockstep ``tifs rig`` flight, replayed at
   100 frames/s) and is killed with SIGKILL at a random time. Every bag must read as it is (tolerant reader),
   recover (``tifs record --recover``), then read without a problem in our reader, in ``tifs reduce``'s loader
-  and in the independent ``rosbags`` reader; what it holds must be exactly the first messages of each topic,
-  byte for byte. The data lost (kill time minus the last recovered receive time) is printed. 1 trial of a 4 s
-  flight in CI, 20 of 10 s flights with ``TIFS_LONG_TESTS=1``.
+  and in the independent ``rosbags`` reader; what it holds must be exactly the first messages of each topic
+  the replayer published (today's encoding of the bag's, as received), byte for byte and in order. The data
+  lost (kill time minus the last recovered receive time) is printed. 1 trial of a 4 s flight in CI, 20 of
+  10 s flights with ``TIFS_LONG_TESTS=1``.
 - **damaged files**: ``tifs reduce`` and ``tifs replay`` given a truncated, a corrupted (chunk data, record
   header) and a foreign MCAP file (JSON messages; a ROS 2 type of another name on our topic) and a file that
   is not MCAP at all: a clear one-line error, and whatever can be read is used.
@@ -52,6 +53,17 @@ def _source_messages(path) -> dict[str, list[bytes]]:
     out: dict[str, list[bytes]] = {}
     for m in bag.BagReader(path).messages():
         out.setdefault(m.topic, []).append(m.data)
+    return out
+
+
+def _published_messages(path) -> dict[str, list[bytes]]:
+    """What ``tifs replay`` puts on DDS from a bag, per topic in its publishing order, as a subscriber
+    receives it: its messages sorted by log time, those recorded under an older tifs_msgs definition
+    re-encoded under today's (:func:`tifs_vss.replay.select_messages`), each CDR payload padded with zeros to a
+    multiple of 4 bytes as Fast DDS sends it (rclpy serializes a 97-byte PilotForces; the recorder receives 100)."""
+    out: dict[str, list[bytes]] = {}
+    for m in replay.select_messages(path)[0]:
+        out.setdefault(m.topic, []).append(m.data + b"\x00" * (-len(m.data) % 4))
     return out
 
 
@@ -143,7 +155,7 @@ def _kill_trial(tmp_path: Path, env: dict, rng: random.Random, source: dict, rat
 
 def _trials(tmp_path, ros_env, n: int, seed: int, flight: float) -> list[dict]:
     rng = random.Random(seed)
-    source = _source_messages(RIG_BAG)
+    source = _published_messages(RIG_BAG)
     rate = _replay_rate(RIG_BAG)
     results = []
     for i in range(n):
@@ -366,7 +378,7 @@ def test_a_full_disk_stops_the_recorder_with_a_message_and_keeps_what_was_writte
         for m in reader.messages():
             got.setdefault(m.topic, []).append(m.data)
         assert all("without a footer" in p for p in reader.problems), reader.problems
-        kept = _is_prefix(got, _source_messages(RIG_BAG))
+        kept = _is_prefix(got, _published_messages(RIG_BAG))
         assert sum(kept.values()) > 0
         # recovered on a disk with room, it is a complete bag that rosbags reads
         roomy = tmp_path / "copied"
