@@ -14,9 +14,10 @@ graph took to fly it. SIGINT and SIGTERM stop it cleanly: the bag is closed with
 ``metadata.yaml``. After a kill -9, ``tifs record --recover <bag>`` makes the bag valid again (see
 :func:`tifs_vss.bag.recover`).
 
-While it records it reports on stdout, each time they change, how many publishers each of its subscriptions
-has matched and which nodes it sees in the graph (``tifs-record-graph: {...}``): the rig flies no frame before
-the recorder has matched every publisher of every recorded topic.
+Its first line on stdout is the ready line (``tifs record: recording ...``: every subscription exists); after
+it, each time they change, it reports how many publishers each of its subscriptions has matched and which
+nodes it sees in the graph (``tifs-record-graph: {...}``): the rig flies no frame before the recorder has
+matched every publisher of every recorded topic.
 
 With ``--fdr`` it also writes the flight-data-recorder channel table (report Section VIII;
 :mod:`tifs_vss.core.fdr`) on ``/fdr/channels`` alongside the full-rate topics.
@@ -273,8 +274,7 @@ class Recorder:
         self._timer = node.create_timer(max(0.01, writer.flush_interval / 2), self._tick)
         self._on_graph, self._graph = on_graph, None
         if on_graph is not None:
-            self._graph_timer = node.create_timer(GRAPH_PERIOD, self._look_at_graph)
-            self._look_at_graph()
+            self._graph_timer = node.create_timer(GRAPH_PERIOD, self.report_graph)
 
     def graph(self) -> dict:
         """``{"matched": {topic: publishers matched}, "nodes": [node names in the graph]}``."""
@@ -283,7 +283,10 @@ class Recorder:
             "nodes": sorted(set(self.node.get_node_names())),
         }
 
-    def _look_at_graph(self) -> None:
+    def report_graph(self) -> None:
+        """Call ``on_graph`` with :meth:`graph` if it changed since the last report (every GRAPH_PERIOD)."""
+        if self._on_graph is None:
+            return
         now = self.graph()
         if now != self._graph:
             self._graph = now
@@ -430,8 +433,8 @@ def record(
 ) -> dict[str, bag.TopicStats]:
     """Record until ``stop`` is set, SIGINT/SIGTERM, or ``duration`` [s] passes; returns per-topic counts.
 
-    ``ready(writer)`` is called once every subscription exists; ``on_graph(report)`` whenever the publishers
-    matched or the graph's nodes change (:meth:`Recorder.graph`)."""
+    ``ready(writer)`` is called once every subscription exists; ``on_graph(report)`` then, and again whenever
+    the publishers matched or the graph's nodes change (:meth:`Recorder.graph`)."""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.signals import SignalHandlerOptions
@@ -465,6 +468,7 @@ def record(
         executor.add_node(node)
         if ready is not None:
             ready(writer)
+        recorder.report_graph()  # the first graph report after the ready line, at once
         t_end = None if duration is None else time.monotonic() + duration
         while not stop.is_set() and (t_end is None or time.monotonic() < t_end):
             executor.spin_once(timeout_sec=0.05)
