@@ -16,10 +16,12 @@ scheduling), ``/vss/disengage`` (the dump button, from any station) and ``/vss/r
 
 **Frame watchdog.** Data ages are counted in frames, so they cannot grow when no frame comes at all: a dead
 or frozen frame master (the airframe) stops every frame of the graph, in either clock mode. While engaged,
-no frame computed here for ``frame_watchdog`` seconds of wall time (a steady clock, immune to system-clock
-steps) trips the VSS without waiting for a frame: the block latches (a dump from "frame watchdog", recorded at
-the next frame) and a tripped status and an ``engage = false`` heartbeat go out at once, so the servos revert
-as soon as their own stall handling computes a frame. In lockstep the watchdog must be longer than
+or with a dump accepted that no frame has processed yet (the last heartbeat still says engage: the rig dumps
+when it sees the frame master's process die), no frame computed here for ``frame_watchdog`` seconds of wall
+time (a steady clock, immune to system-clock steps) trips the VSS without waiting for a frame: the block
+latches (a dump from "frame watchdog", recorded at the next frame; a pending dump keeps its own cause) and a
+tripped status and an ``engage = false`` heartbeat go out at once, once per stop of the frames, so the servos
+revert as soon as their own stall handling computes a frame. In lockstep the watchdog must be longer than
 ``stall_timeout``: a lost input stops the frames for one stall, and is then named as the cause.
 """
 
@@ -119,23 +121,39 @@ class SafetyTripNode(VssNode):
         self.block.initialize()
         self.last_status = None
         self.watchdog_trips = getattr(self, "watchdog_trips", 0)
+        self._watchdog_frame: int | None = None  # the last frame after which the watchdog sent the disengage
         if getattr(self, "_watchdog_timer", None) is None:
             period = min(0.05, self.params["frame_watchdog"] / 4)
             self._watchdog_timer = self.create_timer(period, self._watchdog, clock=self.steady_clock)
 
     def _watchdog(self) -> None:
-        """No frame for ``frame_watchdog`` s while engaged: trip now (see the module docstring)."""
+        """No frame for ``frame_watchdog`` s while the servos were last told to engage: trip now (see the
+        module docstring)."""
         block, sync = getattr(self, "block", None), self.sync
-        if not self.active or block is None or sync is None or int(block.state) != int(safety.State.ENGAGED):
+        if not self.active or block is None or sync is None or self._watchdog_frame == sync.last_k:
+            return
+        dump_station = self._unprocessed_dump()
+        if int(block.state) != int(safety.State.ENGAGED) and dump_station is None:
             return
         idle = sync.idle_time()
         if not idle >= self.params["frame_watchdog"]:
             return
+        self._watchdog_frame = sync.last_k
         self.watchdog_trips += 1
         text = f"frame watchdog: no frame for {idle:.2f} s after frame {sync.last_k} (frame master stopped)"
         self.get_logger().error(text)
+        if dump_station is not None:
+            self._publish_disengaged(signals.VssStatus.CAUSE_DUMP, "dump", f"dump from {dump_station} ({text})")
+            return
         block.dump(text)
         self._publish_disengaged(signals.VssStatus.CAUSE_STALE, "frame", text)
+
+    def _unprocessed_dump(self) -> str | None:
+        """The station of a dump accepted that no frame has processed yet, else None."""
+        block = getattr(self, "block", None)
+        if block is None or not bool(getattr(block, "_dump_pending", False).any()):
+            return None
+        return getattr(block, "_dump_station", "") or "unknown station"
 
     # -- node supervision --------------------------------------------------------------------------------
     def _check_graph(self) -> None:
@@ -224,9 +242,8 @@ class SafetyTripNode(VssNode):
     def leave_disengaged(self, reason: str) -> None:
         """Say on the wire that the VSS is disengaged: a last status and a heartbeat with engage = false. A dump
         that no frame has processed yet (the rig's dump at the end of a run) is the cause, not the node leaving."""
-        block = getattr(self, "block", None)
-        if block is not None and bool(getattr(block, "_dump_pending", False).any()):
-            station = getattr(block, "_dump_station", "") or "unknown station"
+        station = self._unprocessed_dump()
+        if station is not None:
             text = f"dump from {station} (safety trip {reason}: VSS disengaged)"
             self._publish_disengaged(signals.VssStatus.CAUSE_DUMP, "dump", text)
             return
