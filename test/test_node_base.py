@@ -94,6 +94,27 @@ def test_lockstep_stall_loses_the_missing_input_and_its_age_grows():
     assert f3.ages["air"] == 0 and s.lost == frozenset()
 
 
+def test_an_input_of_two_stall_timeouts_waits_out_its_sources_stall_and_the_frame_stalls_once():
+    """The servos' heartbeat (``stall_timeouts=2``): the safety trip decides frame k only after its own stall on
+    the data both wait for, so the servos must not step on without that decision (a trip, or a dump the rig sent
+    when the frame master died, would otherwise be discarded as late)."""
+    inputs = (Input("vss", trigger=True, stall_timeouts=2), Input("tifs"), Input("air"))
+    s = FrameSync(inputs, LOCKSTEP, 1.0)
+    for k in (0, 1):
+        s.offer("tifs", _state(k), 0.0)
+        s.offer("air", _air(k), 0.0)
+    s.offer("vss", _vss(0), 0.0)
+    s.offer("tifs", _state(2), 1.0)  # frame 2 begins; air[2] and vss[2] never come
+    assert [f.k for f in s.offer("vss", _vss(1), 1.0)] == [1]
+    assert s.poll(2.1) == [] and s.lost == {"air"} and s.stalls == 1  # one timeout: air lost, vss still awaited
+    (f2,) = s.offer("vss", _vss(2), 2.5)  # the source's decision, after its own stall: used, fresh
+    assert f2.k == 2 and f2.ages["vss"] == 0 and f2.ages["air"] == 1
+    s.offer("tifs", _state(3), 3.0)  # frame 3: vss[3] never comes (the source is dead)
+    assert s.poll(4.1) == [] and s.stalls == 1
+    (f3,) = s.poll(5.1)  # two timeouts: lost; one stall of frame 3 for both of its lost inputs
+    assert f3.k == 3 and f3.ages["vss"] == 1 and s.lost == {"air", "vss"} and s.stalls == 2
+
+
 def test_a_new_flight_has_its_own_ages_and_its_frame_0_is_not_out_of_order():
     """The fault campaign read a node's age_frames_max across flights (a killed input's 15,000 frames showed in
     every later flight of the process); a reset (activation: a new flight) starts the per-flight figures again."""

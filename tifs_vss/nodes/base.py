@@ -190,13 +190,18 @@ class Input:
     ``previous``: the k-1 feedback of docs/architecture.md. ``trigger``: in real time its arrival computes
     the frame (exactly one input of a node is the trigger; choose the one its source publishes last, as
     nodes publish in the order of their OUTPUTS). ``optional``: may be switched off by
-    configuration (e.g. the model's gust input when the patch panel connects it to nothing).
+    configuration (e.g. the model's gust input when the patch panel connects it to nothing). ``stall_timeouts``:
+    in lockstep, how many stall timeouts a started frame waits for this input before it is lost; 2 for an input
+    whose source waits out a stall of its own on the same frame's data first (the engage-enable heartbeat: the
+    safety trip decides frame k, a dump or a trip included, only after its stall, and a servo stepping on
+    without that decision would disengage frames later, or never if the frames have stopped).
     """
 
     prefix: str
     previous: bool = False
     trigger: bool = False
     optional: bool = False
+    stall_timeouts: int = 1
 
     @property
     def offset(self) -> int:
@@ -338,6 +343,7 @@ class FrameSync:
         self.resyncs = 0  # lockstep: jumps ahead to the graph's frames after falling behind (see _resync)
         self.frames_jumped = 0
         self._started_at: float | None = None  # wall time the pending frame received its first input
+        self._stalled_k: int | None = None  # the last frame a stall lost inputs of
         self.last_compute_wall = math.nan
 
     # -- intake --------------------------------------------------------------------------------------------
@@ -610,15 +616,25 @@ class FrameSync:
         now = time.monotonic() if now is None else now
         if self.mode != LOCKSTEP or self.next_k is None or self._started_at is None:
             return []
-        if now - self._started_at < self.stall_timeout:
+        waited = now - self._started_at
+        if waited < self.stall_timeout:
             return self._release(now) if self._lost else []
         k = self.next_k
-        missing = [p for p in self.inputs if not self._available(p, k) and p not in self._lost and self._heard(p)]
+        missing = [
+            p
+            for p, spec in self.inputs.items()
+            if not self._available(p, k)
+            and p not in self._lost
+            and self._heard(p)
+            and waited >= spec.stall_timeouts * self.stall_timeout
+        ]
         if missing:
+            if self._stalled_k != k:  # one stall of frame k, however many timeouts its inputs wait
+                self._stalled_k = k
+                self.stalls += 1
             for p in missing:
                 self._lost.add(p)
                 self.stats[p].lost += 1
-            self.stalls += 1
         return self._release(now)
 
     def _heard(self, prefix: str) -> bool:

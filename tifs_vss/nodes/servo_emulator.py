@@ -5,11 +5,12 @@ hinge moments, airspeed and altitude for the thrust) into :class:`tifs_vss.core.
 ``servo[k]``. The node only feeds the block: the block obeys ``cmd`` only while the heartbeat is fresh
 (its ``sequence`` advancing) and otherwise drives the surfaces to the safety pilot's positions.
 
-A heartbeat that did not arrive for this frame (late in real time, lost in lockstep after a stall) is given
-to the block as missing, so a dead or frozen safety trip disengages the servos by itself. On the first frame
-the surfaces start at the safety pilot's positions (the trim), as in the batch simulator. Frames the node never
-computed (frozen, or jumped over to rejoin the graph after a fault) count as missed heartbeats: a thawed emulator
-reverts at once.
+A heartbeat that did not arrive for this frame (late in real time, lost in lockstep after two stalls: the
+safety trip waits out its own on the same data first, and its decision for the frame, a trip included, must
+arrive) is given to the block as missing, so a dead or frozen safety trip disengages the servos by itself. On
+the first frame the surfaces start at the safety pilot's positions (the trim), as in the batch simulator. Frames
+the node never computed (frozen, or jumped over to rejoin the graph after a fault) count as missed heartbeats:
+a thawed emulator reverts at once.
 
 **Failure injection** (the emulation's FAILURE_* hooks, Table 4.1 servos): the dynamic parameters
 ``failure.<channel>`` (``none``, ``stuck``, ``hardover_max``, ``hardover_min``, ``float``, ``hydraulics``,
@@ -46,7 +47,8 @@ FAILURES = {
 class ServoEmulatorNode(VssNode):
     NAME = "servo_emulator"
     DESCRIPTION = "servo emulation (Table 4.1): obeys surface commands only while the heartbeat is fresh"
-    INPUTS = (Input("enable", trigger=True), Input("cmd"), Input("safety_pilot"), Input("tifs"))
+    # the heartbeat waits out the safety trip's own stall on this frame first (nodes/base.py Input)
+    INPUTS = (Input("enable", trigger=True, stall_timeouts=2), Input("cmd"), Input("safety_pilot"), Input("tifs"))
     OUTPUTS = ("servo",)
     PARAMETERS = (
         ParamSpec("servo_config", "servos.yaml", description="servo settings (Table 4.1)"),

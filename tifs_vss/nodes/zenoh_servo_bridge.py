@@ -53,7 +53,8 @@ class ZenohServoBridgeNode(VssNode):
     EVERY_FRAME = True  # a link: every frame passed on, as the patch panel queues it (nodes/base.py)
     NAME = "zenoh_servo_bridge"
     DESCRIPTION = "servo link to a servo box over Zenoh: commands and engage-enable down, servo states up"
-    INPUTS = (Input("enable", trigger=True), Input("cmd"), Input("safety_pilot"), Input("tifs"))
+    # the heartbeat waits out the safety trip's own stall on this frame first (nodes/base.py Input)
+    INPUTS = (Input("enable", trigger=True, stall_timeouts=2), Input("cmd"), Input("safety_pilot"), Input("tifs"))
     OUTPUTS = ("servo",)
     PARAMETERS = (
         ParamSpec(
