@@ -159,7 +159,9 @@ def test_a_foxglove_client_sees_every_channel_tf_and_advancing_frames_and_the_ba
     codec = bag.codec("tifs_msgs/msg/AircraftState")
     frames = [codec.decode(m)["frame"] for m in client.messages["/tifs/state"]]
     assert frames[-1] > frames[0] and frames == sorted(frames), frames[:20]
-    tf_schema = Schema(1, foxglove_bridge.TF_TYPE, "ros2msg", foxglove_bridge.tf_definition().encode())
+    tf_schema = Schema(
+        id=1, name=foxglove_bridge.TF_TYPE, encoding="ros2msg", data=foxglove_bridge.tf_definition().encode()
+    )
     decode_tf = DecoderFactory().decoder_for("cdr", tf_schema)
     children = {t.child_frame_id for m in client.messages["/tf"] for t in decode_tf(m).transforms}
     parents = {t.header.frame_id for m in client.messages["/tf"] for t in decode_tf(m).transforms}
