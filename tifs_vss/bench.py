@@ -102,8 +102,13 @@ SYNTH_VERSION = 1  # of the synthetic 1-hour bag (part of its cache key)
 class Plan:
     """How long and how much each benchmark runs (``FULL`` or ``TINY``)."""
 
+    def rig_duration_at(self, rate: float) -> float:
+        """[s] of the real-time rig flight at ``rate``."""
+        return self.rig_duration_100hz if rate == 100.0 else self.rig_duration
+
     rig_rates: tuple[float, ...] = (100.0, 200.0)
-    rig_duration: float = 60.0  # [s] flown at each rate (at least 60 s)
+    rig_duration: float = 60.0  # [s] flown at each rate but 100 Hz (at least 60 s)
+    rig_duration_100hz: float = 600.0  # [s] at 100 Hz: ten minutes engaged
     baseline_duration: float = 10.0  # [s] of the sleep loop and of the ping-pong at each rate
     lockstep_scenario: str = "elevator_step"
     lockstep_duration: float | None = None  # [s] (None: the scenario's)
@@ -124,6 +129,7 @@ FULL = Plan()
 TINY = Plan(
     rig_rates=(100.0,),
     rig_duration=1.6,
+    rig_duration_100hz=1.6,
     baseline_duration=0.5,
     lockstep_duration=1.5,
     batch_duration=0.2,
@@ -541,14 +547,34 @@ def _first_by_frame(col: dict[str, np.ndarray], key: str) -> dict[int, float]:
     return out
 
 
-def _trip_frame(summary: dict[str, Any]) -> int | None:
-    """The frame of the first trip in the rig's status history (state 2 = tripped), None if none."""
+def _first_trip(summary: dict[str, Any]) -> dict[str, Any] | None:
+    """The first trip in the rig's status history (state 2 = tripped), None if none."""
     from .core import signals
 
     for s in summary.get("status_history") or []:
         if int(s.get("state", -1)) == signals.VssStatus.STATE_TRIPPED:
-            return int(s.get("frame", 0))
+            return s
     return None
+
+
+def _trip_frame(summary: dict[str, Any]) -> int | None:
+    trip = _first_trip(summary)
+    return None if trip is None else int(trip.get("frame", 0))
+
+
+def trip_kind(cause: int) -> str:
+    """What a trip says about the run: ``timing`` (a stale input, a lost node or link: the schedule), ``following
+    error`` (the law), ``limit`` (the flight reached a command or airplane limit) or ``other``."""
+    from .core import signals
+
+    S = signals.VssStatus
+    if cause in (S.CAUSE_STALE, S.CAUSE_NODE_LOST, S.CAUSE_LINK_LOST):
+        return "timing"
+    if cause == S.CAUSE_FOLLOWING_ERROR:
+        return "following error"
+    if cause in (S.CAUSE_LIMIT, S.CAUSE_RATE_LIMIT, S.CAUSE_COMBINATION):
+        return "limit"
+    return "other"
 
 
 def analyze_rig_run(run: dict[str, Any], rate: float, frames_expected: int) -> dict[str, Any]:
@@ -571,6 +597,8 @@ def analyze_rig_run(run: dict[str, Any], rate: float, frames_expected: int) -> d
         "engaged": bool(engaged_frames),
         "engaged_at_frame": engaged_frames[0] if engaged_frames else None,
         "trip_frame": trip,
+        "trip_kind": None if trip is None else trip_kind(int(_first_trip(summary).get("cause", 0))),
+        "trip_message": None if trip is None else _first_trip(summary).get("message"),
         "status_history": summary.get("status_history"),
         "frames_expected": frames_expected,
         "monitor_latency": summary.get("latency"),
@@ -696,12 +724,11 @@ def bench_rig_latency(plan: Plan, work: Path, progress: Progress, memory_out: di
     """Rig latency (docs/performance.md, "Rig latency") at each of ``plan.rig_rates``."""
     env = ros_env()
     scen = {}
+    texts = {}
     for rate in plan.rig_rates:
-        name, text = bench_scenario_text("elevator_step", rate, plan.rig_duration)
+        name, texts[name] = bench_scenario_text("elevator_step", rate, plan.rig_duration_at(rate))
         scen[rate] = name
-    overlay = config_overlay(
-        work, {scen[r]: bench_scenario_text("elevator_step", r, plan.rig_duration)[1] for r in scen}
-    )
+    overlay = config_overlay(work, texts)
     env_rig = {**env, "TIFS_CONFIG_DIR": str(overlay)}
     out: dict[str, Any] = {"benchmark": "rig_latency", "hops": LATENCY_HOPS, "rates": [], "targets": []}
     for rate in plan.rig_rates:
@@ -729,12 +756,13 @@ def _rig_latency_at(
     env_rig: dict[str, str],
 ) -> dict[str, Any]:
     """Baselines, the engaged real-time run and, if it stopped early, the disengaged one, at one rate."""
-    frames_expected = int(round(plan.rig_duration * rate)) - 1
-    entry: dict[str, Any] = {"rate_hz": rate, "scenario": scenario, "duration_s": plan.rig_duration}
+    duration = plan.rig_duration_at(rate)
+    frames_expected = int(round(duration * rate)) - 1
+    entry: dict[str, Any] = {"rate_hz": rate, "scenario": scenario, "duration_s": duration}
     entry["load_avg_before"] = list(os.getloadavg())
     entry["baselines"] = _baselines(rate, plan.baseline_duration, env, progress)
-    timeout = plan.rig_duration * 3 + 180
-    progress(f"{rate:g} Hz: tifs rig --clock realtime, engaged, {plan.rig_duration:g} s")
+    timeout = duration * 3 + 180
+    progress(f"{rate:g} Hz: tifs rig --clock realtime, engaged, {duration:g} s")
     cmd = tifs_command("rig", "--clock", "realtime", "--scenario", scenario)
     run = run_rig(
         [*cmd, "--out", str(work / f"rig_{rate:g}hz_engaged")],
@@ -750,7 +778,7 @@ def _rig_latency_at(
         f"{frames_expected} frames published" + (f"; {runs[0]['error']}" if runs[0]["error"] else "")
     )
     if plan.rig_fallback and runs[0]["frames_published"] < 0.95 * frames_expected:
-        progress(f"{rate:g} Hz: the engaged run stopped early; the same rig disengaged, {plan.rig_duration:g} s")
+        progress(f"{rate:g} Hz: the engaged run stopped early; the same rig disengaged, {duration:g} s")
         d_out = work / f"rig_{rate:g}hz_disengaged"
         dcmd = [
             sys.executable,
@@ -783,7 +811,7 @@ def _rig_targets(entry: dict[str, Any]) -> list[dict[str, Any]]:
         p99 = lat.get("p99_ms")
         note = f"{lat.get('n', 0)} frames; exit {run['exit_status']}"
         if run.get("trip_frame") is not None:
-            note += f"; tripped at frame {run['trip_frame']} (frames after the trip included)"
+            note += f"; {run.get('trip_kind') or 'a'} trip at frame {run['trip_frame']} (frames after it included)"
         if run.get("error"):
             note += f"; stopped: {run['error']}"
         if rate == 100.0:
