@@ -306,22 +306,7 @@ def _fill_record(record: Any, decoded: Any) -> None:
             setattr(record, f.name, value)
 
 
-# Primitive ros2msg types -> struct codes (little endian)
-_CODES = {
-    "float64": "d",
-    "float32": "f",
-    "int8": "b",
-    "uint8": "B",
-    "byte": "B",
-    "char": "B",
-    "int16": "h",
-    "uint16": "H",
-    "int32": "i",
-    "uint32": "I",
-    "int64": "q",
-    "uint64": "Q",
-    "bool": "?",
-}
+_CODES = msgdef.STRUCT_CODES
 
 
 def _split_definition(type_name: str, text: str) -> dict[str, msgdef.MsgDef]:

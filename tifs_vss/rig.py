@@ -34,7 +34,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import importlib
 import json
 import math
 import os
@@ -331,16 +330,9 @@ def _ros_value(v: Any) -> str:
 # ----------------------------------------------------------------------------------------------------------
 def node_class(executable: str) -> type | None:
     """The VssNode subclass behind an executable, or None while the node is not written."""
-    from .nodes.base import VssNode
+    from .nodes.container import node_class as of_executable  # late: rclpy only when the drawing needs it
 
-    try:
-        module = importlib.import_module(f"tifs_vss.nodes.{executable}")
-    except ImportError:
-        return None
-    for obj in vars(module).values():
-        if isinstance(obj, type) and issubclass(obj, VssNode) and obj is not VssNode and obj.NAME == executable:
-            return obj
-    return None
+    return of_executable(executable)
 
 
 def graph_edges(desc: RigDescription, model_gust_source: str | None = None) -> list[tuple[str, str, str, str]]:

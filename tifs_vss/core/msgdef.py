@@ -15,6 +15,22 @@ from pathlib import Path
 
 _FIELD = re.compile(r"^\s*([A-Za-z_][\w/]*)(\[\d*\])?\s+([A-Za-z_]\w*)\s*(?:=\s*([^#]+?))?\s*(?:#\s*(.*))?$")
 _UNIT = re.compile(r"\[([^\]]+)\]")
+# primitive ros2msg types -> little-endian struct codes (the CDR codecs of the bags and of the nodes)
+STRUCT_CODES = {
+    "float64": "d",
+    "float32": "f",
+    "int8": "b",
+    "uint8": "B",
+    "byte": "B",
+    "char": "B",
+    "int16": "h",
+    "uint16": "H",
+    "int32": "i",
+    "uint32": "I",
+    "int64": "q",
+    "uint64": "Q",
+    "bool": "?",
+}
 
 
 @dataclass(frozen=True)

@@ -30,21 +30,7 @@ from typing import Any
 from .. import convert
 from ..core import msgdef, signals
 
-_CODES = {
-    "float64": "d",
-    "float32": "f",
-    "int8": "b",
-    "uint8": "B",
-    "byte": "B",
-    "char": "B",
-    "int16": "h",
-    "uint16": "H",
-    "int32": "i",
-    "uint32": "I",
-    "int64": "q",
-    "uint64": "Q",
-    "bool": "?",
-}
+_CODES = msgdef.STRUCT_CODES
 _FLOAT_CODES = {"d", "f"}
 
 
