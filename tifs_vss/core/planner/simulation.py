@@ -261,7 +261,7 @@ def _exceedances(
             lo, hi = _poisson_interval(k, exposure) if exposure > 0 else (math.nan, math.nan)
             rice_plan = 2 * q["n0"] * math.exp(-(lv**2) / (2 * q["sigma"] ** 2))
             rice_meas = 2 * zero_up * math.exp(-(lv**2) / (2 * sigma**2)) if sigma > 0 else math.nan
-            rice_shaped = shaped["exceedance_rate"][i] if shaped else math.nan
+            rice_shaped = shaped["exceedance_rate"][i] if shaped else None  # the (3.12) shape is the flaps' alone
             rows.append([surface, lv / DEG, k, r, lo, hi, rice_plan, rice_meas, rice_shaped])
             if tag == "dlf":
                 points.append(
