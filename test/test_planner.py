@@ -1025,10 +1025,12 @@ def test_monte_carlo_beside_rice(inputs, report):
 @pytest.mark.slow
 def test_verify_flies_the_edges(inputs, report):
     """--verify: just beyond the high-speed edge the safety trip refuses engagement on the predicted check
-    (limits.aft_fuselage, 3.17); beyond the abrupt elevator step it trips on the predicted limits.buffet (3.16,
-    on the commanded DLF at the trim alpha); inside the low-speed edge the loop engages and does not trip; the
-    1.15 V_s edge is reported as unmonitored. Just inside the largest step the closed loop's DLF command
-    overshoots the instantaneous (4.22) requirement (it trips too): that is measured and reported."""
+    (limits.aft_fuselage, 3.17); beyond the abrupt elevator step (4.22, the DLF's room measured as lift through
+    the (3.12) shape) it trips on the check of the predicted limit (the elevator hinge moment, cmd.elevator);
+    inside the low-speed edge the loop engages and does not trip; the 1.15 V_s edge is reported as unmonitored.
+    The step is flown as the shortest ramp that keeps the planned DLF command under the command-rate monitor,
+    so that no run trips on that monitor. Just inside the largest step the closed loop's commands overshoot the
+    instantaneous (4.22) requirement (it trips too): that is measured and reported."""
     v = planner.verify(inputs, report, duration=3.0)
     print("\n" + "\n".join(v["summary"]))
     by = {(c["edge"], c["where"]): c for c in v["cases"]}
@@ -1037,7 +1039,13 @@ def test_verify_flies_the_edges(inputs, report):
     assert by[("ve_min_trim", "inside")]["agrees"] is True
     assert by[("ve_min_trim", "beyond")]["agrees"] is None  # 1.15 V_s: no safety monitor
     step = by[("largest_elevator_step", "beyond")]
-    assert step["agrees"] is True and step["trip_signal"] == "limits.buffet"
+    assert step["limit"] == report["cg_offset"]["largest_elevator_step"].limit
+    assert step["agrees"] is True and step["trip_signal"] in step["safety_checks"]
+    rate = inputs.command_rate_max["direct_lift_flap"]
+    for where in ("inside", "beyond"):
+        run = by[("largest_elevator_step", where)]
+        assert "rate monitor" not in run.get("trip_message", "")
+        assert 0 < run["ramp"] <= 0.1 and abs(run["predicted_increment.direct_lift_flap"]) / run["ramp"] < rate
     inside = by[("largest_elevator_step", "inside")]
     ratio = inside["peak_command_increment.direct_lift_flap"] / inside["predicted_increment.direct_lift_flap"]
     assert 0.9 < ratio < 1.4  # the (4.22) requirement, with the law's overshoot

@@ -10,12 +10,12 @@ from typing import Any
 import numpy as np
 from scipy import optimize
 
-from .. import tifs_aero, trim
+from .. import model_following, tifs_aero, trim
 from ..aircraft import AircraftModel
 from ..units import DEG, G0
 from .aero import _root, coefficients, dlf_for_lift
 from .edges import find_edges
-from .inputs import VSS_CHANNELS, PlanInputs
+from .inputs import FRAME_RATE, VSS_CHANNELS, PlanInputs
 from .margins import available_range, dlf_lift_envelope, lift_margins, trim_margins
 from .operating_points import (
     OperatingPoint,
@@ -150,6 +150,7 @@ def _abrupt_section(inputs: PlanInputs, ops: Sequence[OperatingPoint]) -> PlanSe
                 for end in ("lower", "upper")
             ],
         }
+        _one_frame_steps(inputs, sec, op, tag)
         sec.add(f"alpha{tag}", f"alpha ({op.label})", op.alpha, "deg")
         sec.add(f"qbar{tag}", f"dynamic pressure ({op.label})", op.qbar, "psf")
     sec.notes.append(
@@ -159,6 +160,31 @@ def _abrupt_section(inputs: PlanInputs, ops: Sequence[OperatingPoint]) -> PlanSe
         "and the aft-fuselage line at the trim alpha, which the safety trip enforces on the command."
     )
     return sec
+
+
+def _one_frame_steps(inputs: PlanInputs, sec: PlanSection, op: OperatingPoint, tag: str) -> None:
+    """For :func:`_abrupt_section`: a truly one-frame step is bounded by the safety trip's command-rate monitors
+    (config/safety.yaml rate_max on cmd.<control>, a VSS malfunction detector), not by (4.21)'s limits."""
+    for ch, rate in inputs.command_rate_max.items():
+        step = rate / FRAME_RATE
+        sec.add(
+            f"{ch}_one_frame_step{tag}",
+            f"largest one-frame {ch} command step ({op.label})",
+            step,
+            "deg",
+            limit=f"rate_monitor.{ch}",
+        )
+        if ch in _PRIMARY:
+            key, label, unit = _PRIMARY[ch]
+            d = responses(inputs.tifs, op, **{ch: op.controls[ch] - step}) - responses(inputs.tifs, op)
+            sec.add(
+                f"{key}_one_frame{tag}",
+                f"{label} of a one-frame {ch} step down ({op.label})",
+                float(d[_RESPONSES.index(key)]),
+                unit,
+                limit=f"rate_monitor.{ch}",
+                equation="(4.21)",
+            )
 
 
 def control_jacobian(aircraft: AircraftModel, op: OperatingPoint, names: Sequence[str], h: float = 1e-4) -> np.ndarray:
@@ -203,6 +229,8 @@ def cg_offset(inputs: PlanInputs, op: OperatingPoint, model_trim: trim.TrimResul
                 s_max, lim = room_m, f"model_travel.{mc_name}"
             if tag == "":
                 sec.data[f"{mc_name}_step_sign"] = sign
+                if mc_name == "elevator":
+                    _one_frame_model_step(inputs, sec, op, du[names.index("direct_lift_flap")] * sign, step)
             rows.append(
                 {
                     "model_control": mc_name,
@@ -242,8 +270,29 @@ def cg_offset(inputs: PlanInputs, op: OperatingPoint, model_trim: trim.TrimResul
             for r_ in rows
         ],
     }
-    sec.notes.append("linear in the step about the trim: the TIFS control effectiveness is taken at the trim")
+    sec.data["direct_lift_flap_trim"] = op.controls["direct_lift_flap"]
+    sec.notes.append(
+        "linear in the step about the trim: the TIFS control effectiveness is taken at the trim; the DLF's room "
+        "is its lift through (3.12) (a lift decrement needs less travel below the trim, where the flap is steeper)"
+    )
     return sec
+
+
+def _one_frame_model_step(inputs: PlanInputs, sec: PlanSection, op: OperatingPoint, du: float, step: float) -> None:
+    """For :func:`cg_offset`: the largest model elevator step taken in one frame whose DLF command (through the
+    (3.12) shape, as the law commands it) stays under the command-rate monitor (config/safety.yaml rate_max)."""
+    rate = inputs.command_rate_max.get("direct_lift_flap")
+    if rate is None or abs(du) < 1e-12:
+        return
+    u0 = op.controls["direct_lift_flap"]
+    (linear,) = dlf_linear_equivalent(inputs, u0, (u0 + math.copysign(rate / FRAME_RATE, du),))
+    sec.add(
+        "largest_one_frame_elevator_step",
+        "largest model elevator step in one frame (the DLF command-rate monitor)",
+        abs((linear - u0) / du) * step,
+        "deg",
+        limit="rate_monitor.direct_lift_flap",
+    )
 
 
 def _largest_step(inputs: PlanInputs, op: OperatingPoint, names: Sequence[str], du: np.ndarray):
@@ -256,6 +305,7 @@ def _largest_step(inputs: PlanInputs, op: OperatingPoint, names: Sequence[str], 
         ref = op.controls[ch] if ch == "elevator" else 0.0
         if ch == "direct_lift_flap":
             (lo, llim), (hi, hlim) = dlf_lift_envelope(inputs, op)
+            lo, hi = dlf_linear_equivalent(inputs, op.controls[ch], (lo, hi))
         else:
             (lo, llim), (hi, hlim) = available_range(inputs, ch, qbar=op.qbar, alpha=op.alpha, reference=ref)
         u0 = op.controls[ch]
@@ -265,6 +315,20 @@ def _largest_step(inputs: PlanInputs, op: OperatingPoint, names: Sequence[str], 
             s_max, lim = room, hlim if up else llim
             sign = 1.0 if up == (du[j] > 0) else -1.0  # the model step's sign that drives it there
     return s_max, lim, sign
+
+
+def dlf_linear_equivalent(inputs: PlanInputs, trim_position: float, positions):
+    """The DLF increments at the trim's lift slope that make the lift of ``positions`` through the (3.12) shape,
+    as the law commands them (docs/model_following.md, "Control shapes"): u0 + (E(u) - E(u0)) / E'(u0)."""
+    shape = model_following.control_shapes(inputs.tifs)["direct_lift_flap"]
+    e0, k0 = shape.value(trim_position), shape.derivative(trim_position)
+    return tuple(float(trim_position + (shape.value(u) - e0) / k0) for u in positions)
+
+
+def dlf_shaped_position(inputs: PlanInputs, trim_position: float, increment: float) -> float:
+    """The DLF position that makes the lift of a linear ``increment`` at the trim's slope, through (3.12)."""
+    shape = model_following.control_shapes(inputs.tifs)["direct_lift_flap"]
+    return float(shape.position(trim_position, increment))
 
 
 def _elevator_offset_terms(

@@ -18,6 +18,7 @@ VSS_CHANNELS = tifs_aero.VSS_CONTROLS
 
 
 _RHO0 = atmosphere.RHO0
+FRAME_RATE = 100.0  # [Hz] the frame rate of every planned run, as the shipped scenarios (Section VIII data rate)
 
 
 @dataclass
@@ -38,6 +39,7 @@ class PlanInputs:
     sfs_sideslip_factor: float
     mismatch_model: AircraftModel
     engage_hinge_moment_fraction: float = 1.0  # engage only below this fraction of each hinge-moment limit
+    command_rate_max: dict[str, float] = field(default_factory=dict)  # rate monitors on cmd.<control> [rad/s]
     files: dict[str, str] = field(default_factory=dict)
 
     @classmethod
@@ -72,6 +74,7 @@ class PlanInputs:
             sfs_sideslip_factor=sfs.si("sideslip_factor", "dimensionless"),
             mismatch_model=mismatch,
             engage_hinge_moment_fraction=sec.section("engage").si("hinge_moment_fraction", "dimensionless"),
+            command_rate_max=_command_rate_monitors(sec),
             files={
                 "model": str(model_file),
                 "mismatch_model": str(mm_file),
@@ -126,3 +129,17 @@ class PlanInputs:
 
     def tas(self, ve: float, h: float | None = None) -> float:
         return float(atmosphere.tas_from_eas(ve, self.altitude if h is None else h))
+
+
+def _command_rate_monitors(sec: Section) -> dict[str, float]:
+    """The safety trip's rate monitors on the VSS commands (``monitors`` of config/safety.yaml, rate_max on
+    cmd.<control>), by control [rad/s]: the largest command change one frame may ask for."""
+    out = {}
+    for i, raw in enumerate(sec.raw("monitors", required=False, default=[]) or []):
+        m = Section(raw, sec.file, f"monitors[{i}]") if isinstance(raw, dict) else None
+        if m is None or not m.has("rate_max"):
+            continue
+        kind, _, ch = str(m.raw("signal")).partition(".")
+        if kind == "cmd" and ch in VSS_CHANNELS:
+            out[ch] = m.si("rate_max", "angular_rate", bounds=(0.0, None))
+    return out

@@ -39,6 +39,8 @@ def limit_label(key: str) -> str:
         return f"{ch} travel (Table 4.1)"
     if kind == "hinge_moment":
         return f"{ch} hinge-moment limit (Table 4.1)"
+    if kind == "rate_monitor":
+        return f"cmd.{ch} rate monitor, one frame (config/safety.yaml rate_max)"
     if kind == "model_travel":
         return f"model {ch} travel (model file)"
     if kind == "engage_hinge_moment":

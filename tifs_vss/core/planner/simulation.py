@@ -13,7 +13,7 @@ import numpy as np
 
 from .. import signals, trim
 from ..units import DEG, KT
-from .inputs import PlanInputs
+from .inputs import FRAME_RATE, PlanInputs
 from .operating_points import matched_trim, model_condition, trim_operating_point
 from .results import PlanReport, PlanSection
 from .rice import rice_section, shaped_flap_rate
@@ -28,7 +28,7 @@ def planned_scenario(
     inputs_: Sequence[Any] = (),
     gust: Any = None,
     seed: int = 0,
-    frame_rate: float = 100.0,
+    frame_rate: float = FRAME_RATE,
     engage_time: float = 1.0,
 ) -> Any:
     """A batch-simulator scenario for the plan's model and a condition of the planner's own (not a config file):

@@ -13,7 +13,8 @@ import numpy as np
 from .. import trim
 from ..config import ConfigError
 from ..units import DEG
-from .inputs import PlanInputs
+from .dynamic import dlf_shaped_position
+from .inputs import FRAME_RATE, PlanInputs
 from .results import PlanReport, limit_label, to_display
 from .simulation import one_to_one_condition, planned_scenario
 
@@ -131,8 +132,10 @@ def verify(
             "messages": messages[-3:],
         }
         rows.append(row)
+        ramp_text = f", a {c['ramp'] * 1000:.0f} ms ramp" if c.get("ramp") else ""
         summary.append(
-            f"{c['edge']} {c['where']} ({to_display(c['value'], c['unit']):.4g} {c['unit']}; predicted "
+            f"{c['edge']} {c['where']} ({to_display(c['value'], c['unit']):.4g} {c['unit']}"
+            f"{ramp_text}; predicted "
             f"{limit_label(c['limit'])} at {to_display(c['predicted'], c['unit']):.4g}): {reached}"
             f"{'; first servo saturation ' + ev['saturation'] if ev.get('saturation') else ''} -> {verdict}"
             + "".join(
@@ -151,6 +154,10 @@ def verify(
             "'Inside' agrees when the run engages and does not trip; 'beyond' when the safety trip fires (or "
             "refuses to engage) on the check that enforces the predicted limit. 1.15 V_s is an operational limit "
             "with no safety-trip monitor: beyond it the run is expected not to trip.",
+            "The abrupt model elevator step is flown as the shortest ramp (whole frames) whose planned (4.22) DLF "
+            "command increment stays under the command-rate monitor (config/safety.yaml rate_max on "
+            "cmd.direct_lift_flap): a one-frame step would trip that monitor first (abrupt section, "
+            "'direct_lift_flap_one_frame_step'), and the flight would not test the (4.22) edge.",
         ],
     }
 
@@ -226,9 +233,16 @@ def _elevator_step_cases(inputs: PlanInputs, report: PlanReport, frac: float) ->
     if cg is not None and not cg.error and "largest_elevator_step" in cg.items:
         e = cg["largest_elevator_step"]
         sign = cg.data.get("elevator_step_sign", -1.0)
+        ramp = abrupt_ramp(inputs, cg["direct_lift_flap_per_model_elevator"].value * (1 + frac) * e.value)
         for where, f in (("inside", 1 - frac), ("beyond", 1 + frac)):
             amp = sign * f * e.value
-            sig = scenario_mod.InputSignal(channel="auto.elevator", shape="step", start=step_time, amplitude=amp)
+            sig = scenario_mod.InputSignal(
+                channel="auto.elevator",
+                shape="ramp" if ramp > 0 else "step",
+                start=step_time,
+                amplitude=amp,
+                duration=ramp if ramp > 0 else math.inf,
+            )
             cases.append(
                 {
                     "edge": "largest_elevator_step",
@@ -237,15 +251,33 @@ def _elevator_step_cases(inputs: PlanInputs, report: PlanReport, frac: float) ->
                     "where": where,
                     "value": abs(amp),
                     "unit": "deg",
+                    "ramp": ramp,
                     "condition": lambda: one_to_one_condition(inputs),
                     "inputs": (sig,),
-                    "watch": {
-                        ch: cg[f"{ch}_per_model_elevator"].value * amp for ch in ("direct_lift_flap", "elevator")
-                    },
+                    "watch": _planned_increments(inputs, cg, amp),
                     "watch_from": step_time,
                 }
             )
     return cases
+
+
+def abrupt_ramp(inputs: PlanInputs, dlf_increment: float, frame_rate: float = FRAME_RATE) -> float:
+    """The shortest ramp [s], whole frames, over which an "abrupt" input asking ``dlf_increment`` [rad] of DLF
+    command keeps it under the safety trip's command-rate monitor (config/safety.yaml rate_max on
+    cmd.direct_lift_flap); 0 (a one-frame step) when there is no monitor or one frame is enough."""
+    rate = inputs.command_rate_max.get("direct_lift_flap", math.inf)
+    frames = math.ceil(abs(dlf_increment) * frame_rate / rate - 1e-9) if rate > 0 else 0
+    return frames / frame_rate if frames > 1 else 0.0
+
+
+def _planned_increments(inputs: PlanInputs, cg: Any, amp: float) -> dict[str, float]:
+    """The DLF and elevator command increments (4.22) plans for a model elevator step ``amp``; the DLF's through
+    its (3.12) lift shape from the trim, as the law commands it."""
+    out = {ch: cg[f"{ch}_per_model_elevator"].value * amp for ch in ("direct_lift_flap", "elevator")}
+    u0 = cg.data.get("direct_lift_flap_trim")
+    if u0 is not None:
+        out["direct_lift_flap"] = dlf_shaped_position(inputs, u0, out["direct_lift_flap"]) - u0
+    return out
 
 
 def _fly_case(inputs: PlanInputs, c: Mapping[str, Any], dur: float) -> tuple[dict[str, Any], list[str]]:
