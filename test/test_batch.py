@@ -123,9 +123,10 @@ def assert_following(result: batch.Result) -> dict:
         v = s[q]
         peak_max, rms_max = bound(s, q, result.scenario.gust.natural_turbulence)
         lines.append(f"{q:6s} {v['rms']:9.4f} {v['peak']:9.4f} {v['model_peak']:9.4f} {peak_max:9.4f} {v['unit']}")
-        if q in known:
+        inside = v["peak"] <= peak_max and v["rms"] <= rms_max
+        if q in known and not inside:  # in smooth air the same flight is inside
             assert v["peak"] == pytest.approx(known[q], rel=1e-3), f"{q}: {v['peak']:.4f} (pinned {known[q]})"
-        elif not (v["peak"] <= peak_max and v["rms"] <= rms_max):
+        elif not inside:
             bad.append(q)
     print(f"\n{result.scenario.name}: following errors over {s['_frames']['following']} frames")
     print("\n".join(lines))

@@ -424,7 +424,7 @@ def test_killing_a_node_trips_within_a_bounded_number_of_frames(tmp_path, ros_en
         status[tripped[0]].CAUSE_DUMP, status[tripped[0]].CAUSE_NODE_LOST, status[tripped[0]].CAUSE_STALE,
     )  # fmt: skip
     others = {n: rc for n, rc in summary["exit_codes"].items() if n != "gust_estimator"}
-    assert all(rc == 0 for rc in others.values()), others
+    assert all(rc == 0 for rc in others.values()), f"{others}\n{run.output[-3000:]}"
 
 
 @pytest.mark.slow
@@ -463,7 +463,7 @@ def test_killing_the_composed_process_trips_on_the_frame_watchdog(tmp_path, ros_
     assert "frame watchdog" in first.message or first.cause == first.CAUSE_DUMP, first.message
     assert not any(v for k, v in list(servo.items()) if k >= tripped[0]), "no servo state engaged after the trip"
     others = {n: rc for n, rc in summary["exit_codes"].items() if n not in hosted}
-    assert all(rc == 0 for rc in others.values()), others
+    assert all(rc == 0 for rc in others.values()), f"{others}\n{run.output[-3000:]}"
 
 
 @pytest.mark.slow
