@@ -51,7 +51,7 @@ import math
 import numpy as np
 import pytest
 
-from tifs_vss.core import atmosphere, batch, safety, scenario, servo, signals
+from tifs_vss.core import atmosphere, batch, factory, safety, scenario, servo, signals
 from tifs_vss.core.config import ConfigError, config_dir
 from tifs_vss.core.units import DEG, FT, KT
 
@@ -498,7 +498,7 @@ def test_settings_override_the_scenario_and_bad_values_stop_with_a_config_error(
     with pytest.raises(ConfigError):
         batch.prepare_scenario("no_such_scenario")
     with pytest.raises(ConfigError):
-        batch.gain_file("no_such_gains")
+        factory.gain_file("no_such_gains")
 
 
 @pytest.mark.slow

@@ -14,8 +14,7 @@ import pytest
 from tifs_vss.core import gain_synthesis as gs
 from tifs_vss.core import signals
 from tifs_vss.core.airframe import Airframe
-from tifs_vss.core.batch import EnsembleModelComputer
-from tifs_vss.core.model_computer import ModelComputer
+from tifs_vss.core.model_computer import EnsembleModelComputer, ModelComputer
 from tifs_vss.core.model_following import ModelFollowing, ModelFollowingSettings, control_shapes
 from tifs_vss.core.trim import load_condition
 from tifs_vss.core.units import DEG, FT

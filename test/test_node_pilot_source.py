@@ -10,10 +10,14 @@ import subprocess
 import pytest
 from node_harness import NodeUnderTest, ros2_run, same, trimmed_frame, wait_matched
 
-from tifs_vss.core import scenario, turbulence, units
-from tifs_vss.nodes.pilot_source import safety_pilot_positions
+from tifs_vss.core import factory, scenario, turbulence, units
 
 pytestmark = pytest.mark.ros
+
+
+def safety_pilot_positions(sc):
+    """The safety pilot's controls: the TIFS trimmed at the scenario's condition."""
+    return factory.safety_pilot_positions(factory.trim_tifs(sc, factory.Settings()))
 
 
 def test_pilot_source_plays_the_scenario_like_the_player(ros_env):

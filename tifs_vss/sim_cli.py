@@ -30,7 +30,7 @@ from typing import Any, TextIO
 import numpy as np
 
 from . import progress as progress_mod
-from .core import batch
+from .core import batch, factory
 from .core import scenario as scenario_mod
 from .core.config import ConfigError, exit_on_config_error
 from .core.signals import VssStatus
@@ -254,7 +254,7 @@ def run(args: argparse.Namespace) -> int:
     settings = settings_from_args(args)
     scenarios = [batch.prepare_scenario(n, settings) for n in names]  # every input checked before flying
     if settings.gains:
-        batch.gain_file(settings.gains)
+        factory.gain_file(settings.gains)
     reports, status = [], 0
     for sc in scenarios:
         with progress_mod.Progress(sc.name, sc.n_frames, unit="frame", show=args.progress) as bar:

@@ -1,7 +1,7 @@
 """`tifs servo-box`: the servo emulation as a process of its own on the servo host, talking over Zenoh only.
 
 The box runs the same core block as the graph's ``servo_emulator`` node, :class:`tifs_vss.core.servo.ServoEmulator`
-(Table 4.1), where the servo amplifiers would be, through the same step function
+(Table 4.1), built by the same factory, where the servo amplifiers would be, through the same step function
 (:func:`tifs_vss.core.batch.servo_emulator_step`), with no DDS and no ROS runtime. Each ``servo/enable`` of
 frame k from the VSS side's ``zenoh_servo_bridge`` steps it once and ``servo/state`` of frame k goes back
 (key expressions: :mod:`tifs_vss.zenoh_link`). When the VSS link is lost or falls silent, the box steps on its
@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from . import zenoh_link as zl
-from .core import batch, servo
+from .core import batch, factory, servo
 from .core.config import ConfigError
 
 HELP = "run the servo emulation (Table 4.1) as a separate servo box over Zenoh, with its own fail-safe"
@@ -319,7 +319,7 @@ def run(args: argparse.Namespace) -> int:
     rate = args.frame_rate or settings.frame_rate
     if not 1.0 <= rate <= 1000.0:
         raise ConfigError(None, "--frame-rate", rate, "a value in [1, 1000] Hz")
-    emulator = servo.ServoEmulator(servo.load_config(args.servo_config))
+    emulator = factory.build_servo_emulator(factory.Settings(servo_config=args.servo_config))
     return zl.run_station(
         args,
         "servo_box",

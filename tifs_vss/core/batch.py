@@ -1,9 +1,10 @@
 """The closed-loop batch simulator: every VSS block in one process, in the frame order of docs/architecture.md.
 
-From a scenario (:mod:`.scenario`) it builds every block from config and flies the closed loop at a fixed frame
-rate (the scenario's, 100 Hz by default, Section VIII). It is the reference the node graph in lockstep must
-reproduce frame for frame, and the engine of Monte Carlo work and of the capability planner. Each step of a frame
-is a public function here, which a node calls with the same inputs, so the two cannot drift.
+From a scenario (:mod:`.scenario`) it builds every block through the block factory (:mod:`.factory`), as the
+nodes build theirs, and flies the closed loop at a fixed frame rate (the scenario's, 100 Hz by default, Section
+VIII). It is the reference the node graph in lockstep must reproduce frame for frame, and the engine of Monte Carlo
+work and of the capability planner. Each step of a frame is a public function here, which a node calls with the
+same inputs, so the two cannot drift.
 
 Public API::
 
@@ -20,29 +21,28 @@ from __future__ import annotations
 import copy
 import dataclasses
 import math
+import multiprocessing
 import operator
 import os
 import time
 import warnings
 from collections.abc import Callable, Iterator, Mapping, Sequence
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from . import analysis, patch_panel, signals, turbulence
+from . import analysis, patch_panel, signals
 from . import feel as feel_mod
 from . import gust_estimator as gust_mod
 from . import scenario as scenario_mod
 from . import servo as servo_mod
-from .aircraft import AircraftModel, load_aircraft
 from .airframe import Airframe
-from .config import ConfigError, config_dir
-from .model_computer import ModelComputer
+from .config import ConfigError
+from .factory import Settings, build_blocks, prepare_scenario
+from .model_computer import EnsembleModelComputer
 from .safety import SafetyTrip, TripRecord
-from .sensors import AirDataSensors
-from .trim import TrimResult, trim
 from .units import DEG
 
 ENGAGED = signals.VssStatus.STATE_ENGAGED
@@ -82,70 +82,6 @@ SUMMARY_QUANTITIES = (
     ("e_beta", "beta", "deg", 1.0 / DEG),
     ("e_r", "r", "deg/s", 1.0 / DEG),
 )
-
-
-# ---------------------------------------------------------------------------------------------------------
-# Settings
-# ---------------------------------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class Settings:
-    """What a run overrides of its scenario, and the config files of the blocks (names in config/).
-
-    ``frame_rate`` [Hz], ``seed``, ``duration`` [s] and ``model`` (a config/models name) replace the scenario's;
-    ``gains`` names a gain file (config/gains/<name>.yaml or a path) instead of synthesizing gains for the
-    condition; ``natural_turbulence`` switches the airframe's turbulence on or off over the scenario;
-    ``engage`` False flies the whole run disengaged (the safety pilot's controls).
-    """
-
-    frame_rate: float | None = None
-    seed: int | None = None
-    duration: float | None = None
-    model: str | None = None
-    gains: str | None = None
-    natural_turbulence: bool | None = None
-    engage: bool = True
-    equations: str = "full"
-    tifs_config: str = "tifs.yaml"
-    servo_config: str = "servos.yaml"
-    feel_config: str = "feel.yaml"
-    safety_config: str = "safety.yaml"
-    sensors_config: str = "sensors.yaml"
-    gust_estimator_config: str = "gust_estimator.yaml"
-    turbulence_config: str = "turbulence.yaml"
-
-
-def prepare_scenario(scenario: Any, settings: Settings | None = None) -> scenario_mod.Scenario:
-    """The scenario (a Scenario, a name or a path) with the settings' overrides applied and checked."""
-    sc = scenario if isinstance(scenario, scenario_mod.Scenario) else scenario_mod.load(scenario)
-    s = settings or Settings()
-    where = "<settings>"
-    changes: dict[str, Any] = {}
-    if s.frame_rate is not None:
-        if not (1.0 <= s.frame_rate <= 1000.0):
-            raise ConfigError(where, "frame_rate", s.frame_rate, "a frame rate in [1, 1000] Hz")
-        changes["frame_rate"] = float(s.frame_rate)
-    if s.seed is not None:
-        if not (0 <= int(s.seed) < 2**63):
-            raise ConfigError(where, "seed", s.seed, "an integer in [0, 2^63)")
-        changes["seed"] = int(s.seed)
-    if s.duration is not None:
-        if not (0.01 <= s.duration <= 86400.0):
-            raise ConfigError(where, "duration", s.duration, "a duration in [0.01, 86400] s")
-        changes["duration"] = float(s.duration)
-    if s.model is not None:
-        if not (config_dir() / "models" / f"{s.model}.yaml").exists():
-            known = sorted(p.stem for p in (config_dir() / "models").glob("*.yaml"))
-            raise ConfigError(where, "model", s.model, f"a file in config/models: one of {known}")
-        changes["model"] = s.model
-    if s.natural_turbulence is not None:
-        changes["gust"] = dataclasses.replace(sc.gust, natural_turbulence=bool(s.natural_turbulence))
-    if s.equations not in ("full", "small_angle"):
-        raise ConfigError(where, "equations", s.equations, "'full' or 'small_angle'")
-    sc = dataclasses.replace(sc, **changes) if changes else sc
-    for sig in sc.inputs:
-        if sig.shape == "sweep" and max(sig.f_start, sig.f_end) >= 0.5 * sc.frame_rate:
-            raise ConfigError(sc.file, "frame_rate", sc.frame_rate, f"above twice the sweep's {sig.f_end:g} Hz")
-    return sc
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -275,276 +211,6 @@ def servo_emulator_step(
 def airframe_step(airframe: Airframe, dt: float, servo: Any) -> None:
     """Step 8: integrate x_p[k] -> x_p[k+1] with the surface positions and thrust of ``servo[k]`` held."""
     airframe.step(dt, servo)
-
-
-# ---------------------------------------------------------------------------------------------------------
-# Ensembles: the model computer
-# ---------------------------------------------------------------------------------------------------------
-def member_record(record: Any, i: Any) -> Any:
-    """The record of ensemble member ``i``: every array field indexed (scalars and strings as they are)."""
-    changes = {}
-    for f in dataclasses.fields(record):
-        v = getattr(record, f.name)
-        if dataclasses.is_dataclass(v):
-            changes[f.name] = member_record(v, i)
-        elif isinstance(v, np.ndarray) and v.ndim:
-            item = v[i]
-            changes[f.name] = item.item() if isinstance(item, np.generic) else item
-    return dataclasses.replace(record, **changes)
-
-
-def _record_key(record: Any) -> bytes:
-    """Every numeric field of a single run's record, as bytes: equal keys, equal records."""
-    values = [getattr(record, f.name) for f in dataclasses.fields(record)]
-    return np.array([v for v in values if isinstance(v, (int, float))], dtype=float).tobytes()
-
-
-def _merge_records(mask: np.ndarray, a: Any, b: Any) -> Any:
-    """``a`` where ``mask`` else ``b``, field by field (records of one type; non-numeric fields from ``a``)."""
-    changes = {}
-    for f in dataclasses.fields(a):
-        va, vb = getattr(a, f.name), getattr(b, f.name)
-        if isinstance(va, (float, int, np.ndarray)) and not isinstance(va, bool) and f.name not in ("frame", "stamp"):
-            changes[f.name] = np.where(mask, va, vb)
-    return dataclasses.replace(a, **changes)
-
-
-class EnsembleModelComputer:
-    """The model computer for an ensemble: each member engages on its own frame, from its own TIFS state.
-
-    :class:`~.model_computer.ModelComputer` integrates and outputs any number of members at once, but its
-    engagement (the trim at the TIFS's flight condition, :meth:`~.ModelComputer.initialize_from`) is for one
-    airplane, and it is engaged or not as a whole. This adapter keeps one vectorized computer for the engaged
-    members and one for tracking the TIFS; on a member's first engaged frame it initializes that member with
-    a scalar computer exactly as a single run does and writes the result into the vectorized state. Outputs
-    are merged per member: engaged members from the model, the others tracking the TIFS (as a single run's
-    model computer does while the VSS is disengaged or tripped).
-    """
-
-    def __init__(self, make: Callable[[], ModelComputer], batch_shape: tuple[int, ...]):
-        self.batch_shape = tuple(batch_shape)
-        self.model = make()
-        self.tracker = make()
-        self._make = make
-        self._scalar: ModelComputer | None = None
-        self.engaged = np.zeros(self.batch_shape, dtype=bool)
-        self.diverged = False
-        self._started = False
-
-    def reset(self) -> None:
-        """Every member disengaged: the next engaged frame initializes it again."""
-        self.engaged = np.zeros(self.batch_shape, dtype=bool)
-        self._started = False
-        self.model.engaged = False
-
-    def _initialize(self, members: np.ndarray, tifs_state: Any, tifs_controls: Mapping[str, float]) -> None:
-        mc = self.model
-        if not self._started:
-            mc.track(tifs_state)  # dynamics and a state for every member; the engaging ones are replaced below
-            mc.trim_controls = {n: np.broadcast_to(np.asarray(v, float), self.batch_shape).copy() for n, v in
-                                mc.trim_controls.items()}  # fmt: skip
-            self._started = True
-        if self._scalar is None:
-            self._scalar = self._make()
-        full = mc.dynamics.to_full(mc.x).copy()
-        origin = mc.dynamics.altitude_origin
-        held: dict[str, Any] = {}
-        done: dict[bytes, tuple] = {}  # members in the same TIFS state share one trim (25 ms each)
-        for idx in zip(*np.nonzero(members), strict=True):
-            rec = member_record(tifs_state, idx)
-            key = _record_key(rec)
-            if key not in done:
-                one = self._scalar
-                one.engaged = False
-                one.initialize_from(rec, tifs_controls=dict(tifs_controls))
-                x = one.dynamics.to_full(one.x).copy()
-                done[key] = (x, one.dynamics.altitude_origin - x[2], dict(one.trim_controls), dict(one.held_values))
-            x, altitude, trim_controls, held_values = done[key]
-            full[idx] = x
-            full[idx + (2,)] = origin - altitude
-            for n, v in trim_controls.items():
-                mc.trim_controls[n][idx] = v
-            for n, v in held_values.items():
-                held.setdefault(
-                    n, np.broadcast_to(np.asarray(mc.held_values.get(n, v), float), self.batch_shape).copy()
-                )
-                held[n][idx] = v
-        mc.held_values.update(held)
-        mc.x = mc.dynamics.from_full(full)
-        mc.engaged = True
-
-    def step(
-        self, dt: float, pilot=None, auto=None, gust=None, *, frame: int = 0, stamp: float = math.nan,
-        engaged: Any = False, tifs_state=None, tifs_controls: Mapping[str, float] | None = None,
-    ) -> tuple[Any, Any]:  # fmt: skip
-        """As :meth:`.ModelComputer.step`, with ``engaged`` per member."""
-        e = np.broadcast_to(np.asarray(engaged, dtype=bool), self.batch_shape)
-        new = e & ~self.engaged
-        if new.any():
-            self._initialize(new, tifs_state, tifs_controls or {})
-        self.engaged = e.copy()
-        if not e.any():
-            return self.tracker.step(dt, pilot, auto, gust, frame=frame, stamp=stamp, engaged=False,
-                                     tifs_state=tifs_state)  # fmt: skip
-        model, at_tcg = self.model.step(dt, pilot, auto, gust, frame=frame, stamp=stamp, engaged=True)
-        self.diverged = self.model.diverged
-        if e.all():
-            return model, at_tcg
-        t_model, t_tcg = self.tracker.step(dt, pilot, auto, gust, frame=frame, stamp=stamp, engaged=False,
-                                           tifs_state=tifs_state)  # fmt: skip
-        return _merge_records(e, model, t_model), _merge_records(e, at_tcg, t_tcg)
-
-
-# ---------------------------------------------------------------------------------------------------------
-# Building the blocks
-# ---------------------------------------------------------------------------------------------------------
-@dataclass
-class Blocks:
-    """Every block of one run (or one vectorized ensemble), built from config by :func:`build_blocks`."""
-
-    scenario: scenario_mod.Scenario
-    settings: Settings
-    tifs: AircraftModel
-    tifs_trim: TrimResult
-    safety_pilot: Any  # SurfaceCommands at the TIFS trim
-    airframe: Airframe
-    natural_turbulence: turbulence.TurbulenceSource
-    sensors: AirDataSensors
-    player: scenario_mod.InputPlayer
-    canned: turbulence.TurbulenceSource | None
-    feel: feel_mod.FeelSystem
-    gust_estimator: gust_mod.GustEstimator
-    model_computer: Any
-    model_following: Any
-    gains: Any
-    safety: SafetyTrip
-    servos: servo_mod.ServoEmulator
-    batch_shape: tuple[int, ...] = ()
-    synthesis: Any = None  # the gain synthesis, when the gains were synthesized
-
-    @property
-    def tifs_controls(self) -> dict[str, float]:
-        return dict(self.tifs_trim.controls)
-
-
-def trim_tifs(tifs: AircraftModel, sc: scenario_mod.Scenario, equations: str = "full") -> TrimResult:
-    """The TIFS trimmed at the scenario's flight condition (the airframe and pilot-source nodes' trim)."""
-    result = trim(tifs, sc.flight_condition(), equations=equations)
-    if not result.converged:
-        raise ConfigError(sc.condition_file, "condition", sc.condition, "a condition the TIFS trims at")
-    return result
-
-
-def safety_pilot_positions(tifs_trim: TrimResult) -> Any:
-    """SurfaceCommands at the TIFS trim: where the safety pilot holds the controls, and the servos revert."""
-    return signals.SurfaceCommands(source="safety_pilot", **{c: float(v) for c, v in tifs_trim.controls.items()})
-
-
-def turbulence_source(
-    sc: scenario_mod.Scenario, settings: Settings, section: str, ensemble: int | None = None
-) -> turbulence.TurbulenceSource:
-    """The ``natural`` (airframe) or ``canned`` (pilot source's tape) turbulence of config/turbulence.yaml with
-    the scenario's overrides, seeded ``[seed, block_id]``."""
-    block = {"natural": turbulence.BLOCK_ID_NATURAL_TURBULENCE, "canned": turbulence.BLOCK_ID_CANNED_TURBULENCE}
-    return turbulence.TurbulenceSource.from_config(
-        section,
-        settings.turbulence_config,
-        overrides=sc.turbulence_overrides(section),
-        seed=[sc.seed, block[section]],
-        ensemble=ensemble,
-    )
-
-
-def gain_file(name: str) -> Path:
-    """A gain set by name (config/gains/<name>.yaml) or path; ConfigError if there is none."""
-    p = Path(name)
-    if p.suffix in (".yaml", ".yml") or p.exists():
-        candidate = p if p.is_absolute() or p.exists() else config_dir() / p
-    else:
-        candidate = config_dir() / "gains" / f"{name}.yaml"
-    if not candidate.exists():
-        known = sorted(q.stem for q in (config_dir() / "gains").glob("*.yaml"))
-        raise ConfigError("<settings>", "gains", name, f"a gain file (config/gains: {known}) or a path")
-    return candidate
-
-
-def build_gains(sc: scenario_mod.Scenario, settings: Settings) -> tuple[Any, Any]:
-    """(gain set, synthesis or None): the named gain file (settings, else the scenario's ``gains``), else gains
-    synthesized for the scenario's condition and model (:func:`.gain_synthesis.synthesize`)."""
-    from . import gain_synthesis
-
-    name = settings.gains or getattr(sc, "gains", None)
-    if name:
-        return gain_synthesis.load_gain_set(gain_file(name)), None
-    syn = gain_synthesis.synthesize(
-        sc.flight_condition(), aircraft=settings.tifs_config, model=str(sc.model_file), equations=settings.equations
-    )
-    return syn.gains, syn
-
-
-def build_model_following(gains: Any, tifs: AircraftModel) -> Any:
-    """The model-following block (:mod:`.model_following`) flying ``gains``, with the TIFS travel limits and
-    control shapes."""
-    from . import model_following
-
-    travel = {c: tuple(tifs.controls[c].travel) for c in model_following.CONTROLS}
-    shapes = model_following.control_shapes(tifs)
-    return model_following.ModelFollowing(gains, model_following.ModelFollowingSettings(travel=travel, shapes=shapes))
-
-
-def build_blocks(scenario: Any, settings: Settings | None = None, *, ensemble: int | None = None) -> Blocks:
-    """Every block of a run from config, as the nodes configure theirs (nodes/*.py ``configure_block``)."""
-    s = settings or Settings()
-    sc = prepare_scenario(scenario, s)
-    if ensemble is not None and not (isinstance(ensemble, (int, np.integer)) and ensemble >= 1):
-        raise ConfigError("<settings>", "ensemble", ensemble, "a number of members >= 1")
-    shape: tuple[int, ...] = () if ensemble is None else (int(ensemble),)
-    n = None if ensemble is None else int(ensemble)
-    tifs = load_aircraft(s.tifs_config)
-    tifs_trim = trim_tifs(tifs, sc, s.equations)
-    natural = turbulence_source(sc, s, "natural", n)
-    sensors = AirDataSensors.from_config(s.sensors_config, seed=sc.seed, ensemble=n)
-    airframe = Airframe(tifs, dt=sc.dt, equations=s.equations, sensors=sensors, turbulence=natural)
-    sp = safety_pilot_positions(tifs_trim)
-    player = scenario_mod.InputPlayer(sc, base={"safety_pilot": sp})
-    canned = None
-    if sc.gust.model_source == "canned":
-        canned = turbulence_source(sc, s, "canned", n)
-    feel = feel_mod.FeelSystem(feel_mod.load_config(s.feel_config), batch_shape=shape)
-    est_settings = gust_mod.load_gust_estimator_settings(s.gust_estimator_config, s.sensors_config)
-    estimator = gust_mod.GustEstimator(dataclasses.replace(est_settings, mode=gust_mod.mode_for(sc.gust.model_source)))
-
-    def make_model_computer() -> ModelComputer:
-        # the feel system's controls are increments from the model's trim (its neutral), as in the graph
-        return ModelComputer(str(sc.model_file), equations=s.equations, tifs=tifs, controls="incremental")
-
-    computer: Any = make_model_computer() if not shape else EnsembleModelComputer(make_model_computer, shape)
-    gains, synthesis = build_gains(sc, s)
-    controller = build_model_following(gains, tifs)
-    servo_config = servo_mod.load_config(s.servo_config)
-    safety = SafetyTrip(s.safety_config, servo_config=servo_config, aircraft=tifs, batch_shape=shape)
-    servos = servo_mod.ServoEmulator(servo_config, thrust=servo_mod.tifs_thrust(s.tifs_config), batch_shape=shape)
-    return Blocks(
-        scenario=sc,
-        settings=s,
-        tifs=tifs,
-        tifs_trim=tifs_trim,
-        safety_pilot=sp,
-        airframe=airframe,
-        natural_turbulence=natural,
-        sensors=sensors,
-        player=player,
-        canned=canned,
-        feel=feel,
-        gust_estimator=estimator,
-        model_computer=computer,
-        model_following=controller,
-        gains=gains,
-        safety=safety,
-        servos=servos,
-        batch_shape=shape,
-        synthesis=synthesis,
-    )
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -1000,9 +666,6 @@ def run_ensemble(
         return out
     if mode != "processes":
         raise ConfigError("<settings>", "mode", mode, "'vectorized' or 'processes'")
-    import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor
-
     seeds = [sc.seed + i for i in range(int(n))]
     jobs = [(sc, dataclasses.replace(s, seed=seed), reduce, signals) for seed in seeds]
     workers = processes or os.cpu_count() or 1

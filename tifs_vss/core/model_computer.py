@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
@@ -236,3 +237,121 @@ class ModelComputer:
 def _scalar(x):
     a = np.asarray(x, dtype=float)
     return float(a) if a.ndim == 0 else a
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Ensembles: one model computer, each member engaging on its own frame
+# ---------------------------------------------------------------------------------------------------------
+def member_record(record: Any, i: Any) -> Any:
+    """The record of ensemble member ``i``: every array field indexed (scalars and strings as they are)."""
+    changes = {}
+    for f in dataclasses.fields(record):
+        v = getattr(record, f.name)
+        if dataclasses.is_dataclass(v):
+            changes[f.name] = member_record(v, i)
+        elif isinstance(v, np.ndarray) and v.ndim:
+            item = v[i]
+            changes[f.name] = item.item() if isinstance(item, np.generic) else item
+    return dataclasses.replace(record, **changes)
+
+
+def _record_key(record: Any) -> bytes:
+    """Every numeric field of a single run's record, as bytes: equal keys, equal records."""
+    values = [getattr(record, f.name) for f in dataclasses.fields(record)]
+    return np.array([v for v in values if isinstance(v, (int, float))], dtype=float).tobytes()
+
+
+def _merge_records(mask: np.ndarray, a: Any, b: Any) -> Any:
+    """``a`` where ``mask`` else ``b``, field by field (records of one type; non-numeric fields from ``a``)."""
+    changes = {}
+    for f in dataclasses.fields(a):
+        va, vb = getattr(a, f.name), getattr(b, f.name)
+        if isinstance(va, (float, int, np.ndarray)) and not isinstance(va, bool) and f.name not in ("frame", "stamp"):
+            changes[f.name] = np.where(mask, va, vb)
+    return dataclasses.replace(a, **changes)
+
+
+class EnsembleModelComputer:
+    """The model computer for an ensemble: each member engages on its own frame, from its own TIFS state.
+
+    :class:`~.model_computer.ModelComputer` integrates and outputs any number of members at once, but its
+    engagement (the trim at the TIFS's flight condition, :meth:`~.ModelComputer.initialize_from`) is for one
+    airplane, and it is engaged or not as a whole. This adapter keeps one vectorized computer for the engaged
+    members and one for tracking the TIFS; on a member's first engaged frame it initializes that member with
+    a scalar computer exactly as a single run does and writes the result into the vectorized state. Outputs
+    are merged per member: engaged members from the model, the others tracking the TIFS (as a single run's
+    model computer does while the VSS is disengaged or tripped).
+    """
+
+    def __init__(self, make: Callable[[], ModelComputer], batch_shape: tuple[int, ...]):
+        self.batch_shape = tuple(batch_shape)
+        self.model = make()
+        self.tracker = make()
+        self._make = make
+        self._scalar: ModelComputer | None = None
+        self.engaged = np.zeros(self.batch_shape, dtype=bool)
+        self.diverged = False
+        self._started = False
+
+    def reset(self) -> None:
+        """Every member disengaged: the next engaged frame initializes it again."""
+        self.engaged = np.zeros(self.batch_shape, dtype=bool)
+        self._started = False
+        self.model.engaged = False
+
+    def _initialize(self, members: np.ndarray, tifs_state: Any, tifs_controls: Mapping[str, float]) -> None:
+        mc = self.model
+        if not self._started:
+            mc.track(tifs_state)  # dynamics and a state for every member; the engaging ones are replaced below
+            mc.trim_controls = {n: np.broadcast_to(np.asarray(v, float), self.batch_shape).copy() for n, v in
+                                mc.trim_controls.items()}  # fmt: skip
+            self._started = True
+        if self._scalar is None:
+            self._scalar = self._make()
+        full = mc.dynamics.to_full(mc.x).copy()
+        origin = mc.dynamics.altitude_origin
+        held: dict[str, Any] = {}
+        done: dict[bytes, tuple] = {}  # members in the same TIFS state share one trim (25 ms each)
+        for idx in zip(*np.nonzero(members), strict=True):
+            rec = member_record(tifs_state, idx)
+            key = _record_key(rec)
+            if key not in done:
+                one = self._scalar
+                one.engaged = False
+                one.initialize_from(rec, tifs_controls=dict(tifs_controls))
+                x = one.dynamics.to_full(one.x).copy()
+                done[key] = (x, one.dynamics.altitude_origin - x[2], dict(one.trim_controls), dict(one.held_values))
+            x, altitude, trim_controls, held_values = done[key]
+            full[idx] = x
+            full[idx + (2,)] = origin - altitude
+            for n, v in trim_controls.items():
+                mc.trim_controls[n][idx] = v
+            for n, v in held_values.items():
+                held.setdefault(
+                    n, np.broadcast_to(np.asarray(mc.held_values.get(n, v), float), self.batch_shape).copy()
+                )
+                held[n][idx] = v
+        mc.held_values.update(held)
+        mc.x = mc.dynamics.from_full(full)
+        mc.engaged = True
+
+    def step(
+        self, dt: float, pilot=None, auto=None, gust=None, *, frame: int = 0, stamp: float = math.nan,
+        engaged: Any = False, tifs_state=None, tifs_controls: Mapping[str, float] | None = None,
+    ) -> tuple[Any, Any]:  # fmt: skip
+        """As :meth:`.ModelComputer.step`, with ``engaged`` per member."""
+        e = np.broadcast_to(np.asarray(engaged, dtype=bool), self.batch_shape)
+        new = e & ~self.engaged
+        if new.any():
+            self._initialize(new, tifs_state, tifs_controls or {})
+        self.engaged = e.copy()
+        if not e.any():
+            return self.tracker.step(dt, pilot, auto, gust, frame=frame, stamp=stamp, engaged=False,
+                                     tifs_state=tifs_state)  # fmt: skip
+        model, at_tcg = self.model.step(dt, pilot, auto, gust, frame=frame, stamp=stamp, engaged=True)
+        self.diverged = self.model.diverged
+        if e.all():
+            return model, at_tcg
+        t_model, t_tcg = self.tracker.step(dt, pilot, auto, gust, frame=frame, stamp=stamp, engaged=False,
+                                           tifs_state=tifs_state)  # fmt: skip
+        return _merge_records(e, model, t_model), _merge_records(e, at_tcg, t_tcg)

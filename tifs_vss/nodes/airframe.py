@@ -19,10 +19,8 @@ from __future__ import annotations
 import sys
 from typing import Any
 
-from ..core import airframe, batch, sensors, turbulence
-from ..core import scenario as scenario_mod
+from ..core import batch, factory
 from ..core.aircraft import load_aircraft
-from ..core.config import ConfigError
 from .base import Frame, FrameMasterNode, Input, ParamSpec, run_node
 
 
@@ -50,24 +48,12 @@ class AirframeNode(FrameMasterNode):
     )
 
     def configure_block(self) -> None:
-        sc = scenario_mod.load(self.params["scenario"])
-        if abs(sc.frame_rate - self.frame_rate) > 1e-9:
-            raise ConfigError(sc.file, "frame_rate", self.frame_rate, f"the scenario's {sc.frame_rate:g} Hz")
-        overrides = sc.turbulence_overrides("natural")
-        if self.params["turbulence"] != "scenario":
-            overrides["natural"]["enabled"] = self.params["turbulence"] == "on"
-        self.turbulence = turbulence.TurbulenceSource.from_config(
-            "natural",
-            self.params["turbulence_config"],
-            overrides=overrides,
-            seed=[sc.seed, turbulence.BLOCK_ID_NATURAL_TURBULENCE],
-        )
-        self.sensors = sensors.AirDataSensors.from_config(self.params["sensors_config"], seed=sc.seed)
-        tifs = load_aircraft(self.params["tifs_config"])
-        self.trim = batch.trim_tifs(tifs, sc, self.params["equations"])
-        self.block = airframe.Airframe(
-            tifs, dt=self.dt, equations=self.params["equations"], sensors=self.sensors, turbulence=self.turbulence
-        )
+        turbulence = {"scenario": None, "on": True, "off": False}[self.params["turbulence"]]
+        settings = factory.Settings.from_parameters(self.params, natural_turbulence=turbulence)
+        sc = factory.node_scenario(self.params["scenario"], settings, self.frame_rate)
+        tifs = load_aircraft(settings.tifs_config)
+        self.trim = factory.trim_tifs(sc, settings, tifs)
+        self.block = factory.build_airframe(sc, settings, tifs)
         self.mechanical = 0  # frames flown on the safety pilot's controls
 
     def initial_inputs(self) -> dict[str, Any]:

@@ -11,7 +11,7 @@ from __future__ import annotations
 import sys
 from typing import Any
 
-from ..core import batch, feel
+from ..core import batch, factory
 from .base import Frame, Input, ParamSpec, VssNode, run_node
 
 
@@ -23,7 +23,7 @@ class FeelSystemNode(VssNode):
     PARAMETERS = (ParamSpec("feel_config", "feel.yaml", description="feel-system settings (Tables 7.1 to 7.3)"),)
 
     def configure_block(self) -> None:
-        self.block = feel.FeelSystem(feel.load_config(self.params["feel_config"]))
+        self.block = factory.build_feel_system(factory.Settings.from_parameters(self.params))
 
     def activate_block(self) -> None:
         self.block.reset()

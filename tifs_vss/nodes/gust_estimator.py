@@ -7,12 +7,10 @@ model computer. The estimator's mode follows the scenario's model gust source (S
 
 from __future__ import annotations
 
-import dataclasses
 import sys
 from typing import Any
 
-from ..core import batch, gust_estimator
-from ..core import scenario as scenario_mod
+from ..core import batch, factory
 from .base import Frame, Input, ParamSpec, VssNode, run_node
 
 
@@ -27,12 +25,9 @@ class GustEstimatorNode(VssNode):
     )
 
     def configure_block(self) -> None:
-        sc = scenario_mod.load(self.params["scenario"])
-        settings = gust_estimator.load_gust_estimator_settings(
-            self.params["gust_estimator_config"], self.params["sensors_config"]
-        )
-        mode = gust_estimator.mode_for(sc.gust.model_source)
-        self.block = gust_estimator.GustEstimator(dataclasses.replace(settings, mode=mode))
+        settings = factory.Settings.from_parameters(self.params)
+        sc = factory.node_scenario(self.params["scenario"], settings, self.frame_rate)
+        self.block = factory.build_gust_estimator(sc, settings)
 
     def activate_block(self) -> None:
         self.block.reset()

@@ -15,8 +15,7 @@ from __future__ import annotations
 import sys
 from typing import Any
 
-from ..core import batch, model_computer
-from ..core import scenario as scenario_mod
+from ..core import batch, factory
 from ..core.aircraft import load_aircraft
 from .base import Frame, Input, ParamSpec, VssNode, run_node
 
@@ -39,20 +38,16 @@ class ModelComputerNode(VssNode):
             "model_controls",
             "incremental",
             description="feel-system controls: increments from trim or absolute",
-            choices=("incremental", "absolute"),
+            choices=factory.MODEL_CONTROLS,
         ),
     )
 
     def configure_block(self) -> None:
-        self.scenario = scenario_mod.load(self.params["scenario"])
-        tifs = load_aircraft(self.params["tifs_config"])
-        self.block = model_computer.ModelComputer(
-            str(self.scenario.model_file),
-            equations=self.params["equations"],
-            tifs=tifs,
-            controls=self.params["model_controls"],
-        )
-        self.tifs_controls = dict(batch.trim_tifs(tifs, self.scenario, self.params["equations"]).controls)
+        settings = factory.Settings.from_parameters(self.params)
+        self.scenario = factory.node_scenario(self.params["scenario"], settings, self.frame_rate)
+        tifs = load_aircraft(settings.tifs_config)
+        self.block = factory.build_model_computer(self.scenario, settings, tifs)
+        self.tifs_controls = dict(factory.trim_tifs(self.scenario, settings, tifs).controls)
 
     def active_inputs(self) -> tuple[Input, ...]:
         with_gust = self.scenario.gust.model_source != "none"

@@ -5,7 +5,7 @@ Step 5 of the frame (docs/architecture.md): ``model_tcg[k]`` (the model at the T
 while disengaged) into :class:`tifs_vss.core.model_following.ModelFollowing`; out ``cmd[k]`` (the surface
 commands) and ``err[k]`` (the following errors), published in that order (the safety trip triggers on err).
 
-The gains are built as the batch simulator builds them (:func:`tifs_vss.core.batch.build_gains`): the gain
+The gains are built as the batch simulator builds them (:func:`tifs_vss.core.factory.build_gains`): the gain
 file named by ``gains``, else gains synthesized for the scenario's flight condition and model. On the first
 frame there is no ``vss[k-1]``; the block takes ``None`` exactly as the batch simulator passes it.
 """
@@ -15,9 +15,7 @@ from __future__ import annotations
 import sys
 from typing import Any
 
-from ..core import batch
-from ..core import scenario as scenario_mod
-from ..core.aircraft import load_aircraft
+from ..core import batch, factory
 from .base import Frame, Input, ParamSpec, VssNode, run_node
 
 
@@ -39,14 +37,10 @@ class ModelFollowingNode(VssNode):
     )
 
     def configure_block(self) -> None:
-        sc = scenario_mod.load(self.params["scenario"])
-        settings = batch.Settings(
-            gains=self.params["gains"] or None,
-            tifs_config=self.params["tifs_config"],
-            equations=self.params["equations"],
-        )
-        self.gains, self.synthesis = batch.build_gains(sc, settings)
-        self.block = batch.build_model_following(self.gains, load_aircraft(self.params["tifs_config"]))
+        settings = factory.Settings.from_parameters(self.params, gains=self.params["gains"] or None)
+        sc = factory.node_scenario(self.params["scenario"], settings, self.frame_rate)
+        self.gains, self.synthesis = factory.build_gains(sc, settings)
+        self.block = factory.build_model_following(self.gains, settings)
 
     def activate_block(self) -> None:
         self.block.reset()

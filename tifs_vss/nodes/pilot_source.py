@@ -27,15 +27,18 @@ from __future__ import annotations
 
 import math
 import os
+import select
 import sys
+import termios
 import threading
 import time
+import tty
 from typing import Any
 
-from ..core import batch, units
-from ..core import scenario as scenario_mod
+from ..cockpit import PILOT_INPUT_TOPIC
+from ..core import batch, factory, units
 from ..core.config import ConfigError
-from .base import Frame, Input, ParamSpec, VssNode, run_node
+from .base import Frame, Input, ParamSpec, VssNode, message_type, run_node
 
 AXES = ("column_force", "wheel_force", "pedal_force")
 
@@ -82,17 +85,12 @@ class KeyboardPilot:
         """Read keys from ``fd`` (the terminal) in a thread; cbreak mode so each key arrives alone."""
         self._fd = fd
         if os.isatty(fd):
-            import termios
-            import tty
-
             self._saved = termios.tcgetattr(fd)
             tty.setcbreak(fd)
         self._thread = threading.Thread(target=self._read, name="keyboard", daemon=True)
         self._thread.start()
 
     def _read(self) -> None:
-        import select
-
         while not self._stop.is_set():
             ready, _, _ = select.select([self._fd], [], [], 0.1)
             if ready:
@@ -104,8 +102,6 @@ class KeyboardPilot:
     def stop(self) -> None:
         self._stop.set()
         if self._saved is not None and self._fd is not None:
-            import termios
-
             termios.tcsetattr(self._fd, termios.TCSADRAIN, self._saved)
             self._saved = None
 
@@ -223,13 +219,10 @@ class PilotSourceNode(VssNode):
     )
 
     def configure_block(self) -> None:
-        self.scenario = scenario_mod.load(self.params["scenario"])
-        if abs(self.scenario.frame_rate - self.frame_rate) > 1e-9:
-            raise ConfigError(
-                self.scenario.file, "frame_rate", self.frame_rate, f"the scenario's {self.scenario.frame_rate:g} Hz"
-            )
-        self.player = scenario_mod.InputPlayer(self.scenario, base={"safety_pilot": self.safety_pilot_trim()})
-        self.canned = self.make_canned_gust() if self.scenario.gust.model_source == "canned" else None
+        settings = factory.Settings.from_parameters(self.params)
+        self.scenario = factory.node_scenario(self.params["scenario"], settings, self.frame_rate)
+        self.player = factory.build_input_player(self.scenario, factory.trim_tifs(self.scenario, settings))
+        self.canned = factory.build_canned_turbulence(self.scenario, settings)
         limits = {a: self.params[f"{a}_max"] for a in AXES}
         self.interactive: Any = None
         mode = self.params["pilot_input"]
@@ -245,29 +238,11 @@ class PilotSourceNode(VssNode):
         elif mode == "joystick":
             self.interactive = JoystickPilot(limits, self.params["joystick_index"])
         elif mode == "cockpit":
-            from ..cockpit import PILOT_INPUT_TOPIC
-            from .base import message_type
-
             self.interactive = CockpitPilot(limits, self.params["cockpit_timeout"])
             self._cockpit_sub = self.create_subscription(
                 message_type("pilot"), PILOT_INPUT_TOPIC, self.interactive.on_message, 1
             )
             self.get_logger().info(f"cockpit: pilot forces from {PILOT_INPUT_TOPIC}")
-
-    def safety_pilot_trim(self) -> Any:
-        """The safety pilot's control positions: the TIFS trimmed at the scenario's flight condition."""
-        return safety_pilot_positions(self.scenario, self.params["tifs_config"])
-
-    def make_canned_gust(self) -> Any:
-        """The canned-turbulence tape for the model, seeded ``[seed, BLOCK_ID_CANNED_TURBULENCE]``."""
-        from ..core import turbulence
-
-        return turbulence.TurbulenceSource.from_config(
-            "canned",
-            self.params["turbulence_config"],
-            overrides=self.scenario.turbulence_overrides("canned"),
-            seed=[self.scenario.seed, turbulence.BLOCK_ID_CANNED_TURBULENCE],
-        )
 
     def cleanup_extra(self) -> None:
         sub = getattr(self, "_cockpit_sub", None)
@@ -304,14 +279,6 @@ class PilotSourceNode(VssNode):
             out.update({"cockpit_link": kb.link(), "cockpit_received": kb.received, "cockpit_refused": kb.refused})
             out["cockpit_lost_frames"] = kb.lost_frames
         return out
-
-
-def safety_pilot_positions(scenario: Any, tifs_config: str = "tifs.yaml") -> Any:
-    """SurfaceCommands at the TIFS trim of the scenario's condition: where the safety pilot holds the
-    controls, and where the servos revert to on a disengage (the batch simulator's, same functions)."""
-    from ..core.aircraft import load_aircraft
-
-    return batch.safety_pilot_positions(batch.trim_tifs(load_aircraft(tifs_config), scenario))
 
 
 def main(argv=None) -> int:
