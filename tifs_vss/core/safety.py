@@ -14,6 +14,7 @@ in SI. Design notes (transitions, engage conditions, order of effects): docs/ser
 
 from __future__ import annotations
 
+import copy
 import enum
 import math
 import operator
@@ -25,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from . import envelopes, hinge_moments, limits, patch_panel, signals, units
+from .aircraft import load_aircraft
 from .config import ConfigError, Section
 from .servo import HYDRAULIC_CHANNELS, ServoConfig
 from .servo import load_config as load_servo_config
@@ -396,12 +398,6 @@ class SafetyTrip:
     def _weight_and_area(self) -> tuple[float, float]:
         ac = self._aircraft
         if ac is None:
-            try:
-                from .aircraft import load_aircraft  # the physics core's aircraft file
-            except ImportError as exc:
-                raise ConfigError(
-                    self.config.file, "builtin.aft_fuselage", "enabled", f"the physics core for C_L ({exc})"
-                ) from None
             ac = self._aircraft = load_aircraft("tifs.yaml")
         return float(ac.weight), float(ac.wing_area)
 
@@ -671,6 +667,7 @@ class SafetyTrip:
         self.engaged_frame = np.full(shape, -1, dtype=np.int64)
         self._dump_pending = np.zeros(shape, dtype=bool)
         self._dump_station = ""
+        self.status: VssStatus | None = None  # the last frame's
         self.trip_cause = np.zeros(shape, dtype=np.uint8)
         self.trip_index = np.zeros(shape, dtype=np.int64)
         self.trip_value = np.full(shape, np.nan)
@@ -720,6 +717,13 @@ class SafetyTrip:
         if not np.any(new):
             return True, f"dump from {self._dump_station}: already disengaged by a latched trip"
         return True, f"dump from {self._dump_station}: disengage, latched until reset"
+
+    @property
+    def pending_dump_station(self) -> str | None:
+        """The station of a dump accepted that no frame has processed yet, else None."""
+        if not np.any(self._dump_pending):
+            return None
+        return self._dump_station or "unknown station"
 
     def reset(self, station: str, *, members=None) -> tuple[bool, str]:
         """ResetTrip.srv: clear a latched trip if no trip condition is present now. Never re-engages."""
@@ -897,6 +901,32 @@ class SafetyTrip:
         self.sequence += 1
         status = self._status(state, ready, reason, pending & ~go & ~timeout, timeout)
         enable = EngageEnable(frame=self.frame, stamp=self.t, engage=_out(state == _ENGAGED), sequence=self.sequence)
+        self.status = status
+        return status, enable
+
+    def disengaged_outputs(self, cause: int, signal: str, message: str) -> tuple[Any, Any]:
+        """``(VssStatus, EngageEnable)`` for when no frame will come (the frame master stopped, the node leaves).
+
+        Both are of the frame after the last one: the last status, tripped with ``cause``, ``signal`` and
+        ``message`` if it said ENGAGED (a latched trip stays as it was), the engage light and readiness off; the
+        heartbeat says engage = false with the next sequence, so the servos revert (Section VIII). One run's
+        block (no ensemble)."""
+        k = 0 if self.frame is None else self.frame + 1
+        status = copy.deepcopy(self.status) if self.status is not None else VssStatus()
+        was_engaged = status.state == VssStatus.STATE_ENGAGED
+        status.frame = k
+        status.engage_light = False
+        status.ready_to_engage = False
+        status.disengage_warning = was_engaged or status.disengage_warning
+        if was_engaged:
+            status.state = VssStatus.STATE_TRIPPED
+            status.trip_latched = True
+            status.cause = cause
+            status.signal = signal
+            status.trip_frame = k
+            status.message = message
+        self.sequence += 1
+        enable = EngageEnable(frame=k, stamp=status.stamp, engage=False, sequence=self.sequence)
         return status, enable
 
     def _engage_conditions(self, f: Frame, records) -> list[tuple[str, np.ndarray]]:

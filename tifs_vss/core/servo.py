@@ -25,6 +25,7 @@ import numpy as np
 from scipy.linalg import expm
 
 from . import hinge_moments, signals
+from .aircraft import load_aircraft
 from .config import Section
 from .signals import ServoState, ServoStates
 
@@ -475,8 +476,6 @@ ThrustFunction = Callable[[Any, Any, Any], Any]  # (throttle [rad], true airspee
 
 def tifs_thrust(aircraft_file: str | Path = "tifs.yaml") -> ThrustFunction:
     """The TIFS thrust function (eq. 3.21) of the physics core's aircraft file, as a ThrustFunction."""
-    from .aircraft import load_aircraft  # the physics core; imported late so the servos load without it
-
     aircraft = load_aircraft(aircraft_file)
     rest = aircraft.default_controls()
 
@@ -486,11 +485,8 @@ def tifs_thrust(aircraft_file: str | Path = "tifs.yaml") -> ThrustFunction:
     return thrust
 
 
-def _default_thrust() -> ThrustFunction | None:
-    try:
-        return tifs_thrust()
-    except ImportError:
-        return None
+def _default_thrust() -> ThrustFunction:
+    return tifs_thrust()
 
 
 _HYD_INDEX = [CHANNELS.index(c) for c in HYDRAULIC_CHANNELS]
@@ -630,6 +626,12 @@ class ServoEmulator:
         self.rearm_required = (self.rearm_required | (self.vss_engaged & ~fresh)) & ~(fresh & ~self.latest_engage)
         self.vss_engaged = fresh & self.latest_engage & ~self.rearm_required
         return fresh
+
+    def miss_heartbeats(self, frames: int) -> None:
+        """Count ``frames`` frames this emulator never computed (it was frozen, or jumped to the graph's frame)
+        as frames without a heartbeat, so a thawed emulator reverts at once instead of obeying stale commands
+        for ``heartbeat_timeout_frames`` more frames (Section VIII: a lost heartbeat disengages)."""
+        self.frames_since_advance = self.frames_since_advance + int(frames)
 
     # -- one frame ---------------------------------------------------------------------------------------
     def step(

@@ -27,14 +27,15 @@ revert as soon as their own stall handling computes a frame. In lockstep the wat
 
 from __future__ import annotations
 
-import copy
 import math
 import sys
 import time
 from typing import Any
 
-from ..core import batch, safety, signals
-from ..core.aircraft import load_aircraft
+from tifs_msgs.srv import Disengage, Engage, ResetTrip
+
+from ..core import batch, factory, safety, signals
+from ..core.config import ConfigError
 from .base import Frame, Input, ParamSpec, VssNode, run_node
 
 MONITORED = batch.SUPERVISED  # read only for the age of their source node's data: model_ctl, model_tcg, gust
@@ -68,11 +69,7 @@ class SafetyTripNode(VssNode):
     )
 
     def configure_block(self) -> None:
-        self.block = safety.SafetyTrip(
-            self.params["safety_config"],
-            servo_config=self.params["servo_config"],
-            aircraft=load_aircraft(self.params["tifs_config"]),
-        )
+        self.block = factory.build_safety_trip(factory.Settings.from_parameters(self.params))
         cfg = self.block.config
         self.stale_after = {p: int(spec.stale_after_frames) for p, spec in cfg.inputs.items()}
         self.default_stale = min(self.stale_after.values())
@@ -82,19 +79,13 @@ class SafetyTripNode(VssNode):
             self.node_topics.setdefault(self.panel.topics[i.prefix].source, []).append(i.prefix)
         missing = [n for n in cfg.required_nodes if n not in self.node_topics]
         if missing:
-            from ..core.config import ConfigError
-
             raise ConfigError(
                 cfg.file, "required_nodes", missing, f"nodes whose data this node reads: {sorted(self.node_topics)}"
             )
         self.nodes_active: dict[str, bool] = dict.fromkeys(self.node_topics, False)
         self._publishers_ok: dict[str, bool] = dict.fromkeys(self.node_topics, False)
         self._graph_checked = -math.inf
-        self.last_status: Any = None
-        self.sequence_out = 0
         if self.lockstep and self.params["frame_watchdog"] <= self.params["stall_timeout"]:
-            from ..core.config import ConfigError
-
             raise ConfigError(
                 None,
                 "frame_watchdog",
@@ -104,8 +95,6 @@ class SafetyTripNode(VssNode):
 
     def __init__(self, node_name: str | None = None, **kwargs: Any):
         super().__init__(node_name, **kwargs)
-        from tifs_msgs.srv import Disengage, Engage, ResetTrip
-
         # created with the node: they answer in every state (refusing unless active)
         s = self.panel.services
         self._vss_services = [
@@ -119,7 +108,6 @@ class SafetyTripNode(VssNode):
 
     def activate_block(self) -> None:
         self.block.initialize()
-        self.last_status = None
         self.watchdog_trips = getattr(self, "watchdog_trips", 0)
         self._watchdog_frame: int | None = None  # the last frame after which the watchdog sent the disengage
         if getattr(self, "_watchdog_timer", None) is None:
@@ -132,7 +120,7 @@ class SafetyTripNode(VssNode):
         block, sync = getattr(self, "block", None), self.sync
         if not self.active or block is None or sync is None or self._watchdog_frame == sync.last_k:
             return
-        dump_station = self._unprocessed_dump()
+        dump_station = block.pending_dump_station
         if int(block.state) != int(safety.State.ENGAGED) and dump_station is None:
             return
         idle = sync.idle_time()
@@ -147,13 +135,6 @@ class SafetyTripNode(VssNode):
             return
         block.dump(text)
         self._publish_disengaged(signals.VssStatus.CAUSE_STALE, "frame", text)
-
-    def _unprocessed_dump(self) -> str | None:
-        """The station of a dump accepted that no frame has processed yet, else None."""
-        block = getattr(self, "block", None)
-        if block is None or not bool(getattr(block, "_dump_pending", False).any()):
-            return None
-        return getattr(block, "_dump_station", "") or "unknown station"
 
     # -- node supervision --------------------------------------------------------------------------------
     def _check_graph(self) -> None:
@@ -194,8 +175,6 @@ class SafetyTripNode(VssNode):
             input_ages=ages,
             nodes_active=self.nodes_active,
         )
-        self.last_status = status
-        self.sequence_out = int(enable.sequence)
         return {"vss": status, "enable": enable}
 
     # -- services ----------------------------------------------------------------------------------------
@@ -242,7 +221,8 @@ class SafetyTripNode(VssNode):
     def leave_disengaged(self, reason: str) -> None:
         """Say on the wire that the VSS is disengaged: a last status and a heartbeat with engage = false. A dump
         that no frame has processed yet (the rig's dump at the end of a run) is the cause, not the node leaving."""
-        station = self._unprocessed_dump()
+        block = getattr(self, "block", None)
+        station = None if block is None else block.pending_dump_station
         if station is not None:
             text = f"dump from {station} (safety trip {reason}: VSS disengaged)"
             self._publish_disengaged(signals.VssStatus.CAUSE_DUMP, "dump", text)
@@ -250,25 +230,11 @@ class SafetyTripNode(VssNode):
         self._publish_disengaged(signals.VssStatus.CAUSE_NODE_LOST, self.NAME, f"safety trip {reason}: VSS disengaged")
 
     def _publish_disengaged(self, cause: int, signal: str, message: str) -> None:
-        """A status for the frame after the last one (tripped if it was engaged) and an engage = false heartbeat."""
-        if "vss" not in self._pubs:
+        """The block's status for the frame after the last one (tripped if it was engaged) and an engage = false
+        heartbeat, published now."""
+        if "vss" not in self._pubs or getattr(self, "block", None) is None:
             return
-        k = 0 if self.sync is None or self.sync.last_k is None else self.sync.last_k + 1  # after the last frame
-        status = copy.deepcopy(self.last_status) if self.last_status is not None else signals.VssStatus()
-        was_engaged = status.state == signals.VssStatus.STATE_ENGAGED
-        status.frame = k
-        status.state = signals.VssStatus.STATE_TRIPPED if was_engaged else status.state
-        status.engage_light = False
-        status.ready_to_engage = False
-        status.disengage_warning = was_engaged or status.disengage_warning
-        if was_engaged:
-            status.trip_latched = True
-            status.cause = cause
-            status.signal = signal
-            status.trip_frame = k
-            status.message = message
-        self.sequence_out += 1
-        enable = signals.EngageEnable(frame=k, stamp=status.stamp, engage=False, sequence=self.sequence_out)
+        status, enable = self.block.disengaged_outputs(cause, signal, message)
         self.publish("vss", status)
         self.publish("enable", enable)
 

@@ -29,7 +29,7 @@ from __future__ import annotations
 import sys
 from typing import Any
 
-from ..core import batch, servo, signals
+from ..core import batch, factory, servo, signals
 from .base import Frame, Input, ParamSpec, VssNode, run_node
 
 # failure.<channel> value -> (FAILURE_* code, hardover direction)
@@ -76,9 +76,7 @@ class ServoEmulatorNode(VssNode):
     )
 
     def configure_block(self) -> None:
-        self.block = servo.ServoEmulator(
-            servo.load_config(self.params["servo_config"]), thrust=servo.tifs_thrust(self.params["tifs_config"])
-        )
+        self.block = factory.build_servo_emulator(factory.Settings.from_parameters(self.params))
         self._first = True
         self.failure_frames: dict[str, int] = {}
 
@@ -127,7 +125,7 @@ class ServoEmulatorNode(VssNode):
             # heartbeat_timeout_frames more frames after the VSS has tripped
             gap = frame.k - last - 1
             self.heartbeats_missed_in_gaps += gap
-            self.block.frames_since_advance = self.block.frames_since_advance + gap
+            self.block.miss_heartbeats(gap)
         enable = ins["enable"] if ages["enable"] == 0 else None
         out = batch.servo_emulator_step(
             self.block, self.dt, frame.k, ins["cmd"], enable, ins["safety_pilot"], ins["tifs"]
