@@ -31,7 +31,7 @@ SUBCOMMANDS: dict[str, str] = {
     "servo-box": "tifs_vss.zenoh_servo_box",
     "ground": "tifs_vss.ground",
     "certs": "tifs_vss.certs",
-    "doctor": "tifs_vss.doctor",
+    "doctor": "tifs_vss.doctor_cli",
     "patch-panel": "tifs_vss.patch_panel_cli",
     "bench": "tifs_vss.bench",
 }

@@ -30,22 +30,23 @@ runs both against a graph that is up (or ``--static`` only, nothing started).
   publisher when any node uses sim time.
 
 Exit status: 0 all passed (warnings allowed), 1 a check of the graph failed, 2 a configuration or parameter error
-in the files (the rig's status for the same errors).
+in the files (the rig's status for the same errors). The command is :mod:`tifs_vss.doctor_cli`; ``tifs rig`` calls
+the checks here.
+
+Late imports, for start-up time (``tifs --help`` loads every command): rclpy (the node classes, QoS and parameter
+services), the bag's type hashes and gain synthesis, where a check needs them.
 """
 
 from __future__ import annotations
 
-import argparse
-import json
-import sys
 from collections.abc import Iterable, Mapping
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from typing import Any
 
+from .core import feel, gust_estimator, safety, sensors, servo, signals, trim, turbulence
 from .core import patch_panel as pp
-from .core.config import ConfigError
-
-HELP = "pre-flight check: configs, parameters, safety-trip coverage; live graph: nodes, QoS, type hashes, clocks"
+from .core.aircraft import load_aircraft
+from .core.config import ConfigError, load_yaml
 
 PASS, WARN, FAIL = "pass", "warn", "fail"
 
@@ -74,8 +75,6 @@ def _ok(check: str, detail: str) -> Finding:
 def node_parameters(desc: Any, extra: Mapping[str, Mapping[str, Any]] | None = None) -> dict[str, dict[str, Any]]:
     """The parameters each node of the rig starts with: nodes.yaml (``/**`` then its own section), the rig
     description, then ``extra`` (``--param``), as the node's command line layers them."""
-    from .core.config import load_yaml
-
     file = load_yaml(desc.parameters_file)
     out: dict[str, dict[str, Any]] = {}
     for n in desc.nodes:
@@ -91,11 +90,11 @@ def node_parameters(desc: Any, extra: Mapping[str, Mapping[str, Any]] | None = N
 
 def check_parameters(desc: Any, params: Mapping[str, Mapping[str, Any]], *, where: str) -> list[Finding]:
     """Every parameter is declared by its node and in range; the cross-parameter rules hold."""
-    from . import rig
+    from .nodes.container import node_class
 
     out = []
     for n in desc.nodes:
-        cls = rig.node_class(n.executable)
+        cls = node_class(n.executable)
         if cls is None:
             out.append(Finding("parameters", FAIL, f"{n.name}: no node class for {n.executable!r}", "install tifs_vss"))
             continue
@@ -154,8 +153,6 @@ def _distance(a: str, b: str) -> int:
 
 def config_files(params: Mapping[str, Mapping[str, Any]], scenario: Any) -> list[tuple[str, str, Any]]:
     """(check name, file, loader) for every configuration file the graph's nodes read."""
-    from .core import feel, gust_estimator, safety, sensors, servo, trim, turbulence
-    from .core.aircraft import load_aircraft
     from .core.gain_synthesis import load_gain_set
 
     def p(node: str, name: str, default: str) -> str:
@@ -209,8 +206,6 @@ def check_configs(params: Mapping[str, Mapping[str, Any]], scenario: Any) -> lis
 
 def check_safety_coverage(safety_file: str, desc: Any) -> list[Finding]:
     """The safety-trip configuration covers every servo, every structural limit, every input and every node."""
-    from .core import safety, servo, signals
-
     try:
         cfg = safety.load_config(safety_file)
     except ConfigError as exc:
@@ -474,12 +469,12 @@ def _get_parameters(client: Any, node: str, names: list[str]) -> dict[str, Any] 
 
 def check_running_parameters(client: Any, nodes: Iterable[Any]) -> list[Finding]:
     """Parameters of the running nodes (``nodes``: their NodeSpecs): range, one frame rate, scenario and clock."""
-    from . import rig
+    from .nodes.container import node_class
 
     out: list[Finding] = []
     seen: dict[str, dict[str, Any]] = {}
     for n in nodes:
-        cls = rig.node_class(n.executable)
+        cls = node_class(n.executable)
         specs = {s.name: s for s in cls.all_parameters()} if cls else {}
         values = _get_parameters(client, n.name, [*specs, "use_sim_time"])
         if values is None:
@@ -565,50 +560,6 @@ def report(findings: list[Finding], stream: Any = None, summary: bool = True) ->
     if stream is not None:
         print(text, file=stream, flush=True)
     return text
-
-
-def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--rig", default="rig.yaml", help="rig description (default config/rig.yaml)")
-    p.add_argument("--scenario", help="scenario the graph flies (default: the rig's default_scenario)")
-    p.add_argument("--clock", choices=("lockstep", "realtime"), help="clock mode (default: the rig's)")
-    p.add_argument("--static", action="store_true", help="only the checks that need no running graph")
-    p.add_argument("--param", action="append", default=[], metavar="NODE:NAME=VALUE", help="as for tifs rig")
-    p.add_argument("--servos", default="emulated", help="emulated, or zenoh[:endpoint] (the servo bridge's graph)")
-    p.add_argument("--wait", type=float, default=5.0, help="seconds to wait for the rig's nodes to be discovered")
-    p.add_argument("--json", action="store_true", help="print the findings as JSON")
-
-
-def run(args: argparse.Namespace) -> int:
-    from . import rig
-    from .core import scenario as scenario_mod
-
-    desc = rig.load(args.rig)
-    sc = scenario_mod.load(args.scenario or desc.default_scenario)
-    extra: dict[str, dict[str, Any]] = {}
-    for text in args.param:
-        node, name, value = rig.parse_param(text)
-        extra.setdefault(node, {})[name] = value
-    static = static_checks(desc, sc, extra, args.clock)
-    findings = list(static)
-    if not args.static:
-        import time
-
-        from .graph_client import GraphClient, wait_for
-
-        nodes = rig.Rig(desc, sc, clock=args.clock or desc.clock, servos=args.servos).nodes()
-        names = {n.name for n in nodes}
-        with GraphClient("tifs_doctor") as client:
-            # discovery: every node of the rig seen (or the wait over), then a moment for their endpoints
-            wait_for(lambda: names <= set(client.node_names()), args.wait)
-            time.sleep(0.5)
-            findings += graph_checks(client, desc, nodes)
-    if args.json:
-        print(json.dumps([asdict(f) for f in findings], indent=1))
-    else:
-        report(findings, sys.stdout)
-    if any(f.failed and f.check in ("config", "parameters") for f in findings if f in static):
-        return 2
-    return 1 if any(f.failed for f in findings) else 0
 
 
 __all__ = [

@@ -49,7 +49,7 @@ from typing import Any
 
 from .core import patch_panel as pp
 from .core import scenario as scenario_mod
-from .core import signals, units
+from .core import signals
 from .core.config import ConfigError, Section, repo_root
 from .rig_processes import Child, Scheduling, describe_exit
 
@@ -584,23 +584,6 @@ class RigError(Exception):
     def __init__(self, message: str, status: int = 1):
         super().__init__(message)
         self.status = status
-
-
-ERROR_DISPLAY = {  # FollowingErrors field -> (display unit, factor from SI)
-    "e_airspeed": ("kt", 1.0 / units.KT),
-    "e_airspeed_dot": ("ft/s^2", 1.0 / units.FT),
-    "e_alpha": ("deg", 1.0 / units.DEG),
-    "e_theta": ("deg", 1.0 / units.DEG),
-    "e_q": ("deg/s", 1.0 / units.DEG),
-    "e_n_z": ("g", 1.0),
-    "e_gamma": ("deg", 1.0 / units.DEG),  # the error of sin(gamma), shown as the angle it is to first order
-    "e_beta": ("deg", 1.0 / units.DEG),
-    "e_phi": ("deg", 1.0 / units.DEG),
-    "e_psi": ("deg", 1.0 / units.DEG),
-    "e_p": ("deg/s", 1.0 / units.DEG),
-    "e_r": ("deg/s", 1.0 / units.DEG),
-    "e_n_y": ("g", 1.0),
-}
 
 
 class Rig:

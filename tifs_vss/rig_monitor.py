@@ -15,19 +15,38 @@ import threading
 import time
 from typing import Any
 
+import numpy as np
+import rclpy
+from rclpy.experimental import EventsExecutor
+from rclpy.serialization import deserialize_message
+
+from . import convert
+from .core import analysis, signals, units
 from .core import patch_panel as pp
-from .core import signals
+from .nodes import wire
+from .nodes.base import message_type, topic_qos
+
+ERROR_DISPLAY = {  # FollowingErrors field -> (display unit, factor from SI)
+    "e_airspeed": ("kt", 1.0 / units.KT),
+    "e_airspeed_dot": ("ft/s^2", 1.0 / units.FT),
+    "e_alpha": ("deg", 1.0 / units.DEG),
+    "e_theta": ("deg", 1.0 / units.DEG),
+    "e_q": ("deg/s", 1.0 / units.DEG),
+    "e_n_z": ("g", 1.0),
+    "e_gamma": ("deg", 1.0 / units.DEG),  # the error of sin(gamma), shown as the angle it is to first order
+    "e_beta": ("deg", 1.0 / units.DEG),
+    "e_phi": ("deg", 1.0 / units.DEG),
+    "e_psi": ("deg", 1.0 / units.DEG),
+    "e_p": ("deg/s", 1.0 / units.DEG),
+    "e_r": ("deg/s", 1.0 / units.DEG),
+    "e_n_y": ("g", 1.0),
+}
 
 
 class Monitor:
     """The rig's own listening: VSS status, following errors, frames, and the stick-to-servo latency."""
 
     def __init__(self, client: Any):
-        import rclpy
-        from rclpy.experimental import EventsExecutor
-
-        from .nodes.base import message_type, topic_qos
-
         self.lock = threading.Lock()
         self.status: Any = None
         self.status_history: list[Any] = []
@@ -124,11 +143,6 @@ class Monitor:
     def following_summary(self) -> dict[str, dict[str, float]]:
         """RMS and max |error| of every following error over the frames the law flew engaged, in display units:
         the same statistics as ``tifs sim`` (:func:`tifs_vss.core.analysis.engaged_error_statistics`)."""
-        import numpy as np
-
-        from .core import analysis
-        from .rig import ERROR_DISPLAY
-
         with self.lock:
             if not self.errors:
                 return {"_frames": {"following": 0, "engaged": 0}}
@@ -149,8 +163,6 @@ class Monitor:
         return out
 
     def latency_summary(self) -> dict[str, dict[str, float]]:
-        import numpy as np
-
         out = {}
         with self.lock:
             data = {"pilot_to_cmd": list(self.latency_cmd.values())}
@@ -170,12 +182,6 @@ class Monitor:
 def _decoder(prefix: str):
     """bytes -> record: the compiled codec, else rclpy's deserialization (a value the codec refuses, e.g. Inf,
     still reaches the rig's summary as sent)."""
-    from rclpy.serialization import deserialize_message
-
-    from . import convert
-    from .nodes import wire
-    from .nodes.base import message_type
-
     panel = pp.default()
     codec = wire.codec(panel.topics[prefix].type)
     cls = message_type(prefix)

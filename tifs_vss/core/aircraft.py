@@ -26,7 +26,8 @@ from typing import Any
 
 import numpy as np
 
-from . import units
+from . import codegen, units
+from .codegen import FLOW_ARGS
 from .config import ConfigError, Section, load_yaml, resolve
 from .transforms import cross, vec3
 from .units import G0
@@ -431,8 +432,6 @@ class AircraftModel:
         return env
 
     def _generated(self):
-        from . import codegen  # late: codegen reads this module's constants
-
         return codegen.compile_aero(self)
 
     def _control_values(self, controls: Mapping[str, Any]) -> list | None:
@@ -485,8 +484,6 @@ class AircraftModel:
         ``flow`` needs alpha, beta [rad], p, q, r, alpha_dot, beta_dot [rad/s], V [m/s], qbar [Pa], h_p [m]
         and, if the fits use them, V_e [m/s] and mach.
         """
-        from .codegen import FLOW_ARGS
-
         cs = self._control_values(controls)
         used = self._flow_used
         if cs is not None and all(n in flow for n in used):
@@ -516,7 +513,7 @@ class AircraftModel:
         return tuple(n for n in self._var_factor if n in used and n != "T") + ("alpha", "beta", "qbar")
 
     def _aero_result(self, out, qbar, vec) -> AeroResult:
-        names = (*self._force_names(), *MOMENTS)
+        names = self.coefficient_names
         coeffs = dict(zip(names, out[:6], strict=True))
         coeffs["T"] = out[6]
         return AeroResult(coeffs, out[7], vec(out[8:11]), vec(out[11:14]), qbar)
@@ -545,12 +542,19 @@ class AircraftModel:
             moment = moment + cross(self.thrust_point, vec3(thrust_n * ct, 0.0 * thrust_n, -thrust_n * st))
         if np.any(self.cg != 0.0):
             moment = moment + cross(-self.cg, force)
-        coeffs = {k: env[k] for k in (*self._force_names(), *MOMENTS)}
+        coeffs = {k: env[k] for k in self.coefficient_names}
         coeffs["T"] = env["T"]
         return AeroResult(coeffs, thrust_n, force, moment, qbar)
 
-    def _force_names(self) -> tuple[str, ...]:
+    @property
+    def force_names(self) -> tuple[str, ...]:
+        """The force coefficients of the fits: (C_L, C_D, C_Y) in wind axes or (C_X, C_Y, C_Z) in body axes."""
         return WIND_FORCES if self.force_axes == "wind" else BODY_FORCES
+
+    @property
+    def coefficient_names(self) -> tuple[str, ...]:
+        """The force coefficients, then the moment coefficients (C_l, C_m, C_n)."""
+        return (*self.force_names, *MOMENTS)
 
     def describe(self) -> dict[str, Any]:
         """A JSON-friendly summary (SI)."""

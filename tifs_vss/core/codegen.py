@@ -392,13 +392,12 @@ class _AeroBuilder:
     """Source lines of the aerodynamics of one aircraft (geometry baked in as constants)."""
 
     def __init__(self, aircraft, rate_vars: Sequence[str] = ()):
-        from .aircraft import BODY_FORCES, MOMENTS, WIND_FORCES
-
         ac = aircraft
         self.ac = ac
         self.wind = ac.force_axes == "wind"
-        force_names = WIND_FORCES if self.wind else BODY_FORCES
-        self.layout = AeroLayout(tuple(force_names), tuple(MOMENTS), tuple(rate_vars), tuple(ac.controls))
+        forces = len(ac.force_names)
+        names = ac.coefficient_names
+        self.layout = AeroLayout(names[:forces], names[forces:], tuple(rate_vars), tuple(ac.controls))
         self.trees = {n: _parse(e) for n, e in ac.expressions.items()}
         self.deps = _deps(self.trees)
         self.tables = frozenset(ac.tables)
