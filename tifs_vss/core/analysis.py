@@ -18,6 +18,10 @@ equation, eqs. 4.28 to 4.30). This module is those programs:
 Times in s, frequencies in Hz unless a name says ``omega`` (rad/s); signals in any consistent unit. Functions
 that are elementwise over time (RMS, peak, PSD) work along the last axis, so they broadcast over a leading
 ensemble dimension. Bad input (too short, not finite, no oscillation) raises ValueError with the reason.
+
+Late imports, for the nodes' memory and start-up (docs/performance.md): scipy.signal and scipy.optimize are
+imported by the functions that use them, since every node imports the batch simulator, whose results use this
+module's following-error statistics.
 """
 
 from __future__ import annotations
@@ -27,8 +31,6 @@ import warnings
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import optimize
-from scipy import signal as sps
 
 # -- spectra --------------------------------------------------------------------------------------------
 
@@ -80,6 +82,8 @@ def psd(
     ``segment`` [s] or ``nperseg`` sets the resolution (default: a power of two, a quarter of the record,
     so about 7 averages with 50 % overlap). Linear detrending per segment, Hann window, density scaling.
     """
+    from scipy import signal as sps
+
     x = np.asarray(x, dtype=float)
     _check(x, fs)
     n = _nperseg(x.shape[-1], fs, segment, nperseg)
@@ -91,6 +95,8 @@ def psd(
 
 def cross_spectrum(x, y, fs: float, **kw) -> tuple[np.ndarray, np.ndarray]:
     """Welch cross spectral density ``P_xy`` [unit_x unit_y / Hz] (same options as :func:`psd`)."""
+    from scipy import signal as sps
+
     x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
     _check(x, fs, "x")
     _check(y, fs, "y")
@@ -248,6 +254,9 @@ def maximum_slope(
     from a Savitzky-Golay smoothed record (``smooth`` samples, cubic). Most accurate for 0.5 <= zeta <= 2;
     below, use :func:`log_decrement`.
     """
+    from scipy import optimize
+    from scipy import signal as sps
+
     t, x = np.asarray(t, dtype=float), np.asarray(x, dtype=float)
     if t.shape != x.shape or t.size < 10:
         raise ValueError("maximum slope: need at least 10 samples of a step response")
@@ -316,6 +325,8 @@ def maximum_slope(
 
 def _extremes(t: np.ndarray, x: np.ndarray, prominence: float) -> tuple[np.ndarray, np.ndarray]:
     """Alternating local maxima and minima, refined by a parabola through three samples."""
+    from scipy import signal as sps
+
     hi, _ = sps.find_peaks(x, prominence=prominence)
     lo, _ = sps.find_peaks(-x, prominence=prominence)
     idx = np.sort(np.concatenate([hi, lo]))
@@ -522,6 +533,8 @@ def time_delay(x, y, fs: float, max_delay: float = 1.0, *, differences: bool = T
     With ``differences`` (default) the signals are first differenced: flight records are steps and ramps,
     whose correlation peak is broad and biased; their differences are pulses, and the delay is unchanged.
     """
+    from scipy import signal as sps
+
     x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
     _check(x, fs, "x")
     _check(y, fs, "y")

@@ -13,8 +13,10 @@ whose message names the file, the key, the value and what was expected, on one l
 
 from __future__ import annotations
 
+import functools
 import math
 import os
+import sys
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -368,8 +370,6 @@ def _fmt(x: float | None, missing: str = "inf") -> str:
 
 def exit_on_config_error(func):
     """Decorator for entry points: a :class:`ConfigError` prints one line and exits with status 2."""
-    import functools
-    import sys
 
     @functools.wraps(func)
     def wrapper(*args, **kwargs):

@@ -26,12 +26,15 @@ from typing import Any
 
 import numpy as np
 import yaml
-from scipy.linalg import solve_continuous_are
+from scipy.linalg import solve_continuous_are, solve_continuous_lyapunov
+from scipy.optimize import minimize
 
-from . import transforms, units
+from . import atmosphere, servo, transforms, units
+from .aircraft import load_aircraft
 from .config import ConfigError, Section, resolve
 from .linearize import GUSTS, STATES, LinearModel, linearize
 from .rigid_body import gravity_body
+from .trim import TrimError, require_converged, trim
 from .units import DEG, FT, G0
 
 # -- names ----------------------------------------------------------------------------------------------------
@@ -1082,8 +1085,6 @@ def actuator_lags(path: str | os.PathLike = "servos.yaml") -> dict[str, float]:
     """The surfaces' equivalent first-order lags [s] for the feedback design: 2 zeta / omega_n of each servo of
     Table 4.1 (second order, omega_n = 2 pi f_90), the throttle its thrust lag (Section 5.3: "a time lag on the
     order of one second to a throttle step command")."""
-    from . import servo
-
     cfg = servo.load_config(path)
     lags = {c: 2.0 * p.damping_ratio / (2.0 * math.pi * p.phase_90_frequency) for c, p in cfg.hydraulic.items()}
     lags["throttle"] = cfg.thrust_time_constant
@@ -1215,8 +1216,6 @@ def lq_cost(
 def _lq_loop(lin, feedback, controls, emax, umax, smap, lags=None):
     """(J, P, L, K, R) of :func:`lq_cost`, None if the loop is not stable: A' P + P A + Q + K' R K = 0 and the
     adjoint A L + L A' + W = 0, W = diag(e_max^2) (0 for the surface states), Q = diag(1/e_max^2), J = tr(P W)."""
-    from scipy.linalg import solve_continuous_lyapunov
-
     A, names, K = _loop_matrices(lin, feedback, controls, smap, lags)
     if np.max(np.linalg.eigvals(A).real) >= 0.0:
         return None
@@ -1293,8 +1292,6 @@ def design_structured_feedback(
     throttle) are free to grow without bound. Gains are optimized in units of u_max/e_max from that start by
     L-BFGS-B on the exact gradient, then Newton steps to the stationary point (:func:`_newton_polish`); a start
     that is not stable is halved until it is (SynthesisError if none is)."""
-    from scipy.optimize import minimize
-
     controls = tuple(controls)
     emax = {**DEFAULT_MAX_ERROR, **(max_error or {})}
     umax = {**DEFAULT_MAX_CONTROL, **(max_control or {})}
@@ -1335,8 +1332,6 @@ def default_feedback_structure(lin: LinearModel) -> dict[str, dict[str, float]]:
     """The start of :func:`design_structured_feedback` [SI]: the present gains of Tables 5.2 and 5.4 with the
     previous loops of :data:`DEFAULT_FEEDBACK_PREVIOUS_LOOPS` at their Table 5.4 (Ref. 4) values, all scaled by
     q-bar_island / q-bar (the surfaces' effectiveness goes as q-bar)."""
-    from . import atmosphere
-
     present = load_gain_set(DEFAULT_FEEDBACK_START).values("feedback")
     previous_set = load_gain_set(DEFAULT_FEEDBACK_ISLAND)
     previous, island = previous_set.values("feedback"), previous_set.design
@@ -1434,9 +1429,6 @@ def trim_for(
     instead matches the model's angle of attack, hence its attitude, with the direct-lift flaps freed (Section
     3.3.1); if that trim fails or leaves a control outside its travel, the condition as written is used and a
     warning says so."""
-    from .aircraft import load_aircraft
-    from .trim import TrimError, require_converged, trim
-
     tifs = load_aircraft(aircraft)
     warnings: list[str] = []
     model_trim = None

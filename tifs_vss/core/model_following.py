@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from . import signals, transforms
+from .aircraft import load_aircraft
 from .gain_synthesis import (
     CONTROLS,
     ERROR_SIGNAL,
@@ -149,8 +150,6 @@ def control_shapes(aircraft: Any = "tifs.yaml", controls: Iterable[str] = tuple(
     travel, everything else at the aircraft's default controls and a level, unyawed flow at alpha 0 (the (3.12)
     flap term adds to C_L whatever the rest: the table is exact for it). A control whose coefficient does not
     vary monotonically is left out (flown linearly)."""
-    from .aircraft import load_aircraft
-
     ac = load_aircraft(aircraft) if isinstance(aircraft, (str, os.PathLike)) else aircraft
     flow = {n: 0.0 for n in ("alpha", "beta", "alpha_dot", "p", "q", "r", "h_p")}
     flow.update(V=100.0, qbar=5000.0)
@@ -177,8 +176,6 @@ def control_shapes(aircraft: Any = "tifs.yaml", controls: Iterable[str] = tuple(
 
 
 def _tifs_travel() -> dict[str, tuple[float, float]]:
-    from .aircraft import load_aircraft
-
     ac = load_aircraft("tifs.yaml")
     return {c: tuple(ac.controls[c].travel) for c in CONTROLS}
 

@@ -29,6 +29,7 @@ import numpy as np
 
 from . import msgdef, signals, units
 from .config import ConfigError, Section, config_dir
+from .trim import load_condition
 
 # channel prefix -> record type (the patch panel's prefixes of the pilot source's outputs)
 CHANNEL_TYPES = {"pilot": "PilotForces", "auto": "ModelControls", "safety_pilot": "SurfaceCommands"}
@@ -158,8 +159,6 @@ class Scenario:
 
     def flight_condition(self) -> Any:
         """The flight condition to trim at (a :class:`tifs_vss.core.trim.FlightCondition`)."""
-        from .trim import load_condition
-
         return load_condition(self.condition_file)
 
     def turbulence_overrides(self, section: str) -> dict:

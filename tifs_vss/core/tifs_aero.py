@@ -22,6 +22,8 @@ thrust increments at 190 kt; (4.18) is a cubic in C_L,clean (C_L at delta_F = de
 .74 T 10^-3/q-bar, C_m,delta_e = -.035/deg (Section 4.4.1's value) and the rate terms; its first term, the
 moment transfer (x_CG/9.52 - .266) C_L, is applied by the aircraft model from the 26.6 % MAC reference to the
 configured c.g., exactly.
+
+Late import, for the nodes' memory (docs/performance.md: about 20 MB a node): scipy.optimize, where it is used.
 """
 
 from __future__ import annotations
@@ -106,7 +108,7 @@ def side_force_surface_stall(alpha=0.0, beta=0.0, sign: float = 1.0, aircraft: A
     def neg_cy(dy):
         return -sign * float(coefficients({"side_force_surface": dy}, alpha=alpha, beta=beta, aircraft=ac)["C_Y"])
 
-    from scipy.optimize import minimize_scalar  # here: scipy.optimize costs every node ~20 MB
+    from scipy.optimize import minimize_scalar
 
     res = minimize_scalar(neg_cy, bounds=(lo, hi), method="bounded", options={"xatol": 1e-10})
     return float(res.x)

@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from . import codegen
+from .atmosphere import RHO0
 from .units import G0
 
 
@@ -369,8 +370,6 @@ def _angles(u, v, w, m: _Math):
 
 def _at_point(s, r_bar, exact: bool, m: _Math) -> dict[str, Any]:
     """The changed fields of model_to_tifs_cg (module functions expanded by component)."""
-    from .atmosphere import RHO0
-
     x, y, z = r_bar
     p, q, r = s.p, s.q, s.r
     pd, qd, rd = s.p_dot, s.q_dot, s.r_dot

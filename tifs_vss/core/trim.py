@@ -9,6 +9,8 @@ With one force control too many free, the error message says which to fix or wha
 
 Flight conditions are ``config/conditions/*.yaml``. Design notes (which unknowns are solved, the file schema):
 docs/physics.md.
+
+Late import, for the nodes' memory (docs/performance.md: about 20 MB a node): scipy.optimize, where it is used.
 """
 
 from __future__ import annotations
@@ -327,7 +329,7 @@ def trim(
         if initial:
             z0 = [initial.get(n, v) for n, v in zip(names, z0, strict=True)]
         starts.append(np.array(z0) / scale)
-    from scipy.optimize import least_squares  # here: scipy.optimize costs every node ~20 MB
+    from scipy.optimize import least_squares
 
     best = None
     for z0 in starts:

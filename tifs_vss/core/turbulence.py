@@ -10,6 +10,8 @@ air-mass velocity in body axes FRD [m/s] (a positive ``w_g`` is a downdraft, ``a
 (4.32)); the angle and rate gusts are increments of the air-relative values.
 
 Design notes (conventions, spectra, forming filters, streaming generation): docs/turbulence_and_gust_estimation.md.
+
+Late import, for the nodes' memory (docs/performance.md: about 20 MB a node): scipy.integrate, where it is used.
 """
 
 from __future__ import annotations
@@ -596,7 +598,7 @@ def spectral_moment(psd_function, order: int = 0, *, scale: float = 1.0) -> floa
         return w ** (order + 1) * float(psd_function(w))
 
     edges = math.log(scale) + math.log(10.0) * np.arange(-9, 10)
-    from scipy import integrate  # here: scipy.integrate costs every node ~20 MB
+    from scipy import integrate
 
     total = sum(integrate.quad(f, a, b, limit=200)[0] for a, b in zip(edges[:-1], edges[1:], strict=True))
     return 2.0 * total

@@ -39,6 +39,8 @@ import time
 from dataclasses import dataclass
 from typing import Any
 
+from diagnostic_msgs.msg import DiagnosticStatus
+
 from .. import zenoh_link as zl
 from ..core import signals
 from .base import Frame, Input, ParamSpec, RingStats, VssNode, run_node
@@ -215,7 +217,6 @@ class ZenohServoBridgeNode(VssNode):
     # -- diagnostics -------------------------------------------------------------------------------------
     def diagnostic_status(self):
         st = super().diagnostic_status()
-        from diagnostic_msgs.msg import DiagnosticStatus
 
         if getattr(self, "link", None) is not None and self.active and not self.link_up:
             st.level = DiagnosticStatus.ERROR
