@@ -34,6 +34,8 @@ from .trim import TrimResult, trim
 EQUATIONS = ("full", "small_angle")  # Section 2.1: the full nonlinear set or the small-angle set
 # the feel system's controls into the model computer: increments from the model's trim (its neutral), or absolute
 MODEL_CONTROLS = ("incremental", "absolute")
+# what a batch run overrides of its scenario (Settings); the graph flies the scenario as written
+RUN_OVERRIDES = ("frame_rate", "seed", "duration", "model", "engage")
 TURBULENCE_BLOCK_IDS = {
     "natural": turbulence.BLOCK_ID_NATURAL_TURBULENCE,  # the airframe's air
     "canned": turbulence.BLOCK_ID_CANNED_TURBULENCE,  # the pilot source's tape for the model
@@ -71,8 +73,11 @@ class Settings:
 
     @classmethod
     def from_parameters(cls, params: dict[str, Any], **overrides: Any) -> Settings:
-        """The settings a node's parameters give: every parameter named as a field, then ``overrides``."""
-        names = {f.name for f in dataclasses.fields(cls)}
+        """The settings a node's parameters give: every parameter named as a block's setting, then ``overrides``.
+
+        The run's overrides of its scenario (frame rate, seed, duration, model, engage) are not taken: a node
+        flies the scenario as written, and :func:`node_scenario` checks its frame rate against the node's."""
+        names = {f.name for f in dataclasses.fields(cls)} - set(RUN_OVERRIDES)
         return cls(**{**{k: v for k, v in params.items() if k in names}, **overrides})
 
 
