@@ -10,7 +10,6 @@
   <depend>tifs_msgs</depend>
 
   <exec_depend>rclpy</exec_depend>
-  <exec_depend>rclpy_lifecycle</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
@@ -23,6 +22,9 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
+  <!-- launch/rig.launch.py (not installable from PyPI: `tifs rig` is the tested path) -->
+  <exec_depend>launch</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
   <!-- From PyPI, not rosdep keys on every distribution: eclipse-zenoh, mcap, mcap-ros2-support, aiohttp,
        foxglove-sdk (the live views); tests: playwright with the system chromium. -->
 

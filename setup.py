@@ -44,7 +44,27 @@ setup(
         (f"share/{PACKAGE}/launch", glob("launch/*.py")),
     ],
     python_requires=">=3.11,<3.12",
-    install_requires=["numpy", "scipy", "PyYAML"],
+    # what `tifs` and the nodes import (ROS 2 itself comes from requirements-ros.txt or the distribution);
+    # exact pins for the development venv are in requirements.txt
+    install_requires=[
+        "numpy",
+        "scipy",
+        "PyYAML",
+        "matplotlib",
+        "mcap",
+        "mcap-ros2-support",
+        "eclipse-zenoh",
+        "cryptography",
+        "tqdm",
+        "argcomplete",
+    ],
+    extras_require={
+        # the live views: the evaluation cockpit's server and the Foxglove WebSocket server
+        "live": ["aiohttp", "foxglove-sdk"],
+        # optional inputs and outputs: a joystick as the pilot, zstd-compressed bags
+        "joystick": ["pygame"],
+        "zstd": ["zstandard"],
+    },
     zip_safe=False,
     maintainer="TIFS VSS maintainers",
     maintainer_email="maintainers@tifs-vss.example.org",

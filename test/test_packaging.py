@@ -111,3 +111,85 @@ def test_colcon_build_puts_executables_where_ros2_run_looks(tmp_path):
     msg_file, prefix = check.stdout.strip().splitlines()[-2:]
     assert msg_file.startswith(str(install)), msg_file
     assert prefix == str(install / "tifs_vss"), prefix
+
+
+# -- what the package declares against what its code imports ------------------------------------------------
+
+NOT_ON_PYPI = {"launch", "launch_ros"}  # the launch file's; `tifs rig` is the tested path (docs/nodes_and_rig.md)
+OPTIONAL = {  # imported only inside a guard that says what is missing
+    "pygame": "the joystick pilot input (extra 'joystick')",
+    "zstandard": "zstd-compressed bags (extra 'zstd')",
+    "lz4": "mcap's own lz4 import, guarded",
+    "backports": "zstd in mcap's reader, guarded",
+    "compression": "zstd in mcap's reader on Python 3.14, guarded",
+    "rosbags": "the benchmarks' baseline, run from a checkout",
+    "flood": "the benchmarks' own helper, run from a checkout",
+}
+
+
+def _imports() -> dict[str, set[str]]:
+    """Top-level module name -> the files of tifs_vss/ and launch/ that import it (absolute imports only)."""
+    found: dict[str, set[str]] = {}
+    files = sorted((ROOT / "tifs_vss").rglob("*.py")) + sorted((ROOT / "launch").glob("*.py"))
+    for f in files:
+        for node in ast.walk(ast.parse(f.read_text())):
+            names = []
+            if isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+                names = [node.module]
+            for name in names:
+                top = name.split(".")[0]
+                if top not in sys.stdlib_module_names and top != "tifs_vss":
+                    found.setdefault(top, set()).add(str(f.relative_to(ROOT)))
+    return found
+
+
+def _manifest_depends() -> set[str]:
+    import xml.etree.ElementTree as ET
+
+    root = ET.parse(ROOT / "package.xml").getroot()
+    return {e.text.strip() for tag in ("depend", "exec_depend") for e in root.iter(tag)}
+
+
+def _setup_requires() -> set[str]:
+    tree = ast.parse((ROOT / "setup.py").read_text())
+    call = next(n for n in ast.walk(tree) if isinstance(n, ast.Call) and getattr(n.func, "id", "") == "setup")
+    kw = {k.arg: ast.literal_eval(k.value) for k in call.keywords if k.arg in ("install_requires", "extras_require")}
+    extras = {r for reqs in kw.get("extras_require", {}).values() for r in reqs}
+    return {r.lower() for r in kw["install_requires"]} | {r.lower() for r in extras}
+
+
+def test_package_xml_declares_every_ros_package_the_code_imports_and_each_exists():
+    """REP 149: every ROS package imported is an exec_depend, and every one declared is a real package (the
+    ament index has it), apart from the launch file's two that PyPI does not carry."""
+    from importlib.metadata import packages_distributions
+
+    from ament_index_python.packages import get_packages_with_prefixes
+
+    index = get_packages_with_prefixes()
+    dists = packages_distributions()
+    declared = _manifest_depends()
+    ros = {
+        m for m in _imports() if m in index or m in NOT_ON_PYPI or any(d.startswith("ros-") for d in dists.get(m, []))
+    }
+    assert not ros - declared, f"imported but not in package.xml: {sorted(ros - declared)}"
+    ros_declared = {d for d in declared if not d.startswith("python3-")}
+    assert not ros_declared - set(index) - NOT_ON_PYPI, f"no such package: {sorted(ros_declared - set(index))}"
+
+
+def test_install_requires_covers_every_library_the_tools_import():
+    """`pip install .` gives working tools: every third-party library imported is required or an extra."""
+    from importlib.metadata import packages_distributions
+
+    from ament_index_python.packages import get_packages_with_prefixes
+
+    index, dists, required = get_packages_with_prefixes(), packages_distributions(), _setup_requires()
+    missing = {}
+    for module, files in _imports().items():
+        if module in index or module in NOT_ON_PYPI or module in OPTIONAL:
+            continue
+        names = [d for d in dists.get(module, []) if not d.startswith("ros-")]
+        if not names or not any(n.lower() in required for n in names):
+            missing[module] = sorted(files)[:2]
+    assert not missing, f"imported, not in setup.py install_requires/extras_require: {missing}"
