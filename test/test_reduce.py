@@ -103,8 +103,9 @@ def test_spectra_show_the_alleviation(report):
     assert all("[" in h and "]" in h for h in head)  # every column states its unit
     with open(index.parent / "data" / "psd_6_2.csv") as fh:
         rows = list(csv.reader(fh))
-    data = np.array([[float(x) for x in r] for r in rows[1:]])
-    assert np.allclose(data[:, 1], data[:, 3], rtol=1e-9)  # the same alpha_g input in both flights
+    head, data = rows[0], np.array([[float(x) for x in r] for r in rows[1:]])
+    psd = [i for i, h in enumerate(head) if h.startswith("PSD")]
+    assert len(psd) == 2 and np.allclose(data[:, psd[0]], data[:, psd[1]], rtol=1e-9)  # the same alpha_g input
 
 
 def test_report_reads_without_explanation(report):

@@ -517,7 +517,8 @@ class FollowingStats:
 
 def time_delay(x, y, fs: float, max_delay: float = 1.0, *, differences: bool = True) -> float:
     """Delay [s] of ``y`` behind ``x`` (``y(t) ~ x(t - tau)``, tau > 0 when y lags), from the peak of the
-    cross-correlation within ``+-max_delay``, refined by a parabola.
+    cross-correlation within ``+-max_delay``, refined by a parabola; NaN when the largest correlation lies at
+    the search limit (no peak within it).
 
     With ``differences`` (default) the signals are first differenced: flight records are steps and ramps,
     whose correlation peak is broad and biased; their differences are pulses, and the delay is unchanged.
@@ -535,6 +536,8 @@ def time_delay(x, y, fs: float, max_delay: float = 1.0, *, differences: bool = T
     window = np.abs(lags) <= int(max_delay * fs)
     c, lags = c[window], lags[window]
     i = int(np.argmax(c))
+    if i in (0, c.size - 1):  # largest at the search limit: no peak inside it, no delay found
+        return math.nan
     frac = 0.0
     if 0 < i < c.size - 1:
         den = c[i - 1] - 2 * c[i] + c[i + 1]
