@@ -245,3 +245,12 @@ def test_bad_input_is_refused():
         an.psd(np.ones(100), 0.0)
     t, x = an.finite_span(np.arange(10.0), np.array([1, 2, np.nan, 4, 5, 6, 7, np.nan, 9, 10.0]))
     assert list(x) == [4, 5, 6, 7] and list(t) == [3, 4, 5, 6]
+
+
+def test_a_delay_at_the_search_limit_is_none():
+    """A response 1 s behind its input searched within +-0.5 s: the correlation still rises at the limit, so
+    there is no peak inside it: NaN, not the limit; searched within +-1.5 s the 1 s is found."""
+    t = np.arange(0, 10, 1 / FS)
+    x, y = (np.exp(-(((t - c) / 0.4) ** 2)) for c in (4.0, 5.0))
+    assert np.isnan(an.time_delay(x, y, FS, max_delay=0.5))
+    assert an.time_delay(x, y, FS, max_delay=1.5) == pytest.approx(1.0, abs=0.2 / FS)

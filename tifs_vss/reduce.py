@@ -33,7 +33,7 @@ import numpy as np
 
 from . import bag
 from .reduce_data import PSD_FIGURES, BagData, load_bag, needed_signals
-from .reduce_figures import Figures, exceedance_figure, psd_figure, servo_config, time_history_figure
+from .reduce_figures import Figures, exceedance_figure, load_servos, psd_figure, time_history_figure
 from .reduce_findings import findings
 from .reduce_html import page
 from .reduce_tables import (
@@ -55,8 +55,10 @@ HELP = "reduce bags to an HTML report: model-following time histories, error sta
 # -- the report ----------------------------------------------------------------------------------------
 
 
-def reduce(bags: list[str | Path], output: str | Path, progress: bool = True) -> Path:
-    """Reduce one or more bags into ``output/`` (index.html, PNGs, data/*.csv, report.json)."""
+def reduce(bags: list[str | Path], output: str | Path, progress: bool = True, servo_config: str | None = None) -> Path:
+    """Reduce one or more bags into ``output/`` (index.html, PNGs, data/*.csv, report.json). The surfaces' travel
+    stops come from ``servo_config`` (a config/servos.yaml-style file), else the one a bag names in its custom
+    data (``servo_config``, written by ``tifs sim``), else config/servos.yaml."""
     out = Path(output)
     out.mkdir(parents=True, exist_ok=True)
     datas, skipped = [], []
@@ -78,6 +80,8 @@ def reduce(bags: list[str | Path], output: str | Path, progress: bool = True) ->
     exceed: list[dict] = []
     limits = following_limits()
     for d in datas:
+        d.servo_config = servo_config or d.servo_config
+        servos = load_servos(d.servo_config)
         events = detect_inputs(d)
         entry = {
             "label": d.label,
@@ -96,7 +100,7 @@ def reduce(bags: list[str | Path], output: str | Path, progress: bool = True) ->
             "fits": fit_table(d),
             "harmonics": harmonic_table(d),
             "drift": drift_table(d, limits),
-            "surfaces": surface_table(d, servo_config(), "longitudinal") + surface_table(d, servo_config(), "lateral"),
+            "surfaces": surface_table(d, servos, "longitudinal") + surface_table(d, servos, "lateral"),
         }
         rows = exceedance_rows(d)
         exceed += rows
@@ -143,13 +147,18 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("-o", "--out", dest="output", help="report directory (default <first bag>_report)")
     p.add_argument("--output", dest="output", help=argparse.SUPPRESS)  # the option's earlier name
     p.add_argument("--quiet", action="store_true", help="no progress output")
+    p.add_argument(
+        "--servo-config",
+        metavar="FILE",
+        help="servo file of the flights, for the travel stops (default: the bag's, else config/servos.yaml)",
+    )
 
 
 def run(args) -> int:
     output = args.output or f"{Path(args.bags[0]).resolve().name}_report"
     t = time.monotonic()
     try:
-        index = reduce(args.bags, output, progress=not args.quiet)
+        index = reduce(args.bags, output, progress=not args.quiet, servo_config=args.servo_config)
     except bag.BagError as exc:
         print(f"tifs reduce: {exc}", file=sys.stderr)
         return 2

@@ -132,6 +132,7 @@ class BagData:
     scenario: str = "not recorded"
     flight_condition: str | None = None  # as recorded in custom_data
     disengage: dict | None = None  # the first trip or dump: {t, frame, cause, signal, message}
+    servo_config: str = "servos.yaml"  # the servo file the flight used (travel stops)
     scales: dict = field(default_factory=dict)  # unit -> largest magnitude of that quantity [SI]
 
     def get(self, name: str) -> bag.Series | None:
@@ -161,6 +162,7 @@ def load_bag(path: str | Path, progress: bool = True) -> BagData:
     data = BagData(Path(path), label, series, custom, list(reader.problems), topics, t0, fs, None)
     data.scenario = reader.describe("scenario", "not recorded")
     data.flight_condition = reader.describe("flight_condition")
+    data.servo_config = reader.describe("servo_config") or "servos.yaml"
     vss = data.get("vss.state")
     if vss is not None:
         on = vss.values == 1

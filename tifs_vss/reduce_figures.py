@@ -189,7 +189,7 @@ def _draw_surfaces(fig, grid, data: BagData, axis: str, share, cols: dict) -> No
     names = SURFACES[axis]
     rows = grid.nrows
     per = max(1, rows // len(names))
-    servos = servo_config()
+    servos = load_servos(data.servo_config)
     for i, ch in enumerate(names):
         ax = fig.add_subplot(grid[i * per : (i + 1) * per if i < len(names) - 1 else rows, 1], sharex=share)
         pos, cmd = data.get(f"servo.{ch}.position"), data.get(f"servo.{ch}.command")
@@ -220,8 +220,9 @@ def _draw_surfaces(fig, grid, data: BagData, axis: str, share, cols: dict) -> No
 
 
 @functools.cache
-def servo_config():
-    return servo_mod.load_config()
+def load_servos(path: str = "servos.yaml") -> servo_mod.ServoConfig:
+    """The servo file of a flight (travel stops), read once."""
+    return servo_mod.load_config(path)
 
 
 def _mark_events(ax, data: BagData) -> None:
@@ -268,7 +269,7 @@ def psd_figure(figs: Figures, bags: list[BagData], spec) -> dict | None:
             curve = {"bag": data.label, "signal": name, "label": label, "unit": unit, "who": who}
             curves_out.append(curve)
             if reduction.numerically_zero(x, scale(data, name)):
-                curve["omitted"] = f"numerically zero (RMS {np.std(x) * k:.1g} {unit}): nothing to analyse"
+                curve["omitted"] = "numerically zero (rounding at the flight's scale): no spectrum"
                 continue
             sp = analysis.psd(x * k, data.fs)
             lo, hi = reduction.psd_band(sp)

@@ -271,6 +271,10 @@ def fit_table(data: BagData) -> list[dict]:
                 yv = y.values[keep]
             else:
                 yv = y.values
+            if all(reduction.numerically_zero(x[r], scale(data, f"{who}.{r}")) for r in regs):
+                why = f"{', '.join(regs)} did not move (numerically zero)"
+                rows.append({"equation": name, "who": who, "error": why})
+                continue
             try:
                 fit = analysis.least_squares(x, yv)
             except ValueError as exc:

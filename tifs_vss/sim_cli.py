@@ -89,6 +89,7 @@ def write_bag(result: batch.Result, directory: str | Path) -> Path:
         "tifs.seed": str(sc.seed),
         "tifs.frame_rate": f"{sc.frame_rate:g}",
         "tifs.gains": result.gains_name or "synthesized",
+        "tifs.servo_config": str(result.settings.servo_config),
     }
     path = Path(directory)
     with bag.BagWriter(path, custom_data=custom, overwrite=True) as writer:
