@@ -33,7 +33,6 @@ import yaml
 from mcap.data_stream import ReadDataStream
 from mcap.opcode import Opcode
 from mcap.records import Channel, Chunk, Footer, Header, Message, Metadata, Schema
-from mcap.stream_reader import breakup_chunk
 from mcap.writer import CompressionType, IndexType
 from mcap.writer import Writer as McapWriter
 
@@ -1246,17 +1245,33 @@ def _parse(scan: FileScan, opcode: int, body: bytes, offset: int) -> Iterator[An
             raise BagError(f"chunk CRC mismatch ({len(raw)} bytes)")
         scan.chunks += 1
         scan.compressions.add(chunk.compression or "none")
-        plain = Chunk(
-            compression="",
-            data=raw,
-            message_end_time=chunk.message_end_time,
-            message_start_time=chunk.message_start_time,
-            uncompressed_crc=0,
-            uncompressed_size=len(raw),
-        )
-        yield from breakup_chunk(plain)
+        yield from _chunk_records(raw)
     elif opcode == Opcode.FOOTER:
         Footer.read(stream)
+
+
+_MESSAGE_HEAD = struct.Struct("<HIQQ")  # channel id, sequence, log time, publish time
+
+
+def _chunk_records(raw: bytes) -> Iterator[Any]:
+    """The records of a decompressed chunk, as mcap's ``breakup_chunk`` gives them: a message read with one
+    ``struct`` call (mcap's stream reader makes five reads a message, most of the time of reading a long bag);
+    schemas and channels by mcap's own readers; other records skipped."""
+    pos, end = 0, len(raw)
+    unpack_len, unpack_head = struct.Struct("<Q").unpack_from, _MESSAGE_HEAD.unpack_from
+    while pos + 9 <= end:
+        opcode = raw[pos]
+        (length,) = unpack_len(raw, pos + 1)
+        body = pos + 9
+        pos = body + length
+        if pos > end:
+            raise BagError(f"chunk record (opcode {opcode}) runs past the chunk's end")
+        if opcode == Opcode.MESSAGE:
+            channel_id, sequence, log_time, publish_time = unpack_head(raw, body)
+            yield Message(channel_id, log_time, raw[body + 22 : pos], publish_time, sequence)
+        elif opcode in (Opcode.SCHEMA, Opcode.CHANNEL):
+            stream = ReadDataStream(_BytesReader(raw[body:pos]))
+            yield Schema.read(stream) if opcode == Opcode.SCHEMA else Channel.read(stream)
 
 
 class _BytesReader:

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import bag
+from . import bag, bag_columns
 from .core import analysis
 
 # (field, label) of the model-following pages (Figures 5.1 to 5.7); model_tcg.<field> against tifs.<field>
@@ -144,7 +144,7 @@ def load_bag(path: str | Path, progress: bool = True) -> BagData:
     """Read a bag's reduction signals (tolerating truncation) and describe it."""
     reader = bag.BagReader(path, progress=progress)
     topics = {t: i.message_count for t, i in reader.topics().items()}
-    series = {n: _one_per_frame(s) for n, s in bag.read_signals(reader, needed_signals()).items()}
+    series = {n: _one_per_frame(s) for n, s in bag_columns.read_signals(reader, needed_signals()).items()}
     if not any(len(s.t) for s in series.values()):
         found = ", ".join(f"{t} ({i.type or 'no schema'})" for t, i in reader.topics().items()) or "no topics"
         why = "; ".join(reader.problems) or f"it has {found}"
