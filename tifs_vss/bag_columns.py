@@ -15,6 +15,7 @@ from .core import patch_panel as patch_panel_mod
 
 _DTYPES = {"d": "<f8", "f": "<f4", "q": "<i8", "Q": "<u8", "i": "<i4", "I": "<u4", "h": "<i2", "H": "<u2"}
 _DTYPES.update({"b": "i1", "B": "u1", "?": "?"})
+LAYOUTS = 8  # layouts of one topic read as columns before the rest is decoded one by one
 
 
 def layout(codec: CdrCodec, data: bytes) -> tuple[dict[str, tuple[int, str]], list[tuple[int, int]]]:
@@ -136,8 +137,13 @@ def _topic_series(reader, codec: CdrCodec, topic: str, payloads: list[bytes], me
     for f in fields:
         if f not in have and f not in ("header.stamp.sec", "header.stamp.nanosec"):
             raise BagError(f"{reader.path}: {topic} ({codec.type}) has no field {f}")
-    cols, matched = columns(codec, payloads, paths)
-    rest = [p for p, ok in zip(payloads, matched, strict=True) if not ok]
+    parts, rest = [], payloads
+    for _ in range(LAYOUTS):  # a status topic has a few layouts (no reason, a reason, a trip's message)
+        if not rest:
+            break
+        cols, matched = columns(codec, rest, paths)
+        parts.append(cols)
+        rest = [p for p, ok in zip(rest, matched, strict=True) if not ok]
     extra: dict[str, list[float]] = {p: [] for p in paths}
     bad = 0
     for data in rest:  # another layout (a longer string): one by one
@@ -150,7 +156,7 @@ def _topic_series(reader, codec: CdrCodec, topic: str, payloads: list[bytes], me
             extra[p].append(float(leaves[p]))
     if bad:
         reader.problems.append(f"{reader.path}: {bad} message(s) of {topic} could not be decoded: skipped")
-    cols = {p: np.concatenate([cols[p], np.asarray(extra[p], float)]) for p in paths}
+    cols = {p: np.concatenate([c[p] for c in parts] + [np.asarray(extra[p], float)]) for p in paths}
     t = cols["header.stamp.sec"] + cols["header.stamp.nanosec"] * 1e-9 if stamped else np.zeros(cols[paths[0]].size)
     k = cols["frame"].astype(np.int64) if frame else np.full(t.size, -1, np.int64)
     order = np.argsort(t, kind="stable")
