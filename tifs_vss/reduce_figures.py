@@ -284,6 +284,9 @@ def psd_figure(figs: Figures, bags: list[BagData], spec) -> dict | None:
     if not any("averages" in c for c in curves_out):
         plt.close(fig)
         return {"title": f"Fig. {numbers}: {title}", "kind": kind, "curves": curves_out} if curves_out else None
+    if any("n_z" in n for n in names):  # the band where people feel vertical vibration most
+        lo, hi, _ = BANDS[-1]
+        ax.axvspan(lo, hi, color="0.85", alpha=0.5, lw=0, label=f"{lo:g}–{hi:g} Hz (ISO 2631-1)")
     ax.set_xlabel("frequency [Hz]")
     ax.set_ylabel(f"power spectral density [{unit_label}²/Hz]")
     ax.grid(True, which="both", lw=0.3)
