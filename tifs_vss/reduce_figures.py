@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import csv
 import functools
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -40,6 +41,9 @@ class Figures:
 
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
+
+        # titles at a fixed height: placing them clear of the tick labels measured every label of every axes
+        matplotlib.rcParams.update({"axes.titley": 1.0, "axes.titlepad": 4.0})
 
         self.plt = plt
         self.out = out
@@ -88,7 +92,8 @@ def thin(t: np.ndarray, *ys: np.ndarray) -> tuple[np.ndarray, ...]:
     out = []
     for y in ys:
         yb = y[:m].reshape(-1, per)
-        with np.errstate(invalid="ignore"):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # a bin before engagement is all NaN: stays NaN
             lo, hi = np.nanmin(yb, axis=1), np.nanmax(yb, axis=1)
         out.append(np.column_stack([lo, hi]).ravel())
     return (out_t, *out)
@@ -289,7 +294,8 @@ def psd_figure(figs: Figures, bags: list[BagData], spec) -> dict | None:
         ax.axvspan(lo, hi, color="0.85", alpha=0.5, lw=0, label=f"{lo:g}–{hi:g} Hz (ISO 2631-1)")
     ax.set_xlabel("frequency [Hz]")
     ax.set_ylabel(f"power spectral density [{unit_label}²/Hz]")
-    ax.grid(True, which="both", lw=0.3)
+    ax.minorticks_off()  # a log axis's minor ticks were a third of the drawing time
+    ax.grid(True, which="major", lw=0.3)
     ax.legend(fontsize=7)
     omitted = "; ".join(f"{c['label']}: {c['omitted']}" for c in curves_out if "omitted" in c)
     ax.set_title(
@@ -332,7 +338,8 @@ def exceedance_figure(figs: Figures, bags: list[BagData], rows: list[dict]) -> d
         ax.set_xlabel(f"|{name}| level [{_unit_of(rows, name)}]")
         ax.set_ylabel("exceedances per second [1/s]")
         ax.set_title(name, fontsize=9)
-        ax.grid(True, which="both", lw=0.3)
+        ax.minorticks_off()
+        ax.grid(True, which="major", lw=0.3)
         ax.legend(fontsize=6)
     fig.suptitle("Gust exceedances against Rice's equation (eq. 4.28, Section 4.4.4)", fontsize=10)
     fig.subplots_adjust(left=0.08, right=0.98, top=0.84, bottom=0.14, wspace=0.35)
