@@ -1290,19 +1290,40 @@ class _BytesReader:
 
 def _messages(scan: FileScan, progress: Callable[[int], None] | None) -> Iterator[Message]:
     """The messages of one file in file order; schemas, channels, metadata and counts go into ``scan``."""
-    for rec in _records(scan, progress):
-        if isinstance(rec, Schema):
-            scan.schemas[rec.id] = rec
-        elif isinstance(rec, Channel):
-            scan.channels[rec.id] = rec
-        elif isinstance(rec, Metadata):
-            scan.metadata[rec.name] = dict(rec.metadata)
-        elif isinstance(rec, Message):
-            scan.message_counts[rec.channel_id] = scan.message_counts.get(rec.channel_id, 0) + 1
-            t = rec.log_time
-            scan.first_log_time = t if scan.first_log_time is None else min(scan.first_log_time, t)
-            scan.last_log_time = t if scan.last_log_time is None else max(scan.last_log_time, t)
-            yield rec
+    counts = scan.message_counts
+    first = last = None
+    try:
+        for rec in _records(scan, progress):
+            if type(rec) is Message:  # nearly every record: tested first
+                counts[rec.channel_id] = counts.get(rec.channel_id, 0) + 1
+                t = rec.log_time
+                if first is None or t < first:
+                    first = t
+                if last is None or t > last:
+                    last = t
+                yield rec
+            elif isinstance(rec, Schema):
+                scan.schemas[rec.id] = rec
+            elif isinstance(rec, Channel):
+                scan.channels[rec.id] = rec
+            elif isinstance(rec, Metadata):
+                scan.metadata[rec.name] = dict(rec.metadata)
+    finally:  # also when the consumer stops early
+        if first is not None:
+            scan.first_log_time = first if scan.first_log_time is None else min(scan.first_log_time, first)
+            scan.last_log_time = last if scan.last_log_time is None else max(scan.last_log_time, last)
+
+
+def _route(scan: FileScan, channel_id: int, wanted: set[str] | None) -> tuple[str, Schema] | None | bool:
+    """A channel's topic and schema when its messages are wanted, None when they are not, False while the
+    channel or its schema is not yet known (a later record may name it)."""
+    ch = scan.channels.get(channel_id)
+    if ch is None:
+        return False
+    if wanted is not None and ch.topic not in wanted:
+        return None
+    schema = scan.schemas.get(ch.schema_id)
+    return False if schema is None else (ch.topic, schema)
 
 
 def scan_file(
@@ -1507,16 +1528,18 @@ class BagReader:
             if summary is not None:  # first chunk is damaged
                 scan.schemas.update(summary.schemas)
                 scan.channels.update(summary.channels)
+            route: dict[int, tuple[str, Schema] | None] = {}  # channel id -> (topic, schema); None: not wanted
             for rec in _messages(scan, make(base)):
-                ch = scan.channels.get(rec.channel_id)
-                if ch is None or (wanted is not None and ch.topic not in wanted):
+                r = route.get(rec.channel_id, False)
+                if r is False:
+                    r = _route(scan, rec.channel_id, wanted)
+                    if r is not False:  # decided once the channel and its schema are known
+                        route[rec.channel_id] = r
+                if not r:
                     continue
                 if (start is not None and rec.log_time < start) or (end is not None and rec.log_time >= end):
                     continue
-                schema = scan.schemas.get(ch.schema_id)
-                if schema is None:
-                    continue
-                yield BagMessage(ch.topic, schema.name, rec.log_time, rec.publish_time, rec.sequence, rec.data, schema)
+                yield BagMessage(r[0], r[1].name, rec.log_time, rec.publish_time, rec.sequence, rec.data, r[1])
             base += scan.size
             self._note(scan)
         if bar:

@@ -276,7 +276,7 @@ def psd_figure(figs: Figures, bags: list[BagData], spec) -> dict | None:
             if reduction.numerically_zero(x, scale(data, name)):
                 curve["omitted"] = "numerically zero (rounding at the flight's scale): no spectrum"
                 continue
-            sp = analysis.psd(x * k, data.fs)
+            sp = analysis.psd(x * k, data.fs, nperseg=min(PSD_SEGMENT, _quarter(x.size)))
             lo, hi = reduction.psd_band(sp)
             style = "--" if (kind == "model" and j == 0) else "-"
             line = ax.loglog(sp.f[1:], sp.pxx[1:], style, lw=1.1, label=f"{label} (K = {sp.averages} averages)")[0]
@@ -307,6 +307,14 @@ def psd_figure(figs: Figures, bags: list[BagData], spec) -> dict | None:
     name = f"psd_{numbers.split(',')[0].replace('.', '_')}"
     item = figs.save(fig, name, f"Fig. {numbers}: {title}", cols, "spectra")
     return {**item, "kind": kind, "curves": curves_out}
+
+
+PSD_SEGMENT = 4096  # samples at most a Welch segment (0.024 Hz at 100/s): an hour's record then has 175 averages
+
+
+def _quarter(n: int) -> int:
+    """:func:`tifs_vss.core.analysis.psd`'s default segment: the power of two below a quarter of the record."""
+    return max(16, int(2 ** np.floor(np.log2(n / 4))))
 
 
 BANDS = (  # [Hz]: the last is ISO 2631-1's band of greatest sensitivity to vertical whole-body vibration

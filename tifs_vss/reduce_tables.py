@@ -46,6 +46,9 @@ def _following_pairs(data: BagData):
             yield (f, label, t, dm, dx)
 
 
+PERIODOGRAM_POINTS = 1 << 17  # 0.0008 Hz at 100 frames/s
+
+
 def following_table(data: BagData) -> list[dict]:
     """Error statistics per channel; ``model_still`` / ``tifs_still`` where that record is numerically zero
     (:func:`tifs_vss.core.reduction.numerically_zero` at the flight's scale of the quantity), so a ratio to
@@ -302,8 +305,10 @@ def harmonic_table(data: BagData) -> list[dict]:
         if reduction.numerically_zero(m, scale(data, f"tifs.{f}")):
             rows.append({"channel": f, "label": label, "still": "the model did not move (numerically zero)"})
             continue
-        # the model's dominant frequency, from a zero-padded periodogram of the whole span (fine resolution)
-        freq, pxx = sps.periodogram(m, data.fs, window="hann", detrend="linear", nfft=8 * m.size)
+        # the model's dominant frequency, from a zero-padded periodogram of the whole span (fine resolution);
+        # padded to at most PERIODOGRAM_POINTS (an hour's record is fine enough as it is)
+        nfft = max(m.size, min(8 * m.size, PERIODOGRAM_POINTS))
+        freq, pxx = sps.periodogram(m, data.fs, window="hann", detrend="linear", nfft=nfft)
         band = freq > max(0.05, 2.0 / max(t[-1] - t[0], 1e-9))
         if not band.any():
             continue
