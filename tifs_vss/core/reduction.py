@@ -8,7 +8,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import ndimage, stats
+from scipy import stats
 
 from .analysis import Spectrum
 
@@ -128,16 +128,17 @@ def drift(name: str, t, e, limit: float, fs: float) -> Drift | None:
     n = max(1, int(round(DRIFT_SMOOTH * fs)))
     if not limit > 0 or e.size < n:
         return None
-    slow = ndimage.uniform_filter1d(e, n, mode="nearest")
+    slow = np.convolve(e, np.ones(n) / n, mode="valid")  # centred on sample i + half: no edge is invented
+    half = (n - 1) // 2
     level = DRIFT_FRACTION * limit
     over = np.abs(slow) > level
     if not over.any():
         return None
     i0 = int(np.argmax(over))
     quiet = np.flatnonzero(np.abs(slow[: i0 + 1]) <= 0.1 * level)
-    start = int(quiet[-1]) if quiet.size else 0
-    ip = i0 + int(np.argmax(np.abs(e[i0:])))
-    rising = bool(ip >= e.size - n and abs(slow[-1]) > abs(slow[-n]))
+    start = half + (int(quiet[-1]) if quiet.size else 0)
+    ip = half + i0 + int(np.argmax(np.abs(e[half + i0 :])))
+    rising = bool(ip >= e.size - n and abs(slow[-1]) > abs(slow[max(0, slow.size - n)]))
     return Drift(name, float(limit), float(t[start]), float(t[ip]), float(e[ip]), rising)
 
 
