@@ -1,24 +1,12 @@
 """``tifs reduce <bag>...``: data reduction of recorded flights into an HTML report, PNG plots, JSON and CSV.
 
 What the report's overnight reduction produced (Sections V, VI and VIII), from one bag or several side by
-side, read without ROS (decoding from the embedded schemas):
-
-1. **Model following, time histories**, laid out like Figures 5.1 to 5.7: the automatic or pilot input,
-   then q, theta, alpha, n_z at the pilot and V-dot (longitudinal page), and p, phi, beta, r and n_y at the
-   pilot (lateral-directional page), model at the TIFS c.g. (dashed) against the TIFS (solid), as
-   increments from the trim at the start of the record.
-2. **Following-error statistics** per channel: RMS, peak and mean of model minus TIFS, correlation, the
-   TIFS's delay behind the model (cross-correlation), over the engaged part of the record.
-3. **Power spectra** with the comparisons of Figures 6.2 to 6.12: gust inputs and responses across bags
-   (alleviation on against off), and model against TIFS within each bag.
-4. **Natural frequency and damping** of the responses to each input: maximum-slope method on the
-   angle-of-attack step response (heavily damped short period), logarithmic decrement on the free
-   Dutch-roll oscillation after a rudder or aileron input, for the model and for the TIFS.
-5. **Least-squares fits** of the pitch and roll/yaw equations (derivatives) and **harmonic analysis**
-   (model-to-TIFS gain and phase at each channel's dominant frequency).
-6. **Gust-exceedance counts** of load factors and surface rates against Rice's equation (Section 4.4.4).
-
-Every figure's data is written as CSV, every table as JSON (``report.json``), beside ``index.html``.
+side, read without ROS: findings in words first (drift against the following-error limits, surfaces at a
+limit, band powers compared), then time histories as Figures 5.1 to 5.7 with the surfaces beside them,
+following-error statistics, spectra as Figures 6.2 to 6.12 with confidence bands, natural frequency and
+damping, least-squares fits and harmonic analysis, and gust exceedances against Rice (Section 4.4.4). A figure
+that would mean nothing is a dash with its reason. This module runs the parts: ``reduce_data`` (the flights),
+``reduce_tables``, ``reduce_figures``, ``reduce_findings`` and ``reduce_html`` (the page).
 """
 
 from __future__ import annotations
