@@ -309,7 +309,7 @@ def psd_figure(figs: Figures, bags: list[BagData], spec) -> dict | None:
     return {**item, "kind": kind, "curves": curves_out}
 
 
-PSD_SEGMENT = 4096  # samples at most a Welch segment (0.024 Hz at 100/s): an hour's record then has 175 averages
+PSD_SEGMENT = 4096  # samples at most a Welch segment (0.024 Hz at 100/s): an hour's record then has about 175 averages
 
 
 def _quarter(n: int) -> int:
