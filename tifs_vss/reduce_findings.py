@@ -67,8 +67,9 @@ def _drifts(who: str, rows: list[dict]) -> list[dict]:
         top = max(rows, key=lambda r: r["fraction"])
         out.append(
             _note(
-                f"{who}: every recorded following error stays below {100 * reduction.DRIFT_FRACTION:.0f} % of its trip "
-                f"limit (largest: {top['error']} {100 * top['fraction']:.0f} % of {top['limit']:.3g} {top['unit']})"
+                f"{who}: the 1-s mean of every recorded following error stays below "
+                f"{100 * reduction.DRIFT_FRACTION:.0f} % of its trip limit (largest peak: {top['error']} "
+                f"{100 * top['fraction']:.0f} % of {top['limit']:.3g} {top['unit']})"
             )
         )
     return out
