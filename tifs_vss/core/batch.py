@@ -31,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from . import analysis, patch_panel, signals, turbulence
+from . import analysis, patch_panel, signals, streams, turbulence
 from . import feel as feel_mod
 from . import gust_estimator as gust_mod
 from . import scenario as scenario_mod
@@ -41,7 +41,7 @@ from .airframe import Airframe
 from .config import ConfigError, config_dir
 from .model_computer import ModelComputer
 from .safety import SafetyTrip, TripRecord
-from .sensors import AirDataSensors
+from .sensors import BLOCK_ID_AIR_DATA, AirDataSensors
 from .trim import TrimResult, trim
 from .units import DEG
 
@@ -94,7 +94,9 @@ class Settings:
     ``frame_rate`` [Hz], ``seed``, ``duration`` [s] and ``model`` (a config/models name) replace the scenario's;
     ``gains`` names a gain file (config/gains/<name>.yaml or a path) instead of synthesizing gains for the
     condition; ``natural_turbulence`` switches the airframe's turbulence on or off over the scenario;
-    ``engage`` False flies the whole run disengaged (the safety pilot's controls).
+    ``engage`` False flies the whole run disengaged (the safety pilot's controls); ``member_seeds`` gives each
+    member of an ensemble its own seed (its random streams those of the single run of that seed, :mod:`.streams`)
+    instead of N draws of one stream.
     """
 
     frame_rate: float | None = None
@@ -112,6 +114,7 @@ class Settings:
     sensors_config: str = "sensors.yaml"
     gust_estimator_config: str = "gust_estimator.yaml"
     turbulence_config: str = "turbulence.yaml"
+    member_seeds: tuple[int, ...] | None = None
 
 
 def prepare_scenario(scenario: Any, settings: Settings | None = None) -> scenario_mod.Scenario:
@@ -450,7 +453,7 @@ def turbulence_source(
         section,
         settings.turbulence_config,
         overrides=sc.turbulence_overrides(section),
-        seed=[sc.seed, block[section]],
+        seed=streams.block_seed(sc.seed, block[section], settings.member_seeds),
         ensemble=ensemble,
     )
 
@@ -492,18 +495,25 @@ def build_model_following(gains: Any, tifs: AircraftModel) -> Any:
     return model_following.ModelFollowing(gains, model_following.ModelFollowingSettings(travel=travel, shapes=shapes))
 
 
-def build_blocks(scenario: Any, settings: Settings | None = None, *, ensemble: int | None = None) -> Blocks:
-    """Every block of a run from config, as the nodes configure theirs (nodes/*.py ``configure_block``)."""
+def build_blocks(
+    scenario: Any, settings: Settings | None = None, *, ensemble: int | None = None, gains: tuple | None = None
+) -> Blocks:
+    """Every block of a run from config, as the nodes configure theirs (nodes/*.py ``configure_block``).
+    ``gains``: the (gain set, synthesis) of :func:`build_gains` for this scenario and settings, when a caller
+    flying many runs of one condition has it already (a campaign); default: built here."""
     s = settings or Settings()
     sc = prepare_scenario(scenario, s)
     if ensemble is not None and not (isinstance(ensemble, (int, np.integer)) and ensemble >= 1):
         raise ConfigError("<settings>", "ensemble", ensemble, "a number of members >= 1")
+    if s.member_seeds is not None and (ensemble is None or len(s.member_seeds) != ensemble):
+        raise ConfigError("<settings>", "member_seeds", len(s.member_seeds), f"one seed per member ({ensemble})")
     shape: tuple[int, ...] = () if ensemble is None else (int(ensemble),)
     n = None if ensemble is None else int(ensemble)
     tifs = load_aircraft(s.tifs_config)
     tifs_trim = trim_tifs(tifs, sc, s.equations)
     natural = turbulence_source(sc, s, "natural", n)
-    sensors = AirDataSensors.from_config(s.sensors_config, seed=sc.seed, ensemble=n)
+    air_data_seed = streams.block_seed(sc.seed, BLOCK_ID_AIR_DATA, s.member_seeds)
+    sensors = AirDataSensors.from_config(s.sensors_config, seed=air_data_seed, ensemble=n)
     airframe = Airframe(tifs, dt=sc.dt, equations=s.equations, sensors=sensors, turbulence=natural)
     sp = safety_pilot_positions(tifs_trim)
     player = scenario_mod.InputPlayer(sc, base={"safety_pilot": sp})
@@ -519,7 +529,7 @@ def build_blocks(scenario: Any, settings: Settings | None = None, *, ensemble: i
         return ModelComputer(str(sc.model_file), equations=s.equations, tifs=tifs, controls="incremental")
 
     computer: Any = make_model_computer() if not shape else EnsembleModelComputer(make_model_computer, shape)
-    gains, synthesis = build_gains(sc, s)
+    gains, synthesis = gains if gains is not None else build_gains(sc, s)
     controller = build_model_following(gains, tifs)
     servo_config = servo_mod.load_config(s.servo_config)
     safety = SafetyTrip(s.safety_config, servo_config=servo_config, aircraft=tifs, batch_shape=shape)
@@ -763,6 +773,7 @@ class BatchSimulator:
     :param ensemble: None for one run, N for N vectorized members.
     :param signals: the patch-panel signals to record (names, prefixes or ``prefix.*``); default all.
     :param keep_records: keep every record for a bag (default: single runs yes, ensembles no).
+    :param gains: (gain set, synthesis) of :func:`build_gains` for this scenario, if known (default: built).
     """
 
     def __init__(
@@ -773,8 +784,9 @@ class BatchSimulator:
         ensemble: int | None = None,
         signals: Sequence[str] | None = None,
         keep_records: bool | None = None,
+        gains: tuple | None = None,
     ):
-        self.blocks = build_blocks(scenario, settings, ensemble=ensemble)
+        self.blocks = build_blocks(scenario, settings, ensemble=ensemble, gains=gains)
         self.scenario = self.blocks.scenario
         self.settings = self.blocks.settings
         self.batch_shape = self.blocks.batch_shape

@@ -41,8 +41,9 @@ from typing import Any
 import numpy as np
 from scipy import linalg
 
-from . import atmosphere, signals
+from . import atmosphere, signals, streams
 from .config import Section
+from .streams import MemberSeeds
 from .turbulence import body_velocity
 
 BLOCK_ID_AIR_DATA = 43  # random-stream id, numpy.random.default_rng([scenario_seed, block_id])
@@ -211,8 +212,8 @@ class AirDataSensors:
         return cls(load_sensor_settings(path), seed=seed, ensemble=ensemble)
 
     def reset(self) -> None:
-        seed = self._seed if isinstance(self._seed, (list, tuple)) else [self._seed, BLOCK_ID_AIR_DATA]
-        self.rng = np.random.default_rng(seed)
+        seed = self._seed if isinstance(self._seed, (list, tuple, MemberSeeds)) else [self._seed, BLOCK_ID_AIR_DATA]
+        self.rng = streams.generator(seed)
         if self._dyn:
             for f in self._dyn:
                 f.reset()

@@ -22,7 +22,7 @@ from typing import Any, Protocol
 import numpy as np
 from scipy import linalg
 
-from . import signals, units
+from . import signals, streams, units
 from .config import ConfigError, Section, load_yaml, resolve
 
 COMPONENTS = ("u", "v", "w", "p", "q", "r")
@@ -667,7 +667,7 @@ class TurbulenceGenerator:
         """Restart the random stream (from ``seed`` if given) and draw a fresh initial state at the next step."""
         if seed is not None:
             self._seed, self._rng_given = seed, None
-        self.rng = self._rng_given if self._rng_given is not None else np.random.default_rng(self._seed)
+        self.rng = self._rng_given if self._rng_given is not None else streams.generator(self._seed)
         self._x: np.ndarray | None = None
         self._tuned: tuple | None = None
         self._Phi = self._S = self._C = None
