@@ -615,6 +615,16 @@ def level_crossings(x, levels) -> np.ndarray:
     return np.sum((a < lv) & (b >= lv), axis=-2)
 
 
+def poisson_interval(k: int, exposure: float, confidence: float = 0.95) -> tuple[float, float]:
+    """Exact (Garwood) confidence interval of a Poisson rate from ``k`` events in ``exposure`` seconds [1/s]."""
+    from scipy import stats
+
+    a = 1.0 - confidence
+    lo = 0.0 if k == 0 else stats.chi2.ppf(a / 2, 2 * k) / 2
+    hi = stats.chi2.ppf(1 - a / 2, 2 * k + 2) / 2
+    return float(lo / exposure), float(hi / exposure)
+
+
 def rice_rate(level, sigma: float, n0: float) -> np.ndarray:
     """Expected up-crossings per second of ``level`` by a zero-mean Gaussian process, eq. (4.28):
     ``N = N0 exp(-level^2 / (2 sigma^2))`` [1/s]."""

@@ -62,7 +62,7 @@ from .sideslip import (
     trim_sideslip_range,
 )
 from .simulation import _poisson_interval as _poisson_interval
-from .simulation import monte_carlo, one_to_one_condition, planned_scenario
+from .simulation import monte_carlo, monte_carlo_scenario, one_to_one_condition, planned_scenario
 from .structural_modes import servo_response, sinusoid_requirement, structural
 from .verification import SAFETY_CHECKS, safety_checks_for, verify
 
@@ -117,6 +117,7 @@ __all__ = [
     "model_condition",
     "model_sideslip",
     "monte_carlo",
+    "monte_carlo_scenario",
     "normal_acceleration",
     "one_to_one_condition",
     "pitch_trim",

@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from .. import signals, trim
+from ..analysis import poisson_interval
 from ..units import DEG, KT
 from .inputs import FRAME_RATE, PlanInputs
 from .operating_points import matched_trim, model_condition, trim_operating_point
@@ -80,14 +81,23 @@ def one_to_one_condition(inputs: PlanInputs, ve: float | None = None) -> trim.Fl
     return c
 
 
-def _poisson_interval(k: int, exposure: float, confidence: float = 0.95) -> tuple[float, float]:
-    """Exact (Garwood) confidence interval of a Poisson rate from ``k`` events in ``exposure`` seconds."""
-    from scipy import stats
+_poisson_interval = poisson_interval
 
-    a = 1.0 - confidence
-    lo = 0.0 if k == 0 else stats.chi2.ppf(a / 2, 2 * k) / 2
-    hi = stats.chi2.ppf(1 - a / 2, 2 * k + 2) / 2
-    return lo / exposure, hi / exposure
+
+def monte_carlo_scenario(inputs: PlanInputs, *, seed: int, duration: float, settle: float = 2.0) -> tuple[Any, int]:
+    """(the scenario of :func:`monte_carlo`, the first frame its exceedances count): engaged at 1 s in the
+    one-to-one condition, the model in the plan's canned turbulence, ``settle`` [s] and then ``duration`` [s]."""
+    engage = 1.0
+    sc = planned_scenario(
+        inputs,
+        one_to_one_condition(inputs),
+        name="plan_monte_carlo",
+        duration=engage + settle + duration,
+        gust=_canned_gust(inputs),
+        seed=int(seed),
+        engage_time=engage,
+    )
+    return sc, int(round((engage + settle) / sc.dt))
 
 
 def monte_carlo(
@@ -111,18 +121,7 @@ def monte_carlo(
     st = inputs.settings
     n = st.mc_ensemble if ensemble is None else int(ensemble)
     dur = st.mc_duration if duration is None else float(duration)
-    engage = 1.0
-    gust = _canned_gust(inputs)
-    cond = one_to_one_condition(inputs)
-    sc = planned_scenario(
-        inputs,
-        cond,
-        name="plan_monte_carlo",
-        duration=engage + settle + dur,
-        gust=gust,
-        seed=st.mc_seed if seed is None else int(seed),
-        engage_time=engage,
-    )
+    sc, k0 = monte_carlo_scenario(inputs, seed=st.mc_seed if seed is None else int(seed), duration=dur, settle=settle)
     if progress:
         progress(f"Monte Carlo: {n} runs x {dur:g} s in turbulence (one vectorized batch)")
     names = [f"servo.{s}.{f}" for s in ("direct_lift_flap", "side_force_surface") for f in ("rate", "rate_saturated")]
@@ -134,7 +133,6 @@ def monte_carlo(
     )
     res = sim.run()
     safety = sim.blocks.safety  # the latched trip of each member: which check (its signal name)
-    k0 = int(round((engage + settle) / sc.dt))
     engaged = np.asarray(res.engaged)[k0:]
     engaged = engaged if engaged.ndim > 1 else engaged[:, None]
     exposure = float(np.sum(engaged)) * sc.dt  # engaged time only: a tripped run counts until its trip
