@@ -45,6 +45,7 @@ setup(
     ],
     python_requires=">=3.11,<3.12",
     install_requires=["numpy", "scipy", "PyYAML"],
+    extras_require={"campaign": ["dask==2026.11.0", "distributed==2026.11.0"]},
     zip_safe=False,
     maintainer="TIFS VSS maintainers",
     maintainer_email="maintainers@tifs-vss.example.org",

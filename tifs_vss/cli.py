@@ -28,6 +28,7 @@ SUBCOMMANDS: dict[str, str] = {
     "quicklook": "tifs_vss.quicklook",
     "reduce": "tifs_vss.reduce",
     "plan": "tifs_vss.plan",
+    "campaign": "tifs_vss.campaign",
     "servo-box": "tifs_vss.zenoh_servo_box",
     "ground": "tifs_vss.ground",
     "certs": "tifs_vss.certs",
