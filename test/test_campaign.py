@@ -272,3 +272,23 @@ def test_an_interrupted_campaign_resumes_without_redoing_or_duplicating(oracle, 
     assert p.returncode == 0, p.stderr
     assert f"{len(kept)} in" in p.stderr and f"flying {6 - len(kept)}" in p.stderr, p.stderr
     assert by_key(rows(out)) == oracle
+
+
+def test_an_ensemble_task_of_member_seeds_flies_the_single_runs_of_its_seeds(tmp_path):
+    """``members: 3``: one vectorized task of seeds 11, 12, 13 (each member its own streams, core/streams.py)
+    gives each seed's single-run numbers to rounding, and the same exceedance counts."""
+    from tifs_vss.core import campaign
+
+    grid = json.loads(json.dumps(GRID))
+    grid["grid"].pop("servo_failures")
+    single = campaign.load(write_grid(tmp_path, grid, "single.yaml"))
+    grid["flight"]["members"] = 3
+    vector = campaign.load(write_grid(tmp_path, grid, "vector.yaml"))
+    assert [t.seeds for t in vector.tasks] == [(11, 12, 13)]
+    ens = campaign.run_task(vector.tasks[0])
+    rows = [campaign.run_task(t) for t in single.tasks]
+    for q in ("q", "n_z", "p", "r"):
+        assert ens[f"{q}_rms"] == pytest.approx([r[f"{q}_rms"] for r in rows], rel=1e-9, abs=1e-12)
+    counts = [r["exceedances"]["servo.elevator.rate"]["counts"] for r in rows]
+    assert ens["exceedances"]["servo.elevator.rate"]["counts"] == [sum(c) for c in zip(*counts, strict=True)]
+    assert ens["exceedances"]["exposure"] == pytest.approx(sum(r["exceedances"]["exposure"] for r in rows))

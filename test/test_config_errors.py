@@ -51,6 +51,8 @@ def _cli_for(rel: str) -> list[str] | None:
         return ["trim", "--condition", rel, "--no-derivatives"]
     if d == "gains":
         return ["gains", "--show", rel]
+    if d == "campaigns":
+        return ["campaign", rel, "--check"]
     if d == "scenarios":
         return ["sim", "--scenario", stem, "--duration", "0.02", "--gains", "phase_i", "--progress", "off"]
     return {
