@@ -292,3 +292,19 @@ def test_an_ensemble_task_of_member_seeds_flies_the_single_runs_of_its_seeds(tmp
     counts = [r["exceedances"]["servo.elevator.rate"]["counts"] for r in rows]
     assert ens["exceedances"]["servo.elevator.rate"]["counts"] == [sum(c) for c in zip(*counts, strict=True)]
     assert ens["exceedances"]["exposure"] == pytest.approx(sum(r["exceedances"]["exposure"] for r in rows))
+
+
+def test_sim_ensemble_on_dask_flies_the_single_runs_of_its_seeds(oracle):
+    """``tifs sim --ensemble 3 --workers 2``: the runs of seeds 11, 12, 13 through the campaign runner, their
+    following errors those of the serial campaign's rows of the same flights."""
+    cmd = [sys.executable, "-m", "tifs_vss.cli", "sim", "--scenario", "elevator_step", "--duration", "1.5"]
+    cmd += ["--gains", "phase_i", "--turbulence", "on", "--seed", "11", "--ensemble", "3", "--workers", "2", "--json"]
+    p = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=HANG)
+    assert p.returncode == 0, p.stderr
+    rep = json.loads(p.stdout)["runs"][0]
+    same = sorted((r for r in oracle.values() if r["failure"] == "none"), key=lambda r: r["seed"])
+    assert rep["members"] == 3 and rep["tripped"] == 0
+    for q in ("q", "alpha", "n_z"):
+        rms = [r[f"{q}_rms"] for r in same]
+        assert rep["following_errors"][q]["rms_mean"] == pytest.approx(sum(rms) / 3, rel=1e-12)
+        assert rep["following_errors"][q]["rms_max"] == max(rms)

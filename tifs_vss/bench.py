@@ -10,6 +10,8 @@ same run, with its target and whether it is met.
 ``lockstep_rtf``          the lockstep graph's real-time factor at 100 Hz (target >= 5), beside the batch
                           simulator flying the same scenario in one process
 ``batch_vs_jsbsim``       bench/batch_vs_jsbsim.py: one run and a 256-member ensemble against JSBSim c172x
+``campaign``              bench/campaign_throughput.py: ``tifs campaign`` throughput on a LocalCluster of 2
+                          workers against 1 (target >= 1.6 x), interleaved rounds
 ``recorder``              ``tifs record`` under 10 x the rig's message rate: drops (target 0), MB/s
 ``reduce``                ``tifs reduce`` of a 1-hour bag of every rig topic at 100 Hz against the time
                           ``rosbags`` takes only to deserialize the same bag's messages
@@ -61,9 +63,9 @@ from . import progress as progress_mod
 from . import ros_domain
 from .core.config import config_dir, repo_root
 
-HELP = "performance benchmarks: rig latency, lockstep speed, batch vs JSBSim, recorder, reduce, memory"
+HELP = "performance benchmarks: rig latency, lockstep speed, batch vs JSBSim, campaign, recorder, reduce, memory"
 
-NAMES = ("rig_latency", "lockstep_rtf", "batch_vs_jsbsim", "recorder", "reduce", "memory")
+NAMES = ("rig_latency", "lockstep_rtf", "batch_vs_jsbsim", "campaign", "recorder", "reduce", "memory")
 BENCH_DIR = repo_root() / "bench"
 RESULTS_DIR = BENCH_DIR / "results"
 
@@ -115,6 +117,10 @@ class Plan:
     batch_duration: float | None = None
     batch_ensembles: tuple[int, ...] = (256,)
     batch_rounds: int = 1
+    campaign_seeds: int = 40  # the Section 4.4.4 Monte Carlo, seeds flown at each worker count
+    campaign_members: int = 5  # seeds a task
+    campaign_duration: float = 2.0  # [s] counted of each flight
+    campaign_rounds: int = 2
     recorder_multiples: tuple[int, ...] = (1, RECORDER_MULTIPLE)
     recorder_duration: float = 10.0  # [s] of flooding at each multiple
     reduce_hours: float = 1.0
@@ -134,6 +140,10 @@ TINY = Plan(
     lockstep_duration=1.5,
     batch_duration=0.2,
     batch_ensembles=(4,),
+    campaign_seeds=2,
+    campaign_members=1,
+    campaign_duration=1.0,
+    campaign_rounds=1,
     recorder_multiples=(RECORDER_MULTIPLE,),
     recorder_duration=0.5,
     reduce_hours=20.0 / 3600.0,
@@ -971,6 +981,32 @@ def bench_batch_vs_jsbsim(plan: Plan, work: Path, progress: Progress, memory_out
     return res
 
 
+# --- campaign throughput -------------------------------------------------------------------------------------
+def bench_campaign(plan: Plan, work: Path, progress: Progress, memory_out: dict | None = None) -> dict[str, Any]:
+    """bench/campaign_throughput.py: the Rice campaign on a LocalCluster of 2 workers against 1."""
+    spec = importlib.util.spec_from_file_location("bench_campaign_throughput", bench_script("campaign_throughput.py"))
+    mod = importlib.util.module_from_spec(spec)
+    assert spec.loader is not None
+    spec.loader.exec_module(mod)
+    progress(f"{plan.campaign_rounds} round(s) of 1 and 2 workers, {plan.campaign_seeds} seeds each")
+    res = mod.compare(plan.campaign_seeds, plan.campaign_members, plan.campaign_duration, plan.campaign_rounds)
+    res["targets"] = [
+        target(
+            "campaign throughput, LocalCluster of 2 workers against 1 (Section 4.4.4 Monte Carlo)",
+            res["ratio"],
+            mod.TARGET,
+            unit="x",
+            baseline=res["flights_per_second"]["1"],
+            baseline_name="1 worker, flights/s",
+            baseline_unit="flights/s",
+            target_text=f">= {mod.TARGET:g} x one worker",
+            higher_is_better=True,
+            note=f"{res['flights_per_second']['2']:.3g} flights/s on 2 workers",
+        )
+    ]
+    return res
+
+
 # --- recorder ------------------------------------------------------------------------------------------------
 def _bag_bytes(path: Path) -> int:
     return sum(f.stat().st_size for f in Path(path).glob("*.mcap"))
@@ -1356,6 +1392,7 @@ BENCHES: dict[str, Callable[..., dict[str, Any]]] = {
     "rig_latency": bench_rig_latency,
     "lockstep_rtf": bench_lockstep_rtf,
     "batch_vs_jsbsim": bench_batch_vs_jsbsim,
+    "campaign": bench_campaign,
     "recorder": bench_recorder,
     "reduce": bench_reduce,
 }

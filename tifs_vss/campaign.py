@@ -61,15 +61,16 @@ def run(args: argparse.Namespace) -> int:
         return 0
     out = Path(args.out or Path("out") / "campaign" / camp.name)
     store = runner.Store(out, camp)
-    todo = [t for t in camp.tasks if t.key not in store.keys]
+    stored, keys = store.keys, [t.key for t in camp.tasks]
+    todo = [t for t, k in zip(camp.tasks, keys, strict=True) if k not in stored]
     where = "serial" if args.serial else (args.scheduler or f"LocalCluster of {args.workers} workers")
     say = (lambda s: None) if args.json else (lambda s: print(s, file=sys.stderr, flush=True))
-    stored = len(camp.tasks) - len(todo)
-    say(f"{camp.name}: {len(camp.tasks)} tasks, {stored} in {store.path}; flying {len(todo)} ({where})")
+    done = len(camp.tasks) - len(todo)
+    say(f"{camp.name}: {len(camp.tasks)} tasks, {done} in {store.path}; flying {len(todo)} ({where})")
     t0 = time.perf_counter()
     lost: list[Any] = []
     bar = progress_mod.Progress(camp.name, total=len(camp.tasks), unit="task", show=args.progress)
-    bar.to(len(camp.tasks) - len(todo))
+    bar.to(done)
 
     def on_row(row: dict[str, Any]) -> None:
         if store.append(row):
@@ -94,7 +95,8 @@ def run(args: argparse.Namespace) -> int:
     bar.close(complete=not lost)
     store.close()
     wall = time.perf_counter() - t0
-    rows = [r for r in store.rows() if r["key"] in {t.key for t in camp.tasks}]
+    ours = set(keys)
+    rows = [r for r in store.rows() if r["key"] in ours]
     summary = summarize(camp, rows, flown=len(todo) - len(lost), wall=wall)
     if not args.no_report:
         write_report(camp, summary, out)

@@ -54,6 +54,16 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--turbulence", choices=("scenario", "on", "off"), default="scenario", help="natural turbulence")
     p.add_argument("--no-engage", action="store_true", help="fly disengaged (the safety pilot's controls)")
     p.add_argument("--ensemble", type=int, metavar="N", help="N vectorized members (Monte Carlo); no bag")
+    dask = p.add_mutually_exclusive_group()
+    dask.add_argument(
+        "--workers",
+        type=int,
+        metavar="K",
+        help="with --ensemble: the single runs of seeds seed..seed+N-1 on a Dask LocalCluster of K workers",
+    )
+    dask.add_argument(
+        "--scheduler", metavar="ADDRESS", help="as --workers, on a running Dask scheduler (tcp://host:port)"
+    )
     p.add_argument(
         "-o", "--out", metavar="DIR", help="write DIR/<scenario>/ as a rosbag2 MCAP bag (the recorder's format)"
     )
@@ -251,6 +261,9 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError("<command line>", "--ensemble", args.ensemble, "a number of members >= 1")
     if args.ensemble is not None and args.out:
         raise ConfigError("<command line>", "-o/--out", args.out, "a single run (not with --ensemble): no bag")
+    on_dask = args.workers is not None or args.scheduler is not None
+    if on_dask:
+        _check_dask_args(args)
     settings = settings_from_args(args)
     scenarios = [batch.prepare_scenario(n, settings) for n in names]  # every input checked before flying
     if settings.gains:
@@ -270,6 +283,9 @@ def run(args: argparse.Namespace) -> int:
 
 def _fly(sc, args: argparse.Namespace, settings: batch.Settings, progress) -> tuple[dict[str, Any], bool]:
     """One scenario (or its ensemble) flown: (its report, whether it tripped or did not engage)."""
+    if args.workers is not None or args.scheduler is not None:
+        rep = campaign_ensemble(sc, args, settings)
+        return rep, bool(rep["tripped"])
     if args.ensemble is not None:
         ens = batch.run_ensemble(sc, args.ensemble, settings, progress=progress)
         rep = ensemble_report(ens)
@@ -278,6 +294,92 @@ def _fly(sc, args: argparse.Namespace, settings: batch.Settings, progress) -> tu
     bag_path = write_bag(result, Path(args.out) / sc.name) if args.out else None
     rep = run_report(result, bag_path)
     return rep, bool(rep["trips"] or (settings.engage and rep["engaged_frame"] < 0))
+
+
+def _check_dask_args(args: argparse.Namespace) -> None:
+    """--workers/--scheduler: only with --ensemble, and only with what a campaign task sets (one line, exit 2)."""
+    from . import campaign_runner
+
+    opt = "--workers" if args.workers is not None else "--scheduler"
+    if args.ensemble is None:
+        raise ConfigError("<command line>", opt, args.workers or args.scheduler, "--ensemble N with it")
+    if args.workers is not None and not 1 <= args.workers <= 256:
+        raise ConfigError("<command line>", "--workers", args.workers, "a number of workers in [1, 256]")
+    if args.scheduler is not None:
+        campaign_runner.check_scheduler(args.scheduler)
+    for flag, given in (("--rate", args.rate is not None), ("--no-engage", args.no_engage)):
+        if given:
+            raise ConfigError("<command line>", flag, "given", f"no {flag} with {opt} (a campaign task's settings)")
+
+
+def campaign_ensemble(sc, args: argparse.Namespace, settings: batch.Settings) -> dict[str, Any]:
+    """The ensemble as the single runs of seeds seed..seed+N-1, flown by the campaign runner on Dask: the report
+    of :func:`ensemble_report` from the rows (rms and peaks per member, trips and their causes)."""
+    import time
+
+    from . import campaign_runner
+    from .core import campaign
+
+    seeds = [sc.seed + i for i in range(args.ensemble)]
+    workers = args.workers or 1
+    per_task = max(1, math.ceil(len(seeds) / (4 * workers)))  # a few tasks a worker: balance, a lost one is small
+    scenario = sc.file if sc.file and Path(sc.file).exists() else sc.name
+    camp = campaign.seed_ensemble(
+        str(scenario), seeds, members=per_task, duration=settings.duration, model=settings.model,
+        gains=settings.gains, turbulence=args.turbulence,
+    )  # fmt: skip
+    rows: list[dict[str, Any]] = []
+    t0 = time.perf_counter()
+    client, cluster = campaign_runner.connect(args.scheduler, workers)
+    try:
+        lost = campaign_runner.run_distributed(list(camp.tasks), rows.append, client)
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    wall = time.perf_counter() - t0
+    if lost or any("error" in r for r in rows):
+        why = next((r["error"] for r in rows if "error" in r), f"{len(lost)} tasks lost by the cluster")
+        raise ConfigError("<command line>", "--ensemble", args.ensemble, f"every member flown ({why})")
+    return rows_report(sc, rows, wall)
+
+
+def rows_report(sc, rows: list[dict[str, Any]], wall: float) -> dict[str, Any]:
+    """:func:`ensemble_report`'s fields from campaign rows (one row per task, per-member lists or scalars)."""
+    rows = sorted(rows, key=lambda r: r["seed"])
+
+    def per_member(key: str) -> np.ndarray:
+        return np.array([x for r in rows for x in np.atleast_1d(r[key])], dtype=float)
+
+    summary = {}
+    for _, q, unit, _ in batch.SUMMARY_QUANTITIES:
+        rms, peak, mpeak = (per_member(f"{q}_{s}") for s in ("rms", "peak", "model_peak"))
+        summary[q] = {
+            "unit": unit,
+            "rms_mean": _nan_stat(np.nanmean, rms),
+            "rms_max": _nan_stat(np.nanmax, rms),
+            "peak_max": _nan_stat(np.nanmax, peak),
+            "model_peak_max": _nan_stat(np.nanmax, mpeak),
+        }
+    tripped = per_member("tripped").astype(bool)
+    causes: dict[str, int] = {}
+    for c in per_member("trip_cause")[tripped]:
+        causes[CAUSES.get(int(c), str(c))] = causes.get(CAUSES.get(int(c), str(c)), 0) + 1
+    n, frames = int(tripped.size), int(rows[0]["frames"])
+    return {
+        "scenario": sc.name,
+        "members": n,
+        "seed": sc.seed,
+        "seeds": "single runs of seeds seed..seed+N-1 (tifs campaign runner, Dask)",
+        "frames": frames,
+        "tripped": int(np.sum(tripped)),
+        "trip_causes": causes,
+        "following_errors": summary,
+        "wall_time_s": wall,
+        "frames_per_second": frames / wall,
+        "member_frames_per_second": n * frames / wall,
+        "real_time_factor_aggregate": n * frames / wall * sc.dt,
+    }
 
 
 @exit_on_config_error

@@ -306,6 +306,26 @@ def load(path: str | Path) -> Campaign:
     return Campaign(name, description, str(p), fl["kind"], tuple(tasks), exc, fl["plan"])
 
 
+def seed_ensemble(
+    scenario: str,
+    seeds: list[int],
+    *,
+    members: int = 1,
+    duration: float | None = None,
+    model: str | None = None,
+    gains: str | None = None,
+    turbulence: str = "scenario",
+) -> Campaign:
+    """A campaign of one scenario over ``seeds`` (``tifs sim --ensemble N --workers``): tasks of ``members``
+    consecutive seeds, each seed flying its single run."""
+    chunks = [tuple(seeds[i : i + members]) for i in range(0, len(seeds), members)]
+    common = {"kind": "scenario", "scenario": scenario, "duration": duration, "turbulence": turbulence}
+    tasks = tuple(
+        Task(i, seeds=c, model=model, gains=gains or SYNTHESIZED, plan=None, **common) for i, c in enumerate(chunks)
+    )
+    return Campaign(f"ensemble_{Path(scenario).stem}", "", "<tifs sim --ensemble>", "scenario", tasks, Exceedance())
+
+
 # ---------------------------------------------------------------------------------------------------------
 # Flying a task
 # ---------------------------------------------------------------------------------------------------------
@@ -390,7 +410,7 @@ def run_task(task: Task) -> dict[str, Any]:
     row: dict[str, Any] = {"key": task.key, "index": task.index, **task.point(), "members": task.members}
     row["frames"] = res.n_frames
     row["engaged_frames"] = _json(np.sum(res.engaged, axis=0))
-    row.update({f"trip_{k}" if k != "tripped" else k: _json(v) for k, v in trips.items()})
+    row.update({k if k in ("tripped", "trip_frame") else f"trip_{k}": _json(v) for k, v in trips.items()})
     for q, stats in following.items():
         if not q.startswith("_"):
             row.update({f"{q}_{s}": _json(stats[s]) for s in ("rms", "peak", "model_peak")})
