@@ -126,6 +126,10 @@ def test_lockstep_batch_recorder_reduce_memory_fields(tiny_all):
     bj = r["batch_vs_jsbsim"]
     assert bj["jsbsim"]["frames_per_second"] > 0 and bj["single"]["frames_per_second"] > 0
     assert [e["members"] for e in bj["ensembles"]] == list(bench.TINY.batch_ensembles)
+    cp = r["campaign"]
+    assert [x["workers"] for x in cp["runs"]] == [1, 2] * bench.TINY.campaign_rounds
+    assert all(x["flights"] == bench.TINY.campaign_seeds and not x["lost"] and not x["errors"] for x in cp["runs"])
+    assert cp["ratio"] > 0
     rec = r["recorder"]
     (run,) = rec["runs"]
     assert run["multiple"] == bench.RECORDER_MULTIPLE

@@ -186,11 +186,13 @@ def test_a_worker_killed_mid_campaign_has_its_task_flown_again_and_written_once(
 
     port = free_port()
     address = f"tcp://127.0.0.1:{port}"
-    procs = [_spawn(_dask("scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"))]
+    http = ["--dashboard-address", f"127.0.0.1:{free_port()}"]  # Dask's default: every interface
+    procs = [_spawn(_dask("scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard", *http))]
     camp = None
     try:
         for _ in range(2):
             ports = ["--worker-port", str(free_port()), "--nanny-port", str(free_port())]
+            ports += ["--dashboard-address", f"127.0.0.1:{free_port()}"]
             procs.append(
                 _spawn(_dask("worker", address, "--host", "127.0.0.1", *ports, "--nthreads", "1", "--no-dashboard"))
             )

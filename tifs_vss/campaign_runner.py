@@ -121,7 +121,7 @@ def check_scheduler(address: str) -> str:
 
 def connect(scheduler: str | None, workers: int) -> tuple[Any, Any]:
     """(client, cluster or None): a client of the scheduler at ``scheduler``, or of a LocalCluster of
-    ``workers`` single-threaded worker processes on 127.0.0.1 (no dashboard)."""
+    ``workers`` single-threaded worker processes on 127.0.0.1 (every port on loopback)."""
     from dask.distributed import Client, LocalCluster
 
     if scheduler is None:
@@ -130,7 +130,7 @@ def connect(scheduler: str | None, workers: int) -> tuple[Any, Any]:
             threads_per_worker=1,
             processes=True,
             host="127.0.0.1",
-            dashboard_address=None,
+            dashboard_address="127.0.0.1:0",  # its HTTP endpoints on loopback, a free port (Dask's default: all)
             silence_logs=40,
         )
         return Client(cluster), cluster
