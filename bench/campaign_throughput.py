@@ -98,6 +98,7 @@ def compare(seeds: int = 40, members: int = 5, duration: float = 2.0, rounds: in
                 runs.append(r)
     med = {w: statistics.median(r["flights_per_second"] for r in runs if r["workers"] == w) for w in (1, 2)}
     return {
+        "benchmark": "campaign",
         "campaign": SOURCE,
         "seeds": seeds,
         "members_per_task": members,

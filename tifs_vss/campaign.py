@@ -180,7 +180,11 @@ def summary_text(s: dict[str, Any]) -> str:
         f = units.to_si(1.0, unit)
         lines.append(f"exceedances over {exc['exposure']:.0f} s engaged ({exc['tasks']} tasks):")
         for name, sig in exc["signals"].items():
-            lines.append(f"  {name}: sigma {sig['sigma'] / f:.4g} {unit}, N_0 {sig['n0']:.4g}/s")
+            plan = ""
+            if "rice_sigma" in sig:
+                plan = f" (Rice (4.37): {sig['rice_sigma'] / f:.4g} {unit}, {sig['rice_n0']:.4g}/s"
+                plan += f"; through (3.12): {sig['shaped_sigma'] / f:.4g} {unit})" if "shaped_sigma" in sig else ")"
+            lines.append(f"  {name}: measured sigma {sig['sigma'] / f:.4g} {unit}, N_0 {sig['n0']:.4g}/s{plan}")
             for i, lv in enumerate(sig["levels"]):
                 extra = "".join(
                     f", {label} {sig[key][i]:.4g}/s"
@@ -220,13 +224,21 @@ def exceedance_figure(s: dict[str, Any], path: Path) -> bool:
         rate = np.array([x["rate"] for x in sig["levels"]])
         lo = np.array([x["low"] for x in sig["levels"]])
         hi = np.array([x["high"] for x in sig["levels"]])
-        ax.errorbar(lv, rate, yerr=[rate - lo, hi - rate], fmt="o", capsize=3, label="measured (95 % interval)")
+        seen = rate > 0
+        ax.errorbar(
+            lv[seen], rate[seen], yerr=[(rate - lo)[seen], (hi - rate)[seen]], fmt="o", capsize=3,
+            label="measured (95 % interval)",
+        )  # fmt: skip
+        if not seen.all():
+            ax.plot(lv[~seen], hi[~seen], "v", color="C0", label="none counted: 95 % upper bound")
         ax.plot(lv, [x["rice"] for x in sig["levels"]], "--", label="Rice, measured sigma and N_0")
         if "rice" in sig:
             ax.plot(lv, sig["rice"], "-", label="Rice (4.37)")
         if "shaped" in sig:
             ax.plot(lv, sig["shaped"], "-.", label="Rice through the (3.12) flap")
         ax.set_yscale("log")
+        top = 3.0 * max([*hi, *rate, 1e-300])
+        ax.set_ylim(0.1 / exc["exposure"] if exc["exposure"] > 0 else None, top)  # from a tenth of one count
         ax.set_xlabel(f"level of |{name}| [{unit}]")
         ax.set_ylabel("exceedances per second [1/s]")
         ax.set_title(f"{name} ({exc['exposure']:.0f} s engaged)")

@@ -17,6 +17,7 @@ grid:
   seeds: {first: 1, count: 1000}
 exceedances:
   signals: [servo.direct_lift_flap.rate, servo.side_force_surface.rate]
-  # 40 and 60 deg/s are the report's levels (Section 4.4.4); 43.8 the DLF's design-load rate (Table 4.1)
+  # 40 and 60 deg/s are the report's levels (Section 4.4.4); 40 is also the DLF's design-load rate and 58 its
+  # no-load rate (Table 4.1, config/servos.yaml): 60 deg/s is beyond the DLF servo; 43.8 as in docs/planner.md
   levels: {value: [5.0, 10.0, 15.0, 20.0, 25.0, 30.0, 35.0, 40.0, 43.8, 50.0, 60.0], unit: deg/s, source: "Section 4.4.4, Table 4.1", description: "levels of |surface rate| whose exceedances are counted"}
   after: {value: 0.0, unit: s, min: 0.0, max: 3600.0, source: "campaign", description: "count from this time of the flight on (at least the settled engagement)"}

@@ -487,6 +487,7 @@ def rice_predictions(campaign: Campaign) -> dict[str, dict[str, Any]]:
     if campaign.plan is None:
         return {}
     from . import planner
+    from .planner.rice import shaped_flap_rate
 
     model, condition, settings = campaign.plan
     inputs = planner.PlanInputs.load(model, condition, settings=settings)
@@ -505,9 +506,9 @@ def rice_predictions(campaign: Campaign) -> dict[str, dict[str, Any]]:
             continue
         c = cases[surface]
         rates = 2 * c["n0"] * np.exp(-(levels**2) / (2 * c["sigma"] ** 2))
-        entry = {"sigma": c["sigma"], "n0": c["n0"], "rice": rates.tolist()}
+        entry = {"rice_sigma": c["sigma"], "rice_n0": c["n0"], "rice": rates.tolist()}
         if surface == "direct_lift_flap":
-            shaped = planner.shaped_flap_rate(inputs, c, dlf_trim, levels)
+            shaped = shaped_flap_rate(inputs, c, dlf_trim, levels)
             entry.update(shaped_sigma=shaped["sigma"], shaped=shaped["exceedance_rate"])
         out[name] = entry
     return out
