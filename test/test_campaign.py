@@ -150,7 +150,7 @@ def test_a_bad_scheduler_address_and_a_store_of_another_campaign_stop_with_one_l
 
 def test_the_shipped_campaign_checks():
     p = subprocess.run(tifs("campaigns/rice_section_4_4_4.yaml", "--check"), cwd=ROOT, capture_output=True, text=True)
-    assert p.returncode == 0 and "1000 tasks" in p.stdout, p.stdout + p.stderr
+    assert p.returncode == 0 and "40 tasks" in p.stdout, p.stdout + p.stderr  # 1,000 seeds, 25 a task
 
 
 # ---------------------------------------------------------------------------------------------------------

@@ -254,7 +254,11 @@ def _flight(sec: Section) -> dict[str, Any]:
         except ConfigError as exc:
             raise f.error("scenario", name, f"a scenario that loads ({exc})") from None
         out["scenario"] = name
-        out["turbulence"] = f.choice("turbulence", TURBULENCE, default="scenario")
+        raw = f.raw("turbulence", required=False, default="scenario")
+        raw = {True: "on", False: "off"}.get(raw, raw) if isinstance(raw, bool) else raw  # YAML 1.1 reads on/off
+        if raw not in TURBULENCE:
+            raise f.error("turbulence", raw, f"one of {list(TURBULENCE)}")
+        out["turbulence"] = raw
         out["plan"] = None
     else:
         files = []
