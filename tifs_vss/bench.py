@@ -293,6 +293,15 @@ def bench_script(name: str) -> Path:
     return path
 
 
+def load_bench_script(name: str) -> Any:
+    """A helper program of bench/ imported as a module (its functions run in this process)."""
+    spec = importlib.util.spec_from_file_location(f"bench_{Path(name).stem}", bench_script(name))
+    mod = importlib.util.module_from_spec(spec)
+    assert spec.loader is not None
+    spec.loader.exec_module(mod)
+    return mod
+
+
 def tifs_command(*args: str) -> list[str]:
     """``tifs <args>`` as this interpreter runs it."""
     return [sys.executable, "-m", "tifs_vss.cli", *map(str, args)]
@@ -943,10 +952,7 @@ def bench_lockstep_rtf(plan: Plan, work: Path, progress: Progress, memory_out: d
 # --- batch against JSBSim ------------------------------------------------------------------------------------
 def bench_batch_vs_jsbsim(plan: Plan, work: Path, progress: Progress, memory_out: dict | None = None) -> dict[str, Any]:
     """Figure 3: bench/batch_vs_jsbsim.py's interleaved comparison."""
-    spec = importlib.util.spec_from_file_location("bench_batch_vs_jsbsim", bench_script("batch_vs_jsbsim.py"))
-    mod = importlib.util.module_from_spec(spec)
-    assert spec.loader is not None
-    spec.loader.exec_module(mod)
+    mod = load_bench_script("batch_vs_jsbsim.py")
     progress(f"{plan.batch_rounds} round(s): JSBSim c172x, one run, ensembles {list(plan.batch_ensembles)}")
     res = mod.compare("elevator_step", plan.batch_duration, list(plan.batch_ensembles), plan.batch_rounds)
     jsb = res["jsbsim"]["frames_per_second"]
@@ -984,10 +990,7 @@ def bench_batch_vs_jsbsim(plan: Plan, work: Path, progress: Progress, memory_out
 # --- campaign throughput -------------------------------------------------------------------------------------
 def bench_campaign(plan: Plan, work: Path, progress: Progress, memory_out: dict | None = None) -> dict[str, Any]:
     """bench/campaign_throughput.py: the Rice campaign on a LocalCluster of 2 workers against 1."""
-    spec = importlib.util.spec_from_file_location("bench_campaign_throughput", bench_script("campaign_throughput.py"))
-    mod = importlib.util.module_from_spec(spec)
-    assert spec.loader is not None
-    spec.loader.exec_module(mod)
+    mod = load_bench_script("campaign_throughput.py")
     progress(f"{plan.campaign_rounds} round(s) of 1 and 2 workers, {plan.campaign_seeds} seeds each")
     res = mod.compare(plan.campaign_seeds, plan.campaign_members, plan.campaign_duration, plan.campaign_rounds)
     res["targets"] = [
