@@ -33,7 +33,6 @@ import yaml
 from mcap.data_stream import ReadDataStream
 from mcap.opcode import Opcode
 from mcap.records import Channel, Chunk, Footer, Header, Message, Metadata, Schema
-from mcap.stream_reader import breakup_chunk
 from mcap.writer import CompressionType, IndexType
 from mcap.writer import Writer as McapWriter
 
@@ -1246,17 +1245,33 @@ def _parse(scan: FileScan, opcode: int, body: bytes, offset: int) -> Iterator[An
             raise BagError(f"chunk CRC mismatch ({len(raw)} bytes)")
         scan.chunks += 1
         scan.compressions.add(chunk.compression or "none")
-        plain = Chunk(
-            compression="",
-            data=raw,
-            message_end_time=chunk.message_end_time,
-            message_start_time=chunk.message_start_time,
-            uncompressed_crc=0,
-            uncompressed_size=len(raw),
-        )
-        yield from breakup_chunk(plain)
+        yield from _chunk_records(raw)
     elif opcode == Opcode.FOOTER:
         Footer.read(stream)
+
+
+_MESSAGE_HEAD = struct.Struct("<HIQQ")  # channel id, sequence, log time, publish time
+
+
+def _chunk_records(raw: bytes) -> Iterator[Any]:
+    """The records of a decompressed chunk, as mcap's ``breakup_chunk`` gives them: a message read with one
+    ``struct`` call (mcap's stream reader makes five reads a message, most of the time of reading a long bag);
+    schemas and channels by mcap's own readers; other records skipped."""
+    pos, end = 0, len(raw)
+    unpack_len, unpack_head = struct.Struct("<Q").unpack_from, _MESSAGE_HEAD.unpack_from
+    while pos + 9 <= end:
+        opcode = raw[pos]
+        (length,) = unpack_len(raw, pos + 1)
+        body = pos + 9
+        pos = body + length
+        if pos > end:
+            raise BagError(f"chunk record (opcode {opcode}) runs past the chunk's end")
+        if opcode == Opcode.MESSAGE:
+            channel_id, sequence, log_time, publish_time = unpack_head(raw, body)
+            yield Message(channel_id, log_time, raw[body + 22 : pos], publish_time, sequence)
+        elif opcode in (Opcode.SCHEMA, Opcode.CHANNEL):
+            stream = ReadDataStream(_BytesReader(raw[body:pos]))
+            yield Schema.read(stream) if opcode == Opcode.SCHEMA else Channel.read(stream)
 
 
 class _BytesReader:
@@ -1275,19 +1290,40 @@ class _BytesReader:
 
 def _messages(scan: FileScan, progress: Callable[[int], None] | None) -> Iterator[Message]:
     """The messages of one file in file order; schemas, channels, metadata and counts go into ``scan``."""
-    for rec in _records(scan, progress):
-        if isinstance(rec, Schema):
-            scan.schemas[rec.id] = rec
-        elif isinstance(rec, Channel):
-            scan.channels[rec.id] = rec
-        elif isinstance(rec, Metadata):
-            scan.metadata[rec.name] = dict(rec.metadata)
-        elif isinstance(rec, Message):
-            scan.message_counts[rec.channel_id] = scan.message_counts.get(rec.channel_id, 0) + 1
-            t = rec.log_time
-            scan.first_log_time = t if scan.first_log_time is None else min(scan.first_log_time, t)
-            scan.last_log_time = t if scan.last_log_time is None else max(scan.last_log_time, t)
-            yield rec
+    counts = scan.message_counts
+    first = last = None
+    try:
+        for rec in _records(scan, progress):
+            if type(rec) is Message:  # nearly every record: tested first
+                counts[rec.channel_id] = counts.get(rec.channel_id, 0) + 1
+                t = rec.log_time
+                if first is None or t < first:
+                    first = t
+                if last is None or t > last:
+                    last = t
+                yield rec
+            elif isinstance(rec, Schema):
+                scan.schemas[rec.id] = rec
+            elif isinstance(rec, Channel):
+                scan.channels[rec.id] = rec
+            elif isinstance(rec, Metadata):
+                scan.metadata[rec.name] = dict(rec.metadata)
+    finally:  # also when the consumer stops early
+        if first is not None:
+            scan.first_log_time = first if scan.first_log_time is None else min(scan.first_log_time, first)
+            scan.last_log_time = last if scan.last_log_time is None else max(scan.last_log_time, last)
+
+
+def _route(scan: FileScan, channel_id: int, wanted: set[str] | None) -> tuple[str, Schema] | None | bool:
+    """A channel's topic and schema when its messages are wanted, None when they are not, False while the
+    channel or its schema is not yet known (a later record may name it)."""
+    ch = scan.channels.get(channel_id)
+    if ch is None:
+        return False
+    if wanted is not None and ch.topic not in wanted:
+        return None
+    schema = scan.schemas.get(ch.schema_id)
+    return False if schema is None else (ch.topic, schema)
 
 
 def scan_file(
@@ -1492,16 +1528,18 @@ class BagReader:
             if summary is not None:  # first chunk is damaged
                 scan.schemas.update(summary.schemas)
                 scan.channels.update(summary.channels)
+            route: dict[int, tuple[str, Schema] | None] = {}  # channel id -> (topic, schema); None: not wanted
             for rec in _messages(scan, make(base)):
-                ch = scan.channels.get(rec.channel_id)
-                if ch is None or (wanted is not None and ch.topic not in wanted):
+                r = route.get(rec.channel_id, False)
+                if r is False:
+                    r = _route(scan, rec.channel_id, wanted)
+                    if r is not False:  # decided once the channel and its schema are known
+                        route[rec.channel_id] = r
+                if not r:
                     continue
                 if (start is not None and rec.log_time < start) or (end is not None and rec.log_time >= end):
                     continue
-                schema = scan.schemas.get(ch.schema_id)
-                if schema is None:
-                    continue
-                yield BagMessage(ch.topic, schema.name, rec.log_time, rec.publish_time, rec.sequence, rec.data, schema)
+                yield BagMessage(r[0], r[1].name, rec.log_time, rec.publish_time, rec.sequence, rec.data, r[1])
             base += scan.size
             self._note(scan)
         if bar:
