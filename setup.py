@@ -64,6 +64,8 @@ setup(
         # optional inputs and outputs: a joystick as the pilot, zstd-compressed bags
         "joystick": ["pygame"],
         "zstd": ["zstandard"],
+        # Monte Carlo campaigns on Dask (tifs campaign, tifs sim --ensemble --workers)
+        "campaign": ["dask", "distributed"],
     },
     zip_safe=False,
     maintainer="TIFS VSS maintainers",
