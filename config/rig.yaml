@@ -36,8 +36,13 @@ layout: composed                # the default layout
 
 # Real-time scheduling of `tifs rig --clock realtime` (never in lockstep: a FIFO process that is always busy would
 # take a core from everything else). Applied where the user may (root, CAP_SYS_NICE, an rtprio limit); where not,
-# the rig says in one line what is missing and flies at normal priority. SCHED_FIFO priorities [1, 99]: a process
-# runs at the highest of its nodes'; the frame master's deadline loop runs on its own thread at frame_master.
+# the rig says in one line what is missing and flies at normal priority. SCHED_FIFO priorities [1, 99], or 0 for
+# normal scheduling at the `nice` below: a process runs at the highest of its nodes'; the frame master's deadline
+# loop runs on its own thread at frame_master. The recorder and the rig's monitor are not SCHED_FIFO: with them
+# the FIFO processes kept a core busy for most of a second, and the kernel's fair server (Linux 6.12 and later:
+# normal tasks get 50 ms of every second on a CPU that real-time tasks hold) then stopped the frame master for
+# 48 to 52 ms about once a second, five frames at 100 Hz (docs/performance.md). At nice -10 they still outweigh
+# any normal process nine to one, and lose nothing.
 realtime:
   scheduling: {value: fifo, description: "fifo (SCHED_FIFO, as chrt -f) or none"}
   lock_memory: {value: true, description: "mlockall(MCL_CURRENT | MCL_FUTURE | MCL_ONFAULT) in every process: no page faults in a frame"}
@@ -46,8 +51,11 @@ realtime:
     servos: {value: 58, unit: "1", min: 1, max: 99, description: "servo emulation, servo-box bridge and box: the fail-safe's end"}
     safety_trip: {value: 56, unit: "1", min: 1, max: 99, description: "the safety trip: runs before the chain it watches"}
     nodes: {value: 50, unit: "1", min: 1, max: 99, description: "every other node's process (the frame chain)"}
-    recorder: {value: 30, unit: "1", min: 1, max: 99, description: "below the chain, above any normal process: still loses nothing"}
-    monitor: {value: 20, unit: "1", min: 1, max: 99, description: "the rig's own process (its monitor and client)"}
+    recorder: {value: 0, unit: "1", min: 0, max: 99, description: "0: normal scheduling at nice.recorder, below the chain"}
+    monitor: {value: 0, unit: "1", min: 0, max: 99, description: "the rig's own process (its monitor and client); 0: normal scheduling at nice.monitor"}
+  nice:
+    recorder: {value: -10, unit: "1", min: -20, max: 19, description: "nice of the recorder at normal scheduling: nine times the weight of a nice-0 process"}
+    monitor: {value: -5, unit: "1", min: -20, max: 19, description: "nice of the rig's own process at normal scheduling"}
 
 record:
   enabled: true

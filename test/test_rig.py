@@ -110,6 +110,7 @@ def test_the_gust_patch_is_a_remapping():
         ),
         (lambda t: t.replace("clock: lockstep", "clock: fast"), "one of ['lockstep', 'realtime']"),
         (lambda t: t.replace("patches: {model_gust_source:", "patches: {gust_source:"), "a patch of"),
+        (lambda t: t.replace("recorder: {value: -10,", "recorder: {value: -30,"), "recorder"),
     ],
 )
 def test_a_bad_rig_description_is_a_one_line_config_error(tmp_path, edit, expected):

@@ -78,6 +78,7 @@ class NodeSpec:
 SEPARATE = "separate"  # the layout that is always there: every node a process of its own
 ALONE = ("safety_trip", "servos")  # a node of these names or roles never shares its process (the fail-safe chain)
 PRIORITY_KEYS = ("frame_master", "servos", "safety_trip", "nodes", "recorder", "monitor")
+NICE_KEYS = ("recorder", "monitor")  # processes that may run at normal scheduling (priority 0), at this nice
 
 
 @dataclass(frozen=True)
@@ -87,6 +88,7 @@ class RealtimeSpec:
     scheduling: str = "none"  # fifo | none
     lock_memory: bool = False
     priorities: dict[str, int] = field(default_factory=dict)
+    nice: dict[str, int] = field(default_factory=dict)  # of the processes of priority 0 (normal scheduling)
 
 
 @dataclass(frozen=True)
@@ -173,10 +175,12 @@ def load(path: str | os.PathLike = RIG_FILE) -> RigDescription:
         raise sec.error("layout", layout, f"one of {sorted({SEPARATE, *layouts})}")
     rt = sec.section("realtime", required=False)
     prio = rt.section("priorities", required=False)
+    nice = rt.section("nice", required=False)
     realtime = RealtimeSpec(
         scheduling=rt.choice("scheduling", ("fifo", "none"), default="none"),
         lock_memory=rt.flag("lock_memory", default=False),
         priorities={k: prio.integer(k, default=0, bounds=(0, 99)) for k in PRIORITY_KEYS if prio.has(k)},
+        nice={k: nice.integer(k, default=0, bounds=(-20, 19)) for k in NICE_KEYS if nice.has(k)},
     )
     desc = RigDescription(
         package=sec.text("package"),
@@ -738,7 +742,7 @@ class Rig:
         if sched.active:  # the rig itself (its monitor, client and their DDS threads, created later) below the chain
             from .nodes import realtime
 
-            realtime.child_setup(sched.priority(["monitor"]), None)
+            realtime.child_setup(sched.priority(["monitor"]), None, sched.nice.get("monitor"))
         n_nodes = sum(len(c.nodes) for c in self.children.values())
         self.say(
             f"started {len(self.children)} processes for {n_nodes} nodes ({self.clock}, layout {self.layout}); "
@@ -1050,13 +1054,14 @@ class Rig:
         }
         sim_time = ["--use-sim-time"] if self.clock == "lockstep" else []  # as ros2 bag record --use-sim-time
         sched = self.scheduling
+        pre = sched.preexec(sched.priority(["recorder"]), sched.nice.get("recorder")) if sched.active else None
         self.recorder = record.start_recorder(
             self.out_dir / "bag",
             topics=topics,
             custom=custom,
             env=sched.env(self.env),
             extra_args=sim_time,
-            preexec_fn=sched.preexec(sched.priority(["recorder"])) if sched.active else None,
+            preexec_fn=pre,
         )
 
     def stop_recording(self) -> Any:
@@ -1102,6 +1107,7 @@ class Rig:
             self.fly()
             summary["wall_time_s"] = time.monotonic() - t0
             self.finish_last_frame()
+            summary["flight_monotonic_s"] = [t0, time.monotonic()]  # CLOCK_MONOTONIC, one clock for the host
             if self.trip is not None:
                 status = 1
         except KeyboardInterrupt:

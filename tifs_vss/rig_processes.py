@@ -9,7 +9,7 @@ import json
 import signal
 import subprocess
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -44,6 +44,7 @@ class Scheduling:
     priorities: Mapping[str, int]  # config/rig.yaml realtime.priorities (frame_master, servos, ...)
     lock_memory: bool = False
     note: str = ""  # one line: what was applied, or what is missing and how to grant it
+    nice: Mapping[str, int] = field(default_factory=dict)  # of the processes of priority 0 (recorder, monitor)
 
     @classmethod
     def plan(cls, spec: Any, clock: str) -> Scheduling:
@@ -60,9 +61,13 @@ class Scheduling:
                 "flying at normal priority",
             )
         p = spec.priorities
-        text = ", ".join(f"{k} {v}" for k, v in p.items())
+        nice = {k: v for k, v in spec.nice.items() if not p.get(k)}
+        text = ", ".join(f"{k} {v}" for k, v in p.items() if v)
+        normal = ", ".join(f"{k} nice {nice.get(k, 0)}" for k, v in p.items() if not v)
         locked = "memory locked" if spec.lock_memory else "memory not locked"
-        return cls(dict(p), spec.lock_memory, f"real-time scheduling: SCHED_FIFO ({text}), {locked}")
+        normal = f", normal scheduling ({normal})" if normal else ""
+        note = f"real-time scheduling: SCHED_FIFO ({text}){normal}, {locked}"
+        return cls(dict(p), spec.lock_memory, note, nice)
 
     @property
     def active(self) -> bool:
@@ -85,13 +90,14 @@ class Scheduling:
         env[realtime.ENV] = json.dumps(ask)
         return env
 
-    def preexec(self, priority: int | None) -> Callable[[], None]:
-        """The child's set-up between fork and exec: die with the rig, then its priority (all threads inherit)."""
+    def preexec(self, priority: int | None, nice: int | None = None) -> Callable[[], None]:
+        """The child's set-up between fork and exec: die with the rig, then its priority or nice (all threads
+        inherit)."""
 
         def setup() -> None:
             _die_with_parent()
-            if priority:
-                realtime.child_setup(priority, None)
+            if priority or nice is not None:
+                realtime.child_setup(priority, None, nice)
 
         return setup
 

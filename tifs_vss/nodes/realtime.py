@@ -51,14 +51,17 @@ def fifo_permitted(priority: int) -> tuple[bool, str]:
     return result[0]
 
 
-def child_setup(priority: int | None, cpus: Sequence[int] | None) -> None:
-    """In the child between fork and exec (``preexec_fn``): affinity, then SCHED_FIFO. Never raises (an
-    exception here would fail the whole start): the rig checked the permission beforehand."""
+def child_setup(priority: int | None, cpus: Sequence[int] | None, nice: int | None = None) -> None:
+    """In the child between fork and exec (``preexec_fn``): affinity, then SCHED_FIFO ``priority``, or normal
+    scheduling at ``nice``. Never raises (an exception here would fail the whole start): the rig checked the
+    permission beforehand. Threads created later inherit both."""
     try:
         if cpus:
             os.sched_setaffinity(0, set(cpus))
         if priority:
             os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+        elif nice is not None:
+            os.setpriority(os.PRIO_PROCESS, 0, nice)
     except OSError:
         pass
 
