@@ -821,6 +821,9 @@ class VssNode(_LifecycleNode):  # type: ignore[misc,valid-type]
         self._subs: list = []
         self._intake: dict[str, tuple[Any, str | None, type]] = {}  # prefix -> (wire codec, frame id, class)
         self._pubs: dict[str, Any] = {}
+        self.local_bus: Any = None  # local_bus.LocalBus of a composed process (set by the container)
+        self._local_subs: list = []
+        self._pub_topics: dict[str, str] = {}  # prefix -> resolved topic name of its publisher
         self._last_outputs: tuple[int, dict[str, Any]] | None = None
         self._resent: tuple[int, float] | None = None  # (frame, monotonic time) of the last re-send
         self.resends_suppressed = 0
@@ -978,6 +981,7 @@ class VssNode(_LifecycleNode):  # type: ignore[misc,valid-type]
         from .. import convert
         from . import wire
 
+        local = self._local_topics(inputs)
         for i in inputs:
             t = self.panel.topics[i.prefix]
             qos = topic_qos(i.prefix, self.panel)
@@ -985,6 +989,11 @@ class VssNode(_LifecycleNode):  # type: ignore[misc,valid-type]
                 qos.depth = min(qos.depth, self.params["realtime_queue_depth"])
             codec = wire.codec(t.type)
             self._intake[i.prefix] = (codec, convert.expected_frame_id(i.prefix), message_type(i.prefix, self.panel))
+            topic = self.resolve_topic_name(t.topic)
+            if topic in local:  # published in this process: delivered by the local bus
+                cb = lambda payload, p=i.prefix: self._on_input(p, payload)  # noqa: E731
+                self._local_subs.append(self.local_bus.subscribe(topic, cb))
+                continue
             sub = self.create_subscription(  # raw: the CDR bytes, decoded by the compiled codec (nodes/wire.py)
                 message_type(i.prefix, self.panel),
                 t.topic,
@@ -994,6 +1003,20 @@ class VssNode(_LifecycleNode):  # type: ignore[misc,valid-type]
             )
             self._subs.append(sub)
         self.configure_extra()
+
+    def _local_topics(self, inputs: Sequence[Input]) -> frozenset[str]:
+        """The input topics this node takes from its process's local bus: all of those published in the process,
+        if every input of the current frame is (the frame master, which reads its inputs at its deadlines: always),
+        else none. A node fed partly by the bus and partly by DDS would compute on the bus's trigger before the
+        executor had delivered its DDS inputs of the same frame, and fly every frame on their previous samples."""
+        bus = self.local_bus
+        if bus is None:
+            return frozenset()
+        topics = {i.prefix: self.resolve_topic_name(self.panel.topics[i.prefix].topic) for i in inputs}
+        current = [topics[i.prefix] for i in inputs if not i.previous]
+        if not isinstance(self, FrameMasterNode) and not all(t in bus.topics for t in current):
+            return frozenset()
+        return frozenset(t for t in topics.values() if t in bus.topics)
 
     def configure_extra(self) -> None:
         """Services, extra subscriptions (called at the end of configure)."""
@@ -1007,6 +1030,7 @@ class VssNode(_LifecycleNode):  # type: ignore[misc,valid-type]
             self._pubs[prefix] = self.create_publisher(
                 message_type(prefix, self.panel), t.topic, topic_qos(prefix, self.panel)
             )
+            self._pub_topics[prefix] = self._pubs[prefix].topic_name
         self.activate_block()
         if self.sync is not None:
             self.sync.reset()
@@ -1026,6 +1050,7 @@ class VssNode(_LifecycleNode):  # type: ignore[misc,valid-type]
         for pub in self._pubs.values():
             self.destroy_publisher(pub)
         self._pubs.clear()
+        self._pub_topics.clear()
 
     def on_cleanup(self, state: LifecycleState):
         return self._transition("cleanup", lambda: self._cleanup("cleaned up"), "unconfigured")
@@ -1035,6 +1060,9 @@ class VssNode(_LifecycleNode):  # type: ignore[misc,valid-type]
         for sub in self._subs:
             self.destroy_subscription(sub)
         self._subs.clear()
+        for handle in self._local_subs:
+            self.local_bus.unsubscribe(handle)
+        self._local_subs.clear()
         self.cleanup_extra()
         self.sync = None
 
@@ -1099,9 +1127,9 @@ class VssNode(_LifecycleNode):  # type: ignore[misc,valid-type]
             if math.isfinite(lat):
                 self.sync.stats[prefix].latency.add(lat)
         self.on_sample(prefix, record)
-        with self._lock:
+        with self._lock:  # held while computing: a composed node's inputs may arrive on two threads
             frames = self.sync.offer(prefix, record)
-        self._run(frames)
+            self._run(frames)
 
     def on_sample(self, prefix: str, record: Any) -> None:
         """Every sample as it arrives, before the synchronizer (e.g. for age monitoring)."""
@@ -1111,10 +1139,10 @@ class VssNode(_LifecycleNode):  # type: ignore[misc,valid-type]
             return
         with self._lock:
             frames = self.sync.poll()
-        if frames:
-            lost = sorted(self.sync.lost)
-            self.get_logger().warning(f"frame {frames[0].k}: inputs {lost} lost after {self.sync.stall_timeout} s")
-        self._run(frames)
+            if frames:
+                lost = sorted(self.sync.lost)
+                self.get_logger().warning(f"frame {frames[0].k}: inputs {lost} lost after {self.sync.stall_timeout} s")
+            self._run(frames)
         self.on_poll()
 
     def on_poll(self) -> None:
@@ -1168,8 +1196,10 @@ class VssNode(_LifecycleNode):  # type: ignore[misc,valid-type]
             self.error_message = f"frame {k}: publish: {type(exc).__name__}: {exc}"
             self.get_logger().error(self.error_message)
 
-    def _publish_records(self, outputs: Mapping[str, Any]) -> None:
-        """Publish in the order of OUTPUTS: a downstream node triggers on the last one (real time)."""
+    def _publish_records(self, outputs: Mapping[str, Any], deliver: bool = True) -> None:
+        """Publish in the order of OUTPUTS: a downstream node triggers on the last one (real time). In a composed
+        process the same bytes go to the local subscribers (local_bus), delivered once every output is published
+        (``deliver``; the frame master delivers after it has timed its own publication)."""
         from .. import convert
         from . import wire
 
@@ -1188,6 +1218,10 @@ class VssNode(_LifecycleNode):  # type: ignore[misc,valid-type]
                 except (TypeError, AssertionError, ValueError):
                     msg = convert.to_msg(plain_record(rec))
             pub.publish(msg)
+            if self.local_bus is not None:
+                self.local_bus.post(self._pub_topics[prefix], msg)
+        if deliver and self.local_bus is not None:
+            self.local_bus.drain()
 
     def publish(self, prefix: str, record: Any) -> None:
         """Publish one record now (outside the frame flow: e.g. a status after a service call)."""
@@ -1416,7 +1450,7 @@ class FrameMasterNode(VssNode):
         return h >= 0 and k >= h
 
     # -- publishing --------------------------------------------------------------------------------------
-    def _emit(self, k: int, stamp: float, outputs: dict[str, Any]) -> None:
+    def _emit(self, k: int, stamp: float, outputs: dict[str, Any], deliver: bool = True) -> None:
         for rec in outputs.values():
             rec.frame = k
             rec.stamp = stamp
@@ -1430,7 +1464,7 @@ class FrameMasterNode(VssNode):
             ns = int(round(stamp * 1e9))
             msg.clock.sec, msg.clock.nanosec = ns // 1_000_000_000, ns % 1_000_000_000
             self._clock_pub.publish(msg)
-        self._publish_records(outputs)
+        self._publish_records(outputs, deliver)
 
     # -- lockstep ----------------------------------------------------------------------------------------
     def _on_input(self, prefix: str, msg: Any) -> None:
@@ -1534,11 +1568,13 @@ class FrameMasterNode(VssNode):
                     return
                 self.k += 1
                 if due - self.k < self.params["max_catchup_frames"]:
-                    self._emit(self.k, wall0 + (self.k - k0) * period, outputs)
+                    self._emit(self.k, wall0 + (self.k - k0) * period, outputs, deliver=False)
                     late = time.monotonic() - (t0 + (self.k - k0) * period)
                     self.lateness.add(late)
                     if late > period:
                         self.frames_late += 1
+                    if self.local_bus is not None:  # the frame chain of this process, on this thread
+                        self.local_bus.drain()
                 else:
                     self.frames_overrun += 1
 
@@ -1681,11 +1717,12 @@ def run_nodes(
     *,
     prog: str,
     help_text: Callable[[], str],
+    compose: Callable[[list[VssNode]], Any] | None = None,
 ) -> int:
     """The ``main()`` of a node process: --help, init, construct every node (class, name or None for its
     own), add them all to one executor, spin; on SIGINT/SIGTERM every node shuts down through its lifecycle
     and the process exits 0. One node is ``ros2 run tifs_vss <node>``; several are a composed process
-    (:mod:`tifs_vss.nodes.container`)."""
+    (:mod:`tifs_vss.nodes.container`), whose ``compose`` hook connects them before any is configured."""
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
     from rclpy.signals import SignalHandlerOptions
@@ -1735,6 +1772,8 @@ def run_nodes(
             except RCLError as exc:  # the middleware refused the participant (security requested but unavailable)
                 print(_cannot_start(name or cls.NAME, exc), file=sys.stderr)
                 return ConfigError.exit_status
+        if compose is not None:
+            compose(made)
         if executor_factory is None and all(n.params.get("executor") == "events" for n in made):
             from rclpy.experimental import EventsExecutor
 

@@ -20,6 +20,7 @@ import sys
 from collections.abc import Sequence
 
 from .base import VssNode, run_nodes
+from .local_bus import LocalBus
 
 NAME = "vss_container"
 
@@ -79,7 +80,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ValueError as exc:
         print(f"{NAME}: {exc}", file=sys.stderr)
         return 2
-    return run_nodes(nodes, argv, prog=NAME, help_text=usage)
+    return run_nodes(nodes, argv, prog=NAME, help_text=usage, compose=share_local_topics)
+
+
+def share_local_topics(nodes: Sequence[VssNode]) -> LocalBus:
+    """Give the nodes of this process one :class:`LocalBus` of every topic they publish (resolved names, after
+    each node's remappings): an input published here is taken from it, not from DDS."""
+    topics = [node.resolve_topic_name(node.panel.topics[p].topic) for node in nodes for p in node.OUTPUTS]
+    bus = LocalBus(topics)
+    for node in nodes:
+        node.local_bus = bus
+    return bus
 
 
 if __name__ == "__main__":
