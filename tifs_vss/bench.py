@@ -109,6 +109,7 @@ class Plan:
     rig_rates: tuple[float, ...] = (100.0, 200.0)
     rig_duration: float = 60.0  # [s] flown at each rate but 100 Hz (at least 60 s)
     rig_duration_100hz: float = 600.0  # [s] at 100 Hz: ten minutes engaged
+    hog_duration: float = 60.0  # [s] at 100 Hz beside a CPU hog (one busy process per core); 0: not flown
     baseline_duration: float = 10.0  # [s] of the sleep loop and of the ping-pong at each rate
     lockstep_scenario: str = "elevator_step"
     lockstep_duration: float | None = None  # [s] (None: the scenario's)
@@ -130,6 +131,7 @@ TINY = Plan(
     rig_rates=(100.0,),
     rig_duration=1.6,
     rig_duration_100hz=1.6,
+    hog_duration=0.0,
     baseline_duration=0.5,
     lockstep_duration=1.5,
     batch_duration=0.2,
@@ -379,6 +381,8 @@ def _process_name(pid: int) -> str:
             return Path(a).name[: -len(".params.yaml")]
     if "record" in args and "tifs_vss.cli" in args:
         return "recorder"
+    if "tifs_vss.zenoh_servo_box" in args:
+        return "servo_box"
     return Path(args[0]).name if args else str(pid)
 
 
@@ -408,6 +412,7 @@ class TreeSampler:
     def __init__(self, root: int, root_name: str = "rig", period: float = 0.5):
         self.root, self.root_name, self.period = root, root_name, period
         self.peak: dict[str, dict[str, float]] = {}
+        self.cpu_series: dict[str, list[tuple[float, float]]] = {}  # name -> [(monotonic time, CPU s so far)]
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._loop, daemon=True)
         self._thread.start()
@@ -426,6 +431,7 @@ class TreeSampler:
             rec = self.peak.setdefault(name, {"rss_mb": 0.0, "hwm_mb": 0.0, "pss_mb": 0.0, "private_mb": 0.0})
             if cpu is not None:
                 rec["cpu_s"] = max(rec.get("cpu_s", 0.0), cpu)  # user + system CPU time so far
+                self.cpu_series.setdefault(name, []).append((time.monotonic(), cpu))
             rec["rss_mb"] = max(rec["rss_mb"], st.get("VmRSS", 0) / 1024)
             rec["hwm_mb"] = max(rec["hwm_mb"], st.get("VmHWM", 0) / 1024)
             rec["pss_mb"] = max(rec["pss_mb"], roll.get("Pss", 0) / 1024)
@@ -444,8 +450,14 @@ class TreeSampler:
 
 
 # --- the rig runs --------------------------------------------------------------------------------------------
-def bench_scenario_text(base: str, rate: float, duration: float) -> tuple[str, str]:
-    """(name, YAML) of a scenario: ``base`` from config/scenarios at ``rate`` for ``duration`` seconds."""
+TIMING_SCENARIO = "elevator_doublet"  # Figure 5.2's doublet, flown again every REPEAT_PERIOD s (bench_scenario_text)
+REPEAT_PERIOD = 10.0  # [s]: the doublet (2 s) and 8 s of settling; the model following holds through every one
+
+
+def bench_scenario_text(base: str, rate: float, duration: float, repeat: float | None = None) -> tuple[str, str]:
+    """(name, YAML) of a scenario: ``base`` from config/scenarios at ``rate`` for ``duration`` seconds; with
+    ``repeat``, its inputs are flown again every ``repeat`` seconds to the end (a flight whose model following
+    holds for as long as the benchmark flies, so that a trip is the schedule's, not the law's)."""
     import yaml
 
     src = config_dir() / "scenarios" / f"{base}.yaml"
@@ -457,6 +469,19 @@ def bench_scenario_text(base: str, rate: float, duration: float) -> tuple[str, s
     fr = dict(data.get("frame_rate") or {})
     fr.update(value=float(rate), unit="Hz")
     data["frame_rate"] = fr
+    if repeat:
+        inputs = []
+        for n in range(int((duration - 1e-9) // repeat) + 1):
+            for item in data.get("inputs") or []:
+                copy = dict(item)
+                start = dict(copy["start"])
+                start["value"] = float(start["value"]) + n * repeat
+                if start["value"] >= duration:
+                    continue
+                copy["start"] = start
+                inputs.append(copy)
+        data["inputs"] = inputs
+        data["description"] += f", the inputs again every {repeat:g} s"
     return name, yaml.safe_dump(data, sort_keys=False)
 
 
@@ -495,6 +520,7 @@ def run_rig(
         p.send_signal(signal.SIGINT)
         p.wait(timeout=60)
     memory = sampler.stop()
+    cpu_series = sampler.cpu_series
     log.close()
     wall = time.perf_counter() - t0
     summary_path = out_dir / "summary.json"
@@ -507,6 +533,7 @@ def run_rig(
         "process_wall_s": wall,
         "summary": summary,
         "memory": memory,
+        "cpu_series": cpu_series,
         "log_tail": text.strip().splitlines()[-12:],
         "out_dir": str(out_dir),
     }
@@ -646,6 +673,11 @@ def analyze_rig_run(run: dict[str, Any], rate: float, frames_expected: int) -> d
     res["frames_not_published"] = max(0, frames_expected - len(published))  # overruns, or a stop before the end
     res["flown_s"] = len(published) * period
     res["frames_missed_by_airframe"] = max(0, (published[-1] - published[0] + 1 - len(published))) if published else 0
+    start = res["engaged_at_frame"]
+    end = trip if trip is not None else (published[-1] if published else None)
+    res["engaged_frames_flown"] = end - start if start is not None and end is not None else 0
+    res["frames_expected_engaged"] = frames_expected - (start if start is not None else int(rate))
+    res["cpu_ms_per_frame"] = _cpu_per_frame(run, summary, rate)
     # latency: the source time of pilot[k] (pilot_source's publish) to the receive time of cmd[k] at a subscriber
     # of the command topic (the recorder, beside the servo emulator; same topic, same QoS, same machine)
     lat: dict[str, Any] = {}
@@ -679,6 +711,24 @@ def analyze_rig_run(run: dict[str, Any], rate: float, frames_expected: int) -> d
         lateness[node] = d
     res["lateness"] = lateness
     return res
+
+
+def _cpu_per_frame(run: dict[str, Any], summary: dict[str, Any], rate: float) -> dict[str, float]:
+    """ms of CPU per frame of every process of the rig over the flight (release to the last frame: the
+    sampler's CPU times at the flight's CLOCK_MONOTONIC ends, interpolated), and their sum ("all")."""
+    span = summary.get("flight_monotonic_s")
+    if not span or span[1] <= span[0]:
+        return {}
+    frames = (span[1] - span[0]) * rate
+    out = {}
+    for name, series in (run.get("cpu_series") or {}).items():
+        if len(series) < 2 or series[0][0] > span[0] or series[-1][0] < span[1]:
+            continue
+        t, c = np.asarray(series, dtype=float).T
+        out[name] = round(1e3 * float(np.interp(span[1], t, c) - np.interp(span[0], t, c)) / frames, 3)
+    if out:
+        out["all"] = round(sum(out.values()), 3)
+    return out
 
 
 def _baselines(rate: float, duration: float, env: dict[str, str], progress: Progress) -> dict[str, Any]:
@@ -726,14 +776,19 @@ def bench_rig_latency(plan: Plan, work: Path, progress: Progress, memory_out: di
     scen = {}
     texts = {}
     for rate in plan.rig_rates:
-        name, texts[name] = bench_scenario_text("elevator_step", rate, plan.rig_duration_at(rate))
+        name, texts[name] = bench_scenario_text(TIMING_SCENARIO, rate, plan.rig_duration_at(rate), REPEAT_PERIOD)
         scen[rate] = name
+    if plan.hog_duration:
+        name, texts[name] = bench_scenario_text(TIMING_SCENARIO, 100.0, plan.hog_duration, REPEAT_PERIOD)
+        scen["hog"] = name
     overlay = config_overlay(work, texts)
     env_rig = {**env, "TIFS_CONFIG_DIR": str(overlay)}
     out: dict[str, Any] = {"benchmark": "rig_latency", "hops": LATENCY_HOPS, "rates": [], "targets": []}
     for rate in plan.rig_rates:
         try:
             entry = _rig_latency_at(rate, plan, work, progress, memory_out, scen[rate], env, env_rig)
+            if rate == 100.0 and plan.hog_duration:
+                entry["runs"].append(_rig_beside_hog(plan, work, progress, memory_out, scen["hog"], env_rig))
         except Exception as exc:  # the other rate still runs; the failure is part of the result
             progress(f"{rate:g} Hz FAILED: {type(exc).__name__}: {exc}")
             entry = {"rate_hz": rate, "error": f"{type(exc).__name__}: {exc}", "runs": []}
@@ -799,6 +854,30 @@ def _rig_latency_at(
     return entry
 
 
+def _rig_beside_hog(
+    plan: Plan, work: Path, progress: Progress, memory_out: dict | None, scenario: str, env_rig: dict[str, str]
+) -> dict[str, Any]:
+    """The engaged real-time rig at 100 Hz beside a CPU hog: one busy process per core at normal priority (as on
+    a shared lab PC during a compile), started before the rig and stopped after it."""
+    duration = plan.hog_duration
+    frames_expected = int(round(duration * 100.0)) - 1
+    n = os.cpu_count() or 1
+    progress(f"100 Hz beside a CPU hog ({n} busy processes): tifs rig --clock realtime, engaged, {duration:g} s")
+    hogs = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(n)]
+    try:
+        out = work / "rig_100hz_hog"
+        cmd = tifs_command("rig", "--clock", "realtime", "--scenario", scenario, "--out", str(out))
+        run = run_rig(cmd, env_rig, out, duration * 3 + 180, progress)
+    finally:
+        for h in hogs:
+            h.kill()
+            h.wait()
+    _merge_memory(memory_out, run["memory"], "rig_latency 100 Hz beside a CPU hog")
+    res = {"kind": "engaged beside a CPU hog", "hog_processes": n, **analyze_rig_run(run, 100.0, frames_expected)}
+    progress(f"100 Hz beside a CPU hog: exit {run['exit_status']}, {res['frames_published']} frames published")
+    return res
+
+
 def _rig_targets(entry: dict[str, Any]) -> list[dict[str, Any]]:
     rate = entry["rate_hz"]
     base = entry["baselines"]
@@ -814,7 +893,19 @@ def _rig_targets(entry: dict[str, Any]) -> list[dict[str, Any]]:
             note += f"; {run.get('trip_kind') or 'a'} trip at frame {run['trip_frame']} (frames after it included)"
         if run.get("error"):
             note += f"; stopped: {run['error']}"
-        if rate == 100.0:
+        engaged = run.get("engaged_frames_flown")
+        rows.append(
+            target(
+                f"{tag}: engaged frames flown without a trip",
+                engaged,
+                run.get("frames_expected_engaged"),
+                unit="frames",
+                target_text="every frame after the engage, no trip",
+                higher_is_better=True,
+                note=note,
+            )
+        )
+        if rate == 100.0 and run["kind"] == "engaged":
             rows.append(
                 target(
                     f"{tag}: p99 pilot force to surface command at the servos",
