@@ -429,6 +429,7 @@ class BatchSimulator:
     :param ensemble: None for one run, N for N vectorized members.
     :param signals: the patch-panel signals to record (names, prefixes or ``prefix.*``); default all.
     :param keep_records: keep every record for a bag (default: single runs yes, ensembles no).
+    :param gains: (gain set, synthesis) of :func:`.factory.build_gains` for this scenario, if known (default: built).
     """
 
     def __init__(
@@ -439,8 +440,9 @@ class BatchSimulator:
         ensemble: int | None = None,
         signals: Sequence[str] | None = None,
         keep_records: bool | None = None,
+        gains: tuple | None = None,
     ):
-        self.blocks = build_blocks(scenario, settings, ensemble=ensemble)
+        self.blocks = build_blocks(scenario, settings, ensemble=ensemble, gains=gains)
         self.scenario = self.blocks.scenario
         self.settings = self.blocks.settings
         self.batch_shape = self.blocks.batch_shape

@@ -22,20 +22,20 @@ from . import feel as feel_mod
 from . import gust_estimator as gust_mod
 from . import scenario as scenario_mod
 from . import servo as servo_mod
-from . import signals, turbulence
+from . import signals, streams, turbulence
 from .aircraft import AircraftModel, load_aircraft
 from .airframe import Airframe
 from .config import ConfigError, config_dir
 from .model_computer import EnsembleModelComputer, ModelComputer
 from .safety import SafetyTrip
-from .sensors import AirDataSensors
+from .sensors import BLOCK_ID_AIR_DATA, AirDataSensors
 from .trim import TrimResult, trim
 
 EQUATIONS = ("full", "small_angle")  # Section 2.1: the full nonlinear set or the small-angle set
 # the feel system's controls into the model computer: increments from the model's trim (its neutral), or absolute
 MODEL_CONTROLS = ("incremental", "absolute")
 # what a batch run overrides of its scenario (Settings); the graph flies the scenario as written
-RUN_OVERRIDES = ("frame_rate", "seed", "duration", "model", "engage")
+RUN_OVERRIDES = ("frame_rate", "seed", "duration", "model", "engage", "member_seeds")
 TURBULENCE_BLOCK_IDS = {
     "natural": turbulence.BLOCK_ID_NATURAL_TURBULENCE,  # the airframe's air
     "canned": turbulence.BLOCK_ID_CANNED_TURBULENCE,  # the pilot source's tape for the model
@@ -51,7 +51,9 @@ class Settings:
     condition; ``natural_turbulence`` switches the airframe's turbulence on or off over the scenario;
     ``engage`` False flies the whole run disengaged (the safety pilot's controls); ``equations`` the equations
     of motion (Section 2.1); ``model_controls`` whether the feel system's controls are increments from the
-    model's trim or absolute positions. The ``*_config`` fields are the nodes' parameters of the same names.
+    model's trim or absolute positions; ``member_seeds`` gives each member of an ensemble its own seed (its random
+    streams those of the single run of that seed, :mod:`.streams`) instead of N draws of one stream. The
+    ``*_config`` fields are the nodes' parameters of the same names.
     """
 
     frame_rate: float | None = None
@@ -70,6 +72,7 @@ class Settings:
     sensors_config: str = "sensors.yaml"
     gust_estimator_config: str = "gust_estimator.yaml"
     turbulence_config: str = "turbulence.yaml"
+    member_seeds: tuple[int, ...] | None = None
 
     @classmethod
     def from_parameters(cls, params: dict[str, Any], **overrides: Any) -> Settings:
@@ -158,7 +161,7 @@ def build_turbulence(
         section,
         settings.turbulence_config,
         overrides=sc.turbulence_overrides(section),
-        seed=[sc.seed, TURBULENCE_BLOCK_IDS[section]],
+        seed=streams.block_seed(sc.seed, TURBULENCE_BLOCK_IDS[section], settings.member_seeds),
         ensemble=ensemble,
     )
 
@@ -175,7 +178,8 @@ def build_airframe(
 ) -> Airframe:
     """The TIFS airframe with its air-data sensors, flying through the natural turbulence."""
     natural = build_turbulence(sc, settings, "natural", ensemble)
-    sensors = AirDataSensors.from_config(settings.sensors_config, seed=sc.seed, ensemble=ensemble)
+    air_data_seed = streams.block_seed(sc.seed, BLOCK_ID_AIR_DATA, settings.member_seeds)
+    sensors = AirDataSensors.from_config(settings.sensors_config, seed=air_data_seed, ensemble=ensemble)
     return Airframe(_tifs(settings, tifs), dt=sc.dt, equations=settings.equations, sensors=sensors, turbulence=natural)
 
 
@@ -305,18 +309,24 @@ class Blocks:
         return dict(self.tifs_trim.controls)
 
 
-def build_blocks(scenario: Any, settings: Settings | None = None, *, ensemble: int | None = None) -> Blocks:
-    """Every block of a run from config, each as its node builds it (nodes/*.py ``configure_block``)."""
+def build_blocks(
+    scenario: Any, settings: Settings | None = None, *, ensemble: int | None = None, gains: tuple | None = None
+) -> Blocks:
+    """Every block of a run from config, each as its node builds it (nodes/*.py ``configure_block``).
+    ``gains``: the (gain set, synthesis) of :func:`build_gains` for this scenario and settings, when a caller
+    flying many runs of one condition has it already (a campaign); default: built here."""
     s = settings or Settings()
     sc = prepare_scenario(scenario, s)
     if ensemble is not None and not (isinstance(ensemble, (int, np.integer)) and ensemble >= 1):
         raise ConfigError("<settings>", "ensemble", ensemble, "a number of members >= 1")
+    if s.member_seeds is not None and (ensemble is None or len(s.member_seeds) != ensemble):
+        raise ConfigError("<settings>", "member_seeds", len(s.member_seeds), f"one seed per member ({ensemble})")
     shape: tuple[int, ...] = () if ensemble is None else (int(ensemble),)
     n = None if ensemble is None else int(ensemble)
     tifs = load_aircraft(s.tifs_config)
     tifs_trim = trim_tifs(sc, s, tifs)
     airframe = build_airframe(sc, s, tifs, n)
-    gains, synthesis = build_gains(sc, s)
+    gains, synthesis = gains if gains is not None else build_gains(sc, s)
     servo_config = servo_mod.load_config(s.servo_config)
     return Blocks(
         scenario=sc,
