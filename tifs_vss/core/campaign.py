@@ -44,7 +44,7 @@ from typing import Any
 
 import numpy as np
 
-from . import patch_panel, servo, units
+from . import factory, patch_panel, servo, units
 from .config import ConfigError, Section, config_dir, resolve
 
 KINDS = ("scenario", "plan_monte_carlo")
@@ -381,12 +381,10 @@ _GAINS: dict[tuple, tuple] = {}
 
 
 def _gains(task: Task, sc: Any, settings: Any) -> tuple:
-    from . import batch
-
-    s = settings or batch.Settings()
+    s = settings or factory.Settings()
     key = (task.kind, task.plan, sc.condition, task.model or sc.model, s.gains, s.equations, s.tifs_config)
     if key not in _GAINS:
-        _GAINS[key] = batch.build_gains(batch.prepare_scenario(sc, s), s)
+        _GAINS[key] = factory.build_gains(factory.prepare_scenario(sc, s), s)
     return _GAINS[key]
 
 
@@ -498,9 +496,7 @@ def rice_predictions(campaign: Campaign) -> dict[str, dict[str, Any]]:
     op = planner.trim_operating_point(planner.matched_trim(inputs, inputs.equivalent_airspeed)[1])
     rice = planner.rice_section(inputs, op)
     sc, _ = planner.monte_carlo_scenario(inputs, seed=0, duration=1.0, settle=PLAN_SETTLE)
-    from . import batch
-
-    dlf_trim = float(batch.trim_tifs(inputs.tifs, sc).controls["direct_lift_flap"])
+    dlf_trim = float(factory.trim_tifs(sc, factory.Settings(), inputs.tifs).controls["direct_lift_flap"])
     out = {}
     levels = np.asarray(campaign.exceedance.levels)
     for name in campaign.exceedance.signals:
