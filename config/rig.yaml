@@ -64,7 +64,7 @@ record:
 
 timeouts:
   start: {value: 40.0, unit: s, min: 1.0, max: 600.0, description: "until every node answers its lifecycle services"}
-  transition: {value: 20.0, unit: s, min: 1.0, max: 600.0, description: "one configure or activate"}
+  transition: {value: 60.0, unit: s, min: 1.0, max: 600.0, description: "one configure or activate (a configure that trims or synthesizes gains loads scipy.optimize then)"}
   healthy: {value: 40.0, unit: s, min: 1.0, max: 600.0, description: "until every node has computed frame 0"}
   frame_progress: {value: 10.0, unit: s, min: 0.5, max: 600.0, description: "no new frame for this long: the rig trips"}
   stop: {value: 15.0, unit: s, min: 1.0, max: 600.0, description: "for the nodes to exit after SIGINT"}
