@@ -1764,6 +1764,25 @@ def _resolve_signal(name: str, panel) -> tuple[str, str, str, str]:
     return s.topic, s.field, s.unit, s.description
 
 
+class ForeignTopics:
+    """A foreign bag's topic of a patch-panel name but another type: refused once, said as a read problem."""
+
+    def __init__(self, reader: BagReader, panel: Any):
+        self.reader = reader
+        self.expected = {t.topic: normalize_type(t.type) for t in panel.topics.values()}
+        self.wrong: set[str] = set()
+
+    def refuses(self, msg: BagMessage) -> bool:
+        if msg.topic in self.wrong:
+            return True
+        want = self.expected.get(msg.topic)
+        if want is None or msg.type == want:
+            return False
+        self.wrong.add(msg.topic)
+        self.reader.problems.append(f"{self.reader.path}: {msg.topic} is {msg.type}, not {want}: not read")
+        return True
+
+
 def read_signals(
     bag: str | os.PathLike | BagReader,
     names: Iterable[str],
@@ -1796,16 +1815,10 @@ def read_signals(
         meta[name] = (topic, field, unit, desc)
         plan.setdefault(topic, []).append((name, field.split(".")))
     cols: dict[str, tuple[list, list, list]] = {n: ([], [], []) for n in names}
-    expected = {t.topic: normalize_type(t.type) for t in panel.topics.values()}
-    wrong: set[str] = set()
+    foreign = ForeignTopics(reader, panel)
     undecodable: dict[str, int] = {}
     for msg in reader.messages(plan.keys()):
-        if msg.topic in wrong:
-            continue
-        want = expected.get(msg.topic)
-        if want is not None and msg.type != want:  # a foreign bag's topic of the same name
-            wrong.add(msg.topic)
-            reader.problems.append(f"{reader.path}: {msg.topic} is {msg.type}, not {want}: not read")
+        if foreign.refuses(msg):
             continue
         try:
             leaves = _leaves(msg)

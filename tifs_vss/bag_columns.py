@@ -94,20 +94,14 @@ def read_signals(reader: bag.BagReader, names: list[str]) -> dict[str, bag.Serie
     by_topic: dict[str, list[str]] = {}
     for n, (topic, *_rest) in meta.items():
         by_topic.setdefault(topic, []).append(n)
-    expected = {t.topic: bag.normalize_type(t.type) for t in panel.topics.values()}
+    foreign = bag.ForeignTopics(reader, panel)
     gathered: dict[str, tuple[list[bytes], bag.BagMessage]] = {}
-    wrong: set[str] = set()
     for msg in reader.messages(by_topic.keys()):
         got = gathered.get(msg.topic)
         if got is not None:
             got[0].append(msg.data)
             continue
-        if msg.topic in wrong:
-            continue
-        want = expected.get(msg.topic)
-        if want is not None and msg.type != want:  # a foreign bag's topic of the same name
-            wrong.add(msg.topic)
-            reader.problems.append(f"{reader.path}: {msg.topic} is {msg.type}, not {want}: not read")
+        if foreign.refuses(msg):
             continue
         gathered[msg.topic] = ([msg.data], msg)
     out: dict[str, bag.Series] = {}
