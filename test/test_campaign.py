@@ -248,10 +248,20 @@ def test_a_worker_killed_mid_campaign_has_its_task_flown_again_and_written_once(
 # ---------------------------------------------------------------------------------------------------------
 # Interrupt and resume
 # ---------------------------------------------------------------------------------------------------------
-def test_an_interrupted_campaign_resumes_without_redoing_or_duplicating(oracle, tmp_path):
+def test_an_interrupted_campaign_resumes_without_redoing_or_duplicating(tmp_path):
     """SIGINT after the first rows (exit 130, the rows kept), a partial last line as a kill mid-write leaves it,
-    then the same command: it flies only the missing tasks, cuts the partial line, and ends with the serial rows."""
-    grid = write_grid(tmp_path, GRID)
+    then the same command: it flies only the missing tasks, cuts the partial line, and ends with the serial rows.
+    The grid has 24 tasks, so that the signal lands mid-campaign however fast the machine (an idle one flew
+    GRID's 6 in 7.5 s, its rows arriving together, before a signal sent at the second row was taken)."""
+    many = json.loads(json.dumps(GRID))
+    many["grid"]["seeds"]["count"] = 12
+    grid = write_grid(tmp_path, many)
+    serial = subprocess.run(tifs(str(grid), "--serial", "-o", str(tmp_path / "serial")), cwd=ROOT, text=True,
+                            capture_output=True, timeout=HANG)  # fmt: skip
+    assert serial.returncode == 0, serial.stderr
+    oracle = by_key(rows(tmp_path / "serial"))
+    total = len(oracle)
+    assert total == 24
     out = tmp_path / "out"
     p = subprocess.Popen(
         tifs(str(grid), "--workers", "1", "-o", str(out)),
@@ -266,13 +276,13 @@ def test_an_interrupted_campaign_resumes_without_redoing_or_duplicating(oracle, 
     kept = by_key(rows(out))
     assert rc == 130, (rc, stdout, err)
     assert "run again to resume" in stdout
-    assert 2 <= len(kept) < 6
+    assert 2 <= len(kept) < total
     assert all(oracle[k] == r for k, r in kept.items())
     with (out / STORE).open("a") as f:
         f.write('{"key": "' + next(iter(oracle)) + '", "trunc')
     p = subprocess.run(tifs(str(grid), "--serial", "-o", str(out)), cwd=ROOT, capture_output=True, text=True)
     assert p.returncode == 0, p.stderr
-    assert f"{len(kept)} in" in p.stderr and f"flying {6 - len(kept)}" in p.stderr, p.stderr
+    assert f"{len(kept)} in" in p.stderr and f"flying {total - len(kept)}" in p.stderr, p.stderr
     assert by_key(rows(out)) == oracle
 
 
