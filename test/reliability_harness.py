@@ -211,18 +211,23 @@ class Observer:
         self.kept: dict[str, dict[int, Any]] = {}
         self.probed: dict[str, dict[int, dict]] = {}  # the probe's tifs and servo lines by frame (first of each)
         self.begun: set[str] = set()  # topics whose samples of the present flight have begun (_begun)
+        self.cleared_at = -math.inf  # CLOCK_MONOTONIC of the last clear(): every node inactive
         for prefix, t in self.panel.topics.items():
             if t.source == "patch":
                 continue
             client.subscribe(t.topic, message_type(prefix), lambda m, p=prefix: self._on(p, m), topic_qos(prefix))
         self.probe = Probe(self, env if env is not None else dict(os.environ))
 
-    def _begun(self, key: str, k: int) -> bool:
+    def _begun(self, key: str, k: int, received: float | None = None) -> bool:
         """After :meth:`clear` (a new flight) a topic counts again only from a sample of one of the new flight's
         first frames (before ENGAGE_FRAME). Samples of the last flight still queued in this process (which lags
         on a loaded machine) are later frames of that flight: frame 620 read after the clear passed for the new
-        flight's, and a fault meant for frame 80 was injected at frame 21."""
-        if key not in self.begun and k < ENGAGE_FRAME:
+        flight's, and a fault meant for frame 80 was injected at frame 21. A probe line also counts if the probe
+        received it after the clear (``received``, CLOCK_MONOTONIC): every node was inactive then, so it is of the
+        new flight. The new publishers of a flight may match the probe only after its first frames (an idle
+        machine flies 20 lockstep frames in a fraction of a second): by frame alone the probe never began, and a
+        whole flight's servo and TIFS lines were dropped."""
+        if key not in self.begun and (k < ENGAGE_FRAME or (received is not None and received > self.cleared_at)):
             self.begun.add(key)
         return key in self.begun
 
@@ -247,7 +252,7 @@ class Observer:
 
         t, k, p = float(d["t"]), int(d["k"]), d["p"]
         with self.lock:
-            if not self._begun(f"probe {p}", k):
+            if not self._begun(f"probe {p}", k, t):
                 return
             if p == "tifs":
                 self.kept_tifs.setdefault(k, t)
@@ -268,7 +273,9 @@ class Observer:
             return self.last.get(prefix, (-1, 0.0))[0]
 
     def clear(self) -> None:
+        """Forget the last flight; called with every node inactive (FaultGraph.new_flight)."""
         with self.lock:
+            self.cleared_at = time.monotonic()
             self.begun.clear()
             self.last.clear()
             self.status.clear()
