@@ -269,6 +269,9 @@ def test_an_interrupted_campaign_resumes_without_redoing_or_duplicating(tmp_path
         text=True,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
+        # as a terminal's foreground job: SIGINT at its default (an ignored SIGINT is inherited, and Python then
+        # installs no KeyboardInterrupt: in the whole suite the campaign flew all 24 tasks through the signal)
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     assert wait_for(lambda: len(rows(out)) >= 2 or p.poll() is not None, HANG)
     p.send_signal(signal.SIGINT)
