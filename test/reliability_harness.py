@@ -538,6 +538,7 @@ class FaultGraph:
         for name in ["airframe", *[n for n in names if n != "airframe"]]:
             self.transition(name, "deactivate", "active", "inactive")
         self.set_hold(0)
+        self._wait_watched_publishers(0)  # the last flight's publishers gone from the graph
         self.observer.clear()
         with c._lock:  # the last flight's reports (a node's frame 57) must not pass for this one's frame 0
             c.diagnostics.clear()
@@ -545,7 +546,22 @@ class FaultGraph:
             self.transition(name, "activate", "inactive", "active")
         t0 = time.monotonic()
         self.wait_frame0()
-        return time.monotonic() - t0
+        waited = time.monotonic() - t0
+        self._wait_watched_publishers(1)
+        return waited
+
+    def _wait_watched_publishers(self, n: int, timeout: float = 30.0) -> None:
+        """Until the frame and servo topics have ``n`` publishers in the graph. A flight's publishers are made on
+        activation; the flight is held at frame 0 until this holds, so that the observer's volatile
+        subscriptions match them before its first frames fly (an idle machine flies 20 lockstep frames in a
+        fraction of a second, and a topic begun by none of them was never counted in the flight)."""
+        from tifs_vss.graph_client import wait_for
+
+        topics = [self.observer.panel.topics[p].topic for p in ("tifs", "servo")]
+        node = self.client.node
+        if not wait_for(lambda: all(node.count_publishers(t) == n for t in topics), timeout):
+            counts = {t: node.count_publishers(t) for t in topics}
+            raise RuntimeError(f"publishers of the watched topics: {counts}, expected {n} each")
 
     def transition(self, name: str, transition: str, source: str, target: str, patience: float = 90.0) -> None:
         """Bring a node from ``source`` to ``target`` by ``transition``, by its lifecycle state: a request or an
