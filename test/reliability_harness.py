@@ -550,18 +550,18 @@ class FaultGraph:
         self._wait_watched_publishers(1)
         return waited
 
-    def _wait_watched_publishers(self, n: int, timeout: float = 30.0) -> None:
-        """Until the frame and servo topics have ``n`` publishers in the graph. A flight's publishers are made on
-        activation; the flight is held at frame 0 until this holds, so that the observer's volatile
-        subscriptions match them before its first frames fly (an idle machine flies 20 lockstep frames in a
-        fraction of a second, and a topic begun by none of them was never counted in the flight)."""
+    def _wait_watched_publishers(self, n: int, timeout: float = 25.0) -> None:
+        """Until the frame and servo topics have ``n`` publishers in the graph (0: the last flight's gone; 1: this
+        flight's made, on activation), for at most ``timeout`` s. The flight is held at frame 0 meanwhile, so that
+        the observer's volatile subscriptions match before its first frames fly (an idle machine flies 20
+        lockstep frames in a fraction of a second, and a topic begun by none of them was never counted in the
+        flight). Only a wait, never a failure: a killed node's publisher stays in the graph until its lease ends,
+        and the flight's own checks judge what the observer saw."""
         from tifs_vss.graph_client import wait_for
 
         topics = [self.observer.panel.topics[p].topic for p in ("tifs", "servo")]
         node = self.client.node
-        if not wait_for(lambda: all(node.count_publishers(t) == n for t in topics), timeout):
-            counts = {t: node.count_publishers(t) for t in topics}
-            raise RuntimeError(f"publishers of the watched topics: {counts}, expected {n} each")
+        wait_for(lambda: all((node.count_publishers(t) >= 1) == (n >= 1) for t in topics), timeout)
 
     def transition(self, name: str, transition: str, source: str, target: str, patience: float = 90.0) -> None:
         """Bring a node from ``source`` to ``target`` by ``transition``, by its lifecycle state: a request or an
