@@ -20,7 +20,7 @@ NOT_PUBLISHED = ("canned_gust", "model_gust")
 
 
 def rig_topics() -> list[str]:
-    from tifs_vss.core import patch_panel as pp
+    from tifs_vss.core.contract import patch_panel as pp
 
     panel = pp.default()
     return [t.topic for prefix, t in panel.topics.items() if prefix not in NOT_PUBLISHED]
@@ -31,8 +31,8 @@ def flood(rate: float, duration: float, topics: list[str] | None = None, match_t
     from rclpy.serialization import serialize_message
 
     from tifs_vss import convert
-    from tifs_vss.core import patch_panel as pp
-    from tifs_vss.core import signals
+    from tifs_vss.core.contract import patch_panel as pp
+    from tifs_vss.core.contract import signals
     from tifs_vss.nodes.base import message_type, topic_qos
 
     panel = pp.default()

@@ -3,7 +3,7 @@
 # config/safety.yaml (load-factor envelope, SFS stall) and tifs_vss/core/limits.py. This file holds only what an
 # experiment plan chooses: the speeds to sweep, the maneuvers and disturbances to size, the TIFS configurations to
 # offer. Defaults are the choices of the report's running example (AFFDL-TR-72-39 Sections 3.3, 3.4, 4.4, 4.5).
-# Every value: {value, unit, min, max, source, description}, read through tifs_vss.core.config.Section.
+# Every value: {value, unit, min, max, source, description}, read through tifs_vss.core.contract.config.Section.
 
 one_to_one:
   speed_min: {value: 110.0, unit: KEAS, min: 60.0, max: 295.0, source: "planner", description: "lowest equivalent airspeed of the one-to-one sweeps (Sections 3.3.1, 3.3.2)"}

@@ -1,6 +1,6 @@
 # TIFS control-surface servos (report AFFDL-TR-72-39, Section 4.3.2, Table 4.1 "Control Servo Characteristics").
 # Read by tifs_vss/core/servo.py (ServoEmulator) and by the safety trip (travel and hinge-moment limits).
-# Every value: {value, unit, min, max, source, description}; loaded through tifs_vss.core.config.Section,
+# Every value: {value, unit, min, max, source, description}; loaded through tifs_vss.core.contract.config.Section,
 # which converts to SI and rejects a value outside [min, max] or an unknown key.
 #
 # Servo model (tifs_vss/core/servo.py): valve-saturated second-order position servo

@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 import sys
 
-from tifs_vss.core import signals
+from tifs_vss.core.contract import signals
 from tifs_vss.nodes.base import Frame, FrameMasterNode, Input, ParamSpec, VssNode, run_node
 
 

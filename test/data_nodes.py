@@ -35,7 +35,7 @@ def publish(args) -> int:
     from data_synthetic import SyntheticFlight
 
     from tifs_vss import convert
-    from tifs_vss.core import patch_panel
+    from tifs_vss.core.contract import patch_panel
     from tifs_vss.record import qos_from_profile
 
     panel = patch_panel.default()
@@ -82,7 +82,7 @@ def consume(args) -> int:
 
     from tifs_vss import bag
     from tifs_vss.convert import message_class, to_msg
-    from tifs_vss.core import patch_panel, signals
+    from tifs_vss.core.contract import patch_panel, signals
     from tifs_vss.record import qos_from_profile
 
     panel = patch_panel.default()

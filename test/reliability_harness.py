@@ -47,9 +47,9 @@ from typing import Any
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from tifs_vss import rig as rig_mod
-from tifs_vss.core import patch_panel
 from tifs_vss.core import scenario as scenario_mod
-from tifs_vss.core.config import Section
+from tifs_vss.core.contract import patch_panel
+from tifs_vss.core.contract.config import Section
 
 HERE = Path(__file__).resolve().parent
 SHIM_SOURCE = HERE / "clock_step_shim.c"
@@ -248,7 +248,7 @@ class Observer:
 
     def on_probe(self, d: dict[str, Any]) -> None:
         """One line of the probe: a status, servo-state or frame-master message and its receive time."""
-        from tifs_vss.core import signals
+        from tifs_vss.core.contract import signals
 
         t, k, p = float(d["t"]), int(d["k"]), d["p"]
         with self.lock:
@@ -377,7 +377,7 @@ def probe() -> int:
               "message": m.message, "signal": m.signal})  # fmt: skip
 
     panel = patch_panel.default()
-    from tifs_vss.core import signals
+    from tifs_vss.core.contract import signals
 
     def on_servo(m: Any) -> None:
         ch = {c: [getattr(m, c).position, getattr(m, c).failure] for c in signals.SERVO_CHANNELS}

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from tifs_vss.core.aircraft import ExpressionError, compile_expression, load_aircraft
-from tifs_vss.core.config import ConfigError
-from tifs_vss.core.units import DEG, FT, KT, LBF, PSF, SLUG_FT2
+from tifs_vss.core.contract.config import ConfigError
+from tifs_vss.core.contract.units import DEG, FT, KT, LBF, PSF, SLUG_FT2
 
 # -- expression language ---------------------------------------------------------------------------------
 

@@ -5,12 +5,12 @@ import math
 import numpy as np
 import pytest
 
-from tifs_vss.core import signals
 from tifs_vss.core.airframe import Airframe
+from tifs_vss.core.contract import signals
+from tifs_vss.core.contract.units import DEG
 from tifs_vss.core.sensors import AirDataSensors
 from tifs_vss.core.trim import load_condition, trim
 from tifs_vss.core.turbulence import TurbulenceSource
-from tifs_vss.core.units import DEG
 
 DT = 0.01
 

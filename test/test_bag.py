@@ -17,7 +17,7 @@ import yaml
 from data_synthetic import SyntheticFlight, write_bag
 
 from tifs_vss import bag
-from tifs_vss.core import patch_panel, signals
+from tifs_vss.core.contract import patch_panel, signals
 
 PREFIXES = ["tifs", "model_tcg", "err", "servo", "vss", "gust", "air", "auto"]
 

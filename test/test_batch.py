@@ -51,9 +51,10 @@ import math
 import numpy as np
 import pytest
 
-from tifs_vss.core import atmosphere, batch, factory, safety, scenario, servo, signals
-from tifs_vss.core.config import ConfigError, config_dir
-from tifs_vss.core.units import DEG, FT, KT
+from tifs_vss.core import atmosphere, batch, factory, safety, scenario, servo
+from tifs_vss.core.contract import signals
+from tifs_vss.core.contract.config import ConfigError, config_dir
+from tifs_vss.core.contract.units import DEG, FT, KT
 
 VSS = signals.VssStatus
 QUANTITIES = ("q", "theta", "alpha", "n_z", "p", "phi", "beta", "r")

@@ -19,7 +19,7 @@ import pytest
 
 from tifs_vss import bag, bench
 from tifs_vss.core import scenario as scenario_mod
-from tifs_vss.core import signals
+from tifs_vss.core.contract import signals
 
 ROOT = Path(__file__).resolve().parents[1]
 TARGET_KEYS = {"name", "value", "unit", "baseline", "baseline_name", "baseline_unit", "limit", "target", "met", "note"}

@@ -21,7 +21,7 @@ import pytest
 from test_rig import RigRun, _no_rig_outlives_its_test, needs_every_node  # noqa: F401
 
 from tifs_vss.cockpit import panel, settings
-from tifs_vss.core import units
+from tifs_vss.core.contract import units
 
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 CHROMIUM_ARGS = [
@@ -86,7 +86,7 @@ def test_lights_director_and_status_words():
     assert d.needles(_state(theta=0.05), engaged=True) == (0.0, 0.0)
     up, right = d.needles(_state(theta=0.05 + math.radians(2.5), phi=math.radians(-30)), engaged=True)
     assert up == pytest.approx(-0.5) and right == 1.0
-    from tifs_vss.core.signals import VssStatus
+    from tifs_vss.core.contract.signals import VssStatus
 
     st = panel.Panel.status(VssStatus(state=2, trip_latched=True, cause=VssStatus.CAUSE_DUMP, message="dump"))
     assert st["state"] == "TRIPPED" and st["cause"] == "dump button" and st["latched"]
@@ -125,7 +125,7 @@ class Listener:
 
         self.client = GraphClient("test_cockpit")
         self.data = {p: {} for p in ("tifs", "model", "pilot", "cockpit", "vss")}
-        from tifs_vss.core import patch_panel as pp
+        from tifs_vss.core.contract import patch_panel as pp
 
         topics = pp.default().topics
         for prefix in self.data:
@@ -175,7 +175,7 @@ def test_a_browser_flies_the_rig_disengages_and_loses_the_pilot_input(tmp_path, 
     from playwright.sync_api import sync_playwright
 
     from tifs_msgs.srv import Engage, ResetTrip
-    from tifs_vss.core.signals import VssStatus
+    from tifs_vss.core.contract.signals import VssStatus
     from tifs_vss.graph_client import wait_for
 
     port = _free_port()

@@ -16,8 +16,8 @@ import pytest
 
 from tifs_vss.core import atmosphere, codegen
 from tifs_vss.core.aircraft import Table, load_aircraft
+from tifs_vss.core.contract.units import DEG
 from tifs_vss.core.rigid_body import FlightDynamics, Gust, air_flow
-from tifs_vss.core.units import DEG
 
 REL = 1e-13
 

@@ -6,8 +6,8 @@ import math
 
 import pytest
 
-from tifs_vss.core import units
-from tifs_vss.core.config import ConfigError, Section, load_yaml
+from tifs_vss.core.contract import units
+from tifs_vss.core.contract.config import ConfigError, Section, load_yaml
 
 
 def _section(tmp_path, text: str) -> Section:

@@ -3,7 +3,7 @@
 For every file of config/ (the YAML files, the models, conditions, scenarios and gain sets, the Zenoh
 profiles) and every kind of fault -- malformed text, an unknown key, a missing key, a wrong type, an
 out-of-range value -- a broken copy of the whole config directory is written to tmp_path and the tool that
-reads the file is run on it through ``TIFS_CONFIG_DIR`` (tifs_vss.core.config.config_dir). Each must answer
+reads the file is run on it through ``TIFS_CONFIG_DIR`` (tifs_vss.core.contract.config.config_dir). Each must answer
 with ONE line naming the file, the key, the value and what was expected, and exit status 2, before any
 process, session or flight starts:
 
@@ -217,7 +217,8 @@ def broken_config(tmp: Path, rel: str, text: str) -> Path:
 
 
 def _clear_caches() -> None:
-    from tifs_vss.core import patch_panel, tifs_aero
+    from tifs_vss.core import tifs_aero
+    from tifs_vss.core.contract import patch_panel
 
     patch_panel.default.cache_clear()
     tifs_aero._cached.cache_clear()
@@ -264,7 +265,7 @@ def test_a_broken_yaml_file_stops_its_tool_with_one_line(rel, kind, tmp_path, mo
     root = broken_config(tmp_path, rel, text)
     if rel in ZENOH_LINK:
         from tifs_vss import zenoh_link
-        from tifs_vss.core.config import ConfigError
+        from tifs_vss.core.contract.config import ConfigError
 
         monkeypatch.setenv("TIFS_CONFIG_DIR", str(root))
         with pytest.raises(ConfigError) as exc:
@@ -280,7 +281,7 @@ def test_a_broken_yaml_file_stops_its_tool_with_one_line(rel, kind, tmp_path, mo
 @pytest.mark.parametrize("kind", ("malformed", "unknown_key", "wrong_type", "out_of_range"))
 def test_a_broken_zenoh_profile_is_refused_before_a_session_opens(rel, kind, tmp_path, monkeypatch):
     from tifs_vss import zenoh_link
-    from tifs_vss.core.config import ConfigError
+    from tifs_vss.core.contract.config import ConfigError
 
     f = json5_fault(rel, kind)
     text, key, value = f

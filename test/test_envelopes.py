@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from tifs_vss.core import envelopes
-from tifs_vss.core.config import ConfigError, Section
-from tifs_vss.core.units import DEG, KT
+from tifs_vss.core.contract.config import ConfigError, Section
+from tifs_vss.core.contract.units import DEG, KT
 
 ENV = envelopes.derive_c131h()
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from tifs_vss.core import factory
-from tifs_vss.core.config import ConfigError
+from tifs_vss.core.contract.config import ConfigError
 
 
 def test_node_parameters_give_the_block_settings_and_not_the_run_overrides():

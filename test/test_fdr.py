@@ -14,8 +14,9 @@ import numpy as np
 import pytest
 import yaml
 
-from tifs_vss.core import fdr, patch_panel
-from tifs_vss.core.config import ConfigError, config_dir
+from tifs_vss.core import fdr
+from tifs_vss.core.contract import patch_panel
+from tifs_vss.core.contract.config import ConfigError, config_dir
 
 
 def _config(tmp_path, **changes):

@@ -19,7 +19,7 @@ from conftest import ROOT
 from test_rig import RigRun, _no_rig_outlives_its_test, needs_every_node  # noqa: F401
 
 from tifs_vss import bag, foxglove_bridge
-from tifs_vss.core import patch_panel as pp
+from tifs_vss.core.contract import patch_panel as pp
 
 
 def test_the_layout_file_is_the_generated_one_and_names_real_signals():

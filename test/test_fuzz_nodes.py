@@ -41,7 +41,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from tifs_vss import convert
-from tifs_vss.core import patch_panel, signals
+from tifs_vss.core.contract import patch_panel, signals
 
 LONG = os.environ.get("TIFS_LONG_TESTS") == "1"
 TARGET = int(os.environ.get("TIFS_FUZZ_MESSAGES", 50_000 if LONG else 10_000))  # messages per topic
@@ -292,7 +292,7 @@ def _node_args(name: str, tmp: Path) -> list[str]:
     if name == "model_following":
         params["gains"] = "phase_i"  # a gain file, not a synthesis: a quicker start, the same controller code
     if name == "model_computer":  # a scenario that patches the measured gust into the model: every input in use
-        from tifs_vss.core.config import config_dir
+        from tifs_vss.core.contract.config import config_dir
 
         text = (config_dir() / "scenarios" / "elevator_step.yaml").read_text()
         (tmp / "measured_gust").mkdir(exist_ok=True)

@@ -17,10 +17,10 @@ from scipy.integrate import solve_ivp
 from tifs_vss.core import atmosphere
 from tifs_vss.core import gain_synthesis as gs
 from tifs_vss.core.aircraft import load_aircraft
-from tifs_vss.core.config import ConfigError, config_dir
+from tifs_vss.core.contract.config import ConfigError, config_dir
+from tifs_vss.core.contract.units import DEG, FT, G0
 from tifs_vss.core.linearize import GUSTS, STATES, LinearModel, linearize
 from tifs_vss.core.trim import load_condition, trim
-from tifs_vss.core.units import DEG, FT, G0
 
 LA = "conditions/landing_approach_island.yaml"
 

@@ -14,7 +14,7 @@ import pytest
 
 from tifs_vss import gains_cli
 from tifs_vss.core import gain_synthesis as gs
-from tifs_vss.core.units import DEG
+from tifs_vss.core.contract.units import DEG
 
 LA = "conditions/landing_approach_island.yaml"
 

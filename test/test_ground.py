@@ -26,7 +26,7 @@ from test_zenoh_link import free_port, read_event
 
 from tifs_vss import bag, convert
 from tifs_vss import zenoh_link as zl
-from tifs_vss.core import patch_panel, signals
+from tifs_vss.core.contract import patch_panel, signals
 from tifs_vss.graph_client import GraphClient, wait_for
 from tifs_vss.nodes.base import message_type, topic_qos
 from tifs_vss.nodes.telemetry_downlink import resolve_channels, sample_value
@@ -209,7 +209,7 @@ def test_channels_are_checked_and_sampled():
     panel = patch_panel.default()
     chans = resolve_channels(["tifs.q", "servo.elevator.position"], panel)
     assert chans == [("tifs.q", "tifs", "q"), ("servo.elevator.position", "servo", "elevator.position")]
-    from tifs_vss.core.config import ConfigError
+    from tifs_vss.core.contract.config import ConfigError
 
     for bad in (
         ["nope.q"],

@@ -18,9 +18,9 @@ from scipy import linalg
 
 from tifs_vss.core import gust_estimator as ge
 from tifs_vss.core import sensors as sn
-from tifs_vss.core import signals, units
 from tifs_vss.core import turbulence as tb
-from tifs_vss.core.config import ConfigError, load_yaml
+from tifs_vss.core.contract import signals, units
+from tifs_vss.core.contract.config import ConfigError, load_yaml
 
 FT, DEG = units.FT, units.DEG
 DT = 0.01

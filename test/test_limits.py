@@ -7,7 +7,7 @@ import pytest
 
 from tifs_vss.core import limits
 from tifs_vss.core.atmosphere import RHO0
-from tifs_vss.core.units import DEG, FT, KT, PSF
+from tifs_vss.core.contract.units import DEG, FT, KT, PSF
 
 
 def test_dlf_operational_limit_3_14():

@@ -8,9 +8,9 @@ import pytest
 from scipy.linalg import expm
 
 from tifs_vss.core.aircraft import load_aircraft
+from tifs_vss.core.contract.units import DEG, FT, G0, KT
 from tifs_vss.core.linearize import GUSTS, LATERAL, LONGITUDINAL, STATES, _reduced_derivative, linearize
 from tifs_vss.core.trim import FlightCondition, load_condition, trim
-from tifs_vss.core.units import DEG, FT, G0, KT
 
 BASE = FlightCondition(altitude=0.0, airspeed=190 * KT, airspeed_kind="eas")
 

@@ -17,7 +17,8 @@ import pytest
 from node_harness import same
 
 from tifs_vss import bag, rig
-from tifs_vss.core import batch, patch_panel
+from tifs_vss.core import batch
+from tifs_vss.core.contract import patch_panel
 
 DESC = rig.load()
 pytestmark = [

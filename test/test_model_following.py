@@ -12,12 +12,12 @@ import numpy as np
 import pytest
 
 from tifs_vss.core import gain_synthesis as gs
-from tifs_vss.core import signals
 from tifs_vss.core.airframe import Airframe
+from tifs_vss.core.contract import signals
+from tifs_vss.core.contract.units import DEG, FT
 from tifs_vss.core.model_computer import EnsembleModelComputer, ModelComputer
 from tifs_vss.core.model_following import ModelFollowing, ModelFollowingSettings, control_shapes
 from tifs_vss.core.trim import load_condition
-from tifs_vss.core.units import DEG, FT
 
 ENGAGED = signals.VssStatus(state=signals.VssStatus.STATE_ENGAGED)
 DISENGAGED = signals.VssStatus(state=signals.VssStatus.STATE_DISENGAGED)

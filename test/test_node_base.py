@@ -17,7 +17,7 @@ import time
 import pytest
 from conftest import ROOT
 
-from tifs_vss.core import signals
+from tifs_vss.core.contract import signals
 from tifs_vss.nodes.base import LOCKSTEP, REALTIME, FrameSync, Input, ParamSpec
 
 RELAY = [sys.executable, str(ROOT / "test" / "base_test_nodes.py")]

@@ -7,7 +7,8 @@ import math
 import pytest
 from node_harness import NodeUnderTest, same
 
-from tifs_vss.core import feel, signals, units
+from tifs_vss.core import feel
+from tifs_vss.core.contract import signals, units
 
 pytestmark = pytest.mark.ros
 

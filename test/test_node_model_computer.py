@@ -8,7 +8,8 @@ import math
 import pytest
 from node_harness import NodeUnderTest, same, trimmed_frame
 
-from tifs_vss.core import aircraft, model_computer, scenario, signals, trim
+from tifs_vss.core import aircraft, model_computer, scenario, trim
+from tifs_vss.core.contract import signals
 
 pytestmark = pytest.mark.ros
 

@@ -8,7 +8,8 @@ import math
 import pytest
 from node_harness import NodeUnderTest, same
 
-from tifs_vss.core import servo, signals, units
+from tifs_vss.core import servo
+from tifs_vss.core.contract import signals, units
 
 pytestmark = pytest.mark.ros
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import subprocess
 
-from tifs_vss.core import patch_panel
+from tifs_vss.core.contract import patch_panel
 
 
 def test_every_signal_has_a_unit():

@@ -187,7 +187,7 @@ def test_format_helpers():
 @pytest.mark.slow
 def test_monte_carlo_and_verify_flags(tmp_path):
     """--monte-carlo and --verify put their tables in the HTML and JSON and the MC points on the Rice figure."""
-    from tifs_vss.core.config import config_dir
+    from tifs_vss.core.contract.config import config_dir
 
     text = (config_dir() / "planner.yaml").read_text()
     text = text.replace("ensemble: {value: 16,", "ensemble: {value: 2,").replace(

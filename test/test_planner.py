@@ -30,9 +30,9 @@ import pytest
 from scipy import optimize
 
 from tifs_vss.core import limits, planner, trim
-from tifs_vss.core.config import ConfigError, config_dir
+from tifs_vss.core.contract.config import ConfigError, config_dir
+from tifs_vss.core.contract.units import DEG, FT, KT, LBF, PSF
 from tifs_vss.core.planner import limit_label
-from tifs_vss.core.units import DEG, FT, KT, LBF, PSF
 
 MODEL = "models/bomber_table_3_1.yaml"
 CONDITION = "conditions/section_3_3_190kt_sea_level.yaml"

@@ -148,7 +148,7 @@ def test_a_recorder_started_late_counts_the_head_and_tail_it_missed(tmp_path, ro
     from rclpy.duration import Duration
 
     from tifs_vss import convert
-    from tifs_vss.core import patch_panel
+    from tifs_vss.core.contract import patch_panel
     from tifs_vss.graph_client import GraphClient, wait_for
     from tifs_vss.nodes.base import message_type, topic_qos
 

@@ -17,7 +17,7 @@ from scipy import stats
 
 from tifs_vss import reduce, sim_cli
 from tifs_vss.core import batch, reduction
-from tifs_vss.core.config import config_dir
+from tifs_vss.core.contract.config import config_dir
 
 pytestmark = pytest.mark.slow
 BAGS = Path(__file__).resolve().parents[1] / "bags"

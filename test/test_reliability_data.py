@@ -284,7 +284,7 @@ def _foreign_ros2(path: Path) -> Path:
     """A ROS 2 MCAP of another project: /tifs/state as a geometry_msgs/Point, beside a /vss/status of ours."""
     from mcap.writer import Writer
 
-    from tifs_vss.core import signals
+    from tifs_vss.core.contract import signals
 
     with open(path, "wb") as fh:
         w = Writer(fh)

@@ -33,7 +33,7 @@ import sys
 import pytest
 from conftest import ROOT
 
-from tifs_vss.core import signals
+from tifs_vss.core.contract import signals
 from tifs_vss.nodes.base import LOCKSTEP, FrameSync, Input
 
 INPUTS = (Input("air", trigger=True), Input("tifs"))

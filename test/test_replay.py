@@ -155,7 +155,7 @@ def test_a_bag_recorded_under_an_older_definition_is_re_encoded_under_todays(tmp
     misread by today's nodes, so the replay re-encodes them, the absent field at its default, and says so."""
     from mcap.writer import Writer
 
-    from tifs_vss.core import signals
+    from tifs_vss.core.contract import signals
 
     name = "tifs_msgs/msg/VssStatus"
     old = "\n".join(ln for ln in bag.message_definition(name).splitlines() if "input_age" not in ln)

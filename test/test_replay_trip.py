@@ -23,7 +23,7 @@ from conftest import ROOT
 from node_harness import ros2_run
 
 from tifs_vss import bag, record, replay, sample_bags
-from tifs_vss.core import signals
+from tifs_vss.core.contract import signals
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 

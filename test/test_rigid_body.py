@@ -8,9 +8,9 @@ import pytest
 
 from tifs_vss.core import transforms as tr
 from tifs_vss.core.aircraft import load_aircraft
+from tifs_vss.core.contract.units import DEG, G0, KT
 from tifs_vss.core.rigid_body import FlightDynamics, Gust, rigid_body_derivatives, rk4_step
 from tifs_vss.core.trim import FlightCondition, trim
-from tifs_vss.core.units import DEG, G0, KT
 
 
 @pytest.fixture(scope="module")

@@ -11,10 +11,11 @@ import numpy as np
 import pytest
 import yaml
 
-from tifs_vss.core import atmosphere, safety, servo, signals
-from tifs_vss.core.config import ConfigError
+from tifs_vss.core import atmosphere, safety, servo
+from tifs_vss.core.contract import signals
+from tifs_vss.core.contract.config import ConfigError
+from tifs_vss.core.contract.units import DEG, KT
 from tifs_vss.core.safety import State
-from tifs_vss.core.units import DEG, KT
 
 DT = 0.01
 Q = float(atmosphere.dynamic_pressure(190.0 * KT, 0.0))  # Section 3.3 example: 190 kt at sea level

@@ -13,8 +13,9 @@ import textwrap
 import numpy as np
 import pytest
 
-from tifs_vss.core import scenario, signals, units
-from tifs_vss.core.config import ConfigError
+from tifs_vss.core import scenario
+from tifs_vss.core.contract import signals, units
+from tifs_vss.core.contract.config import ConfigError
 
 FIGURES = {  # Section 5.3, the table of inputs: figure -> (scenario, channel, shape, source)
     "5-1": ("elevator_step", "auto.elevator", "step"),

@@ -12,10 +12,11 @@ import numpy as np
 import pytest
 import yaml
 
-from tifs_vss.core import atmosphere, signals, units
+from tifs_vss.core import atmosphere
 from tifs_vss.core import sensors as sn
 from tifs_vss.core import turbulence as tb
-from tifs_vss.core.config import ConfigError, load_yaml
+from tifs_vss.core.contract import signals, units
+from tifs_vss.core.contract.config import ConfigError, load_yaml
 
 FT, KT, DEG = units.FT, units.KT, units.DEG
 BOOM = (13.7, 0.4, -0.6)  # a vane off every axis, so every cross-product term shows

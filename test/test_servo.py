@@ -11,9 +11,10 @@ import numpy as np
 import pytest
 import yaml
 
-from tifs_vss.core import atmosphere, hinge_moments, servo, signals
-from tifs_vss.core.config import ConfigError
-from tifs_vss.core.units import DEG, FT, FT_LB, KT, LBF, PSF
+from tifs_vss.core import atmosphere, hinge_moments, servo
+from tifs_vss.core.contract import signals
+from tifs_vss.core.contract.config import ConfigError
+from tifs_vss.core.contract.units import DEG, FT, FT_LB, KT, LBF, PSF
 
 CFG = servo.load_config()
 DT = 0.01

@@ -8,7 +8,7 @@ import math
 import pytest
 from helpers.msg_samples import as_dict, message_class, populate
 
-from tifs_vss.core import msgdef, signals
+from tifs_vss.core.contract import msgdef, signals
 
 NAMES = msgdef.all_names()
 

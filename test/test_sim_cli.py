@@ -14,7 +14,7 @@ import pytest
 
 from tifs_vss import bag, sim_cli
 from tifs_vss.core import batch
-from tifs_vss.core.config import config_dir
+from tifs_vss.core.contract.config import config_dir
 
 SHORT = ["--duration", "1.5"]
 

@@ -9,7 +9,7 @@ import pytest
 from scipy.optimize import brentq, fsolve
 
 from tifs_vss.core import atmosphere, limits, tifs_aero
-from tifs_vss.core.units import DEG, KT, LBF
+from tifs_vss.core.contract.units import DEG, KT, LBF
 
 V190 = 190 * KT  # the running example: 190 kt at sea level (Sections 3.3, 4.4)
 

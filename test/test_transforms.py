@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from tifs_vss.core import transforms as tr
-from tifs_vss.core.signals import AircraftState
-from tifs_vss.core.units import G0
+from tifs_vss.core.contract.signals import AircraftState
+from tifs_vss.core.contract.units import G0
 
 RNG = np.random.default_rng(7)
 

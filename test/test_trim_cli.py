@@ -7,7 +7,7 @@ import sys
 import pytest
 
 from tifs_vss import trim_cli
-from tifs_vss.core.units import DEG, KT
+from tifs_vss.core.contract.units import DEG, KT
 
 
 def _run(capsys, *argv):

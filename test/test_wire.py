@@ -12,7 +12,7 @@ from node_harness import same
 from rclpy.serialization import deserialize_message, serialize_message
 
 from tifs_vss import convert
-from tifs_vss.core import signals
+from tifs_vss.core.contract import signals
 from tifs_vss.nodes import wire
 
 TYPES = [n for n in signals.RECORDS if n != "SignalSample"]  # SignalSample (sequences) stays on rclpy's path

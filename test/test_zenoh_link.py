@@ -27,8 +27,8 @@ from hypothesis import strategies as st
 
 from tifs_vss import convert
 from tifs_vss import zenoh_link as zl
-from tifs_vss.core import msgdef, signals
-from tifs_vss.core.config import ConfigError
+from tifs_vss.core.contract import msgdef, signals
+from tifs_vss.core.contract.config import ConfigError
 from tifs_vss.graph_client import wait_for
 
 TYPES = msgdef.all_names()

@@ -36,8 +36,8 @@ from mcap.records import Channel, Chunk, Footer, Header, Message, Metadata, Sche
 from mcap.writer import CompressionType, IndexType
 from mcap.writer import Writer as McapWriter
 
-from .core import msgdef, signals
-from .core import patch_panel as patch_panel_mod
+from .core.contract import msgdef, signals
+from .core.contract import patch_panel as patch_panel_mod
 
 ROS_DISTRO = "kilted"
 METADATA_VERSION = 9
@@ -251,7 +251,7 @@ def _time_dict(t: float) -> dict:
 
 
 def record_to_fields(record: Any) -> dict:
-    """The nested field mapping of a :mod:`tifs_vss.core.signals` record, as mcap-ros2-support encodes it."""
+    """The nested field mapping of a :mod:`tifs_vss.core.contract.signals` record, as mcap-ros2-support encodes it."""
     out: dict[str, Any] = {}
     for f in type(record).MSG.fields:
         if f.type == "std_msgs/Header":
@@ -272,7 +272,7 @@ def record_to_fields(record: Any) -> dict:
 
 
 def fields_to_record(type_name: str, decoded: Any) -> Any:
-    """The :mod:`tifs_vss.core.signals` record of a decoded message (mcap-ros2-support object)."""
+    """The :mod:`tifs_vss.core.contract.signals` record of a decoded message (mcap-ros2-support object)."""
     name = normalize_type(type_name).split("/")[-1]
     record = signals.RECORDS[name]()
     _fill_record(record, decoded)
@@ -325,7 +325,7 @@ class CdrCodec:
     definition: every primitive field, strings, nested messages and unbounded sequences of primitives or
     strings (all the tifs_msgs use).
 
-    :meth:`encode` writes a :mod:`tifs_vss.core.signals` record (producer b of the module docstring);
+    :meth:`encode` writes a :mod:`tifs_vss.core.contract.signals` record (producer b of the module docstring);
     :meth:`decode` returns the flat ``{dotted field: value}`` leaves of a message (the reduction's fast path).
     Runs of fixed-size fields are packed with one precompiled ``struct`` per alignment phase.
     """
@@ -833,7 +833,7 @@ class BagWriter:
         stats.last_frame = frame
 
     def write_record(self, topic: str, record: Any, log_time: int | None = None, publish_time: int | None = None):
-        """Write a :mod:`tifs_vss.core.signals` record (producer b). ``topic`` may be a patch-panel prefix.
+        """Write a :mod:`tifs_vss.core.contract.signals` record (producer b). ``topic`` may be a patch-panel prefix.
         The log time defaults to the record's stamp [ns] (simulated time)."""
         if not topic.startswith("/"):
             t = patch_panel_mod.default().topics[topic]
@@ -1076,7 +1076,7 @@ class BagMessage:
         return _decoder(self.schema.name, self.schema.data)(self.data)
 
     def record(self) -> Any:
-        """The :mod:`tifs_vss.core.signals` record of a tifs_msgs message."""
+        """The :mod:`tifs_vss.core.contract.signals` record of a tifs_msgs message."""
         return fields_to_record(self.type, self.decode())
 
     def header(self) -> tuple[int, str, int | None]:
@@ -1546,7 +1546,7 @@ class BagReader:
             bar.finish()
 
     def records(self, topic: str, **kw: Any) -> list[Any]:
-        """Every message of ``topic`` as a :mod:`tifs_vss.core.signals` record."""
+        """Every message of ``topic`` as a :mod:`tifs_vss.core.contract.signals` record."""
         return [m.record() for m in self.messages([topic], **kw)]
 
 

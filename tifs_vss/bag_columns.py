@@ -11,7 +11,7 @@ import numpy as np
 
 from . import bag
 from .bag import BagError, CdrCodec
-from .core import patch_panel as patch_panel_mod
+from .core.contract import patch_panel as patch_panel_mod
 
 _DTYPES = {"d": "<f8", "f": "<f4", "q": "<i8", "Q": "<u8", "i": "<i4", "I": "<u4", "h": "<i2", "H": "<u2"}
 _DTYPES.update({"b": "i1", "B": "u1", "?": "?"})

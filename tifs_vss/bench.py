@@ -61,7 +61,7 @@ import numpy as np
 
 from . import progress as progress_mod
 from . import ros_domain
-from .core.config import config_dir, repo_root
+from .core.contract.config import config_dir, repo_root
 
 HELP = "performance benchmarks: rig latency, lockstep speed, batch vs JSBSim, campaign, recorder, reduce, memory"
 
@@ -595,7 +595,7 @@ def _first_by_frame(col: dict[str, np.ndarray], key: str) -> dict[int, float]:
 
 def _first_trip(summary: dict[str, Any]) -> dict[str, Any] | None:
     """The first trip in the rig's status history (state 2 = tripped), None if none."""
-    from .core import signals
+    from .core.contract import signals
 
     for s in summary.get("status_history") or []:
         if int(s.get("state", -1)) == signals.VssStatus.STATE_TRIPPED:
@@ -611,7 +611,7 @@ def _trip_frame(summary: dict[str, Any]) -> int | None:
 def trip_kind(cause: int) -> str:
     """What a trip says about the run: ``timing`` (a stale input, a lost node or link: the schedule), ``following
     error`` (the law), ``limit`` (the flight reached a command or airplane limit) or ``other``."""
-    from .core import signals
+    from .core.contract import signals
 
     S = signals.VssStatus
     if cause in (S.CAUSE_STALE, S.CAUSE_NODE_LOST, S.CAUSE_LINK_LOST):
@@ -626,7 +626,7 @@ def trip_kind(cause: int) -> str:
 def analyze_rig_run(run: dict[str, Any], rate: float, frames_expected: int) -> dict[str, Any]:
     """Latency, lateness and missed frames of one real-time rig run, from its bag (every message's receive and
     source times) and its summary (the rig's own monitor and every node's last diagnostics)."""
-    from .core import signals
+    from .core.contract import signals
 
     period = 1.0 / rate
     summary = run["summary"]
@@ -1236,7 +1236,7 @@ def _wait_quiet(bag_dir: Path, quiet_s: float, timeout: float) -> None:
 # --- reduce --------------------------------------------------------------------------------------------------
 def _synth_key(plan: Plan) -> str:
     from . import bag
-    from .core import patch_panel as pp
+    from .core.contract import patch_panel as pp
 
     h = hashlib.sha256()
     h.update(f"{SYNTH_VERSION} {plan.reduce_scenario} {plan.reduce_segment} {plan.reduce_hours}".encode())
@@ -1398,7 +1398,7 @@ def bench_reduce(plan: Plan, work: Path, progress: Progress, memory_out: dict | 
 
 
 def _topic_of(signal_name: str) -> str:
-    from .core import patch_panel as pp
+    from .core.contract import patch_panel as pp
 
     return pp.default().signal(signal_name).topic
 

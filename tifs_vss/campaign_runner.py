@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from .core import campaign as campaign_mod
-from .core.config import ConfigError
+from .core.contract.config import ConfigError
 
 STORE = "results.jsonl"
 META = "campaign.json"

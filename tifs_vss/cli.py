@@ -88,7 +88,7 @@ def build_parser() -> tuple[argparse.ArgumentParser, dict[str, object]]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from .core.config import ConfigError
+    from .core.contract.config import ConfigError
 
     parser, modules = build_parser()
     argcomplete.autocomplete(parser)  # returns at once unless the shell asks for completions

@@ -1,4 +1,4 @@
-"""Records of :mod:`tifs_vss.core.signals` to and from tifs_msgs messages, field by field by name.
+"""Records of :mod:`tifs_vss.core.contract.signals` to and from tifs_msgs messages, field by field by name.
 
 The header carries the record's ``stamp`` (time the sample represents) and ``frame_id``. Float64 values
 pass unchanged, so a message round trip is exact and the graph reproduces the batch simulator.
@@ -23,11 +23,11 @@ import math
 from functools import cache
 from typing import Any
 
-from .core import signals
+from .core.contract import signals
 
 MAX_STRING = 256  # [characters] of any string field: names, sources and one-line messages are far shorter
 MAX_FRAME = 2**40  # frame counters beyond this (348 years at 100 Hz) are corrupt
-# header.frame_id by patch-panel prefix, as the graph writes them (tifs_vss.core.signals defaults; the model's
+# header.frame_id by patch-panel prefix, as the graph writes them (tifs_vss.core.contract.signals defaults; the model's
 # own state and controls are in the model's axes). Unknown prefixes are not checked.
 FRAME_IDS = {
     **dict.fromkeys(("tifs", "air", "gust", "model_gust", "canned_gust", "model_tcg", "cmd", "err"), "tifs/body_frd"),

@@ -43,10 +43,11 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from .core import feel, gust_estimator, safety, sensors, servo, signals, trim, turbulence
-from .core import patch_panel as pp
+from .core import feel, gust_estimator, safety, sensors, servo, trim, turbulence
 from .core.aircraft import load_aircraft
-from .core.config import ConfigError, load_yaml
+from .core.contract import patch_panel as pp
+from .core.contract import signals
+from .core.contract.config import ConfigError, load_yaml
 
 PASS, WARN, FAIL = "pass", "warn", "fail"
 

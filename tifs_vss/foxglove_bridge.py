@@ -27,7 +27,7 @@ from pathlib import Path
 from typing import Any
 
 from . import bag
-from .core import patch_panel as pp
+from .core.contract import patch_panel as pp
 
 READY_LINE = "tifs foxglove: serving"
 LAYOUT_FILE = Path("layouts") / "foxglove_tifs_rig.json"
@@ -234,7 +234,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--write-layout", action="store_true", help=f"write {LAYOUT_FILE} and exit")
     args = p.parse_args(argv)
     if args.write_layout:
-        from .core.config import repo_root
+        from .core.contract.config import repo_root
 
         path = repo_root() / LAYOUT_FILE
         path.parent.mkdir(parents=True, exist_ok=True)

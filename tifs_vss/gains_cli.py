@@ -27,7 +27,7 @@ import json
 import sys
 
 from .core import gain_synthesis as gs
-from .core.config import ConfigError
+from .core.contract.config import ConfigError
 from .core.trim import TrimError
 from .trim_cli import add_condition_arguments, condition_from_args, parse_quantity
 

@@ -36,7 +36,7 @@ from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from typing import Any
 
 from . import zenoh_link as zl
-from .core import patch_panel
+from .core.contract import patch_panel
 
 HELP = "ground station: live strip chart (terminal and/or web page on 127.0.0.1) of the telemetry downlink, MCAP"
 DEFAULT_CONNECT = "tcp/127.0.0.1:7448"

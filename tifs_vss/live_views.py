@@ -17,7 +17,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from .core.config import ConfigError, Section
+from .core.contract.config import ConfigError, Section
 
 
 def feel_stall_timeout(parameters_file: Path, extra: dict[str, dict[str, Any]]) -> float:

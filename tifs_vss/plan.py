@@ -28,8 +28,8 @@ from typing import Any
 import numpy as np
 
 from .core import planner
-from .core.config import ConfigError
-from .core.units import DEG
+from .core.contract.config import ConfigError
+from .core.contract.units import DEG
 from .trim_cli import condition_from_args, parse_quantity
 
 HELP = "capability planner: the envelope over which the TIFS can simulate a model aircraft (report III, IV)"

@@ -44,8 +44,8 @@ import numpy as np
 
 from . import bag
 from .core import fdr as fdr_core
-from .core import patch_panel as patch_panel_mod
-from .core import signals
+from .core.contract import patch_panel as patch_panel_mod
+from .core.contract import signals
 
 HELP = "record patch-panel topics to a crash-safe rosbag2 MCAP bag (optionally with the FDR channel table)"
 SUMMARY_PREFIX = "tifs-record-summary: "

@@ -37,7 +37,7 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 
 from . import bag
-from .core import patch_panel as patch_panel_mod
+from .core.contract import patch_panel as patch_panel_mod
 
 HELP = "republish a bag onto DDS with its original timing (any rate, time window, topics) or in lockstep"
 SUMMARY_PREFIX = "tifs-replay-summary: "
@@ -163,7 +163,7 @@ def recorded_requests(bag_path, status_topic: str = "/vss/status") -> list[VssRe
     An engage becomes a request for its engaged frame, issued before frame 1 (the node refuses one before it
     has computed a frame); a dump (``CAUSE_DUMP`` latched at frame D) a Disengage before frame D; a latch that
     clears at frame R a ResetTrip before frame R."""
-    from .core import signals
+    from .core.contract import signals
 
     S = signals.VssStatus
     reader = bag.BagReader(bag_path)

@@ -21,8 +21,9 @@ from rclpy.experimental import EventsExecutor
 from rclpy.serialization import deserialize_message
 
 from . import convert
-from .core import analysis, signals, units
-from .core import patch_panel as pp
+from .core import analysis
+from .core.contract import patch_panel as pp
+from .core.contract import signals, units
 from .nodes import wire
 from .nodes.base import message_type, topic_qos
 

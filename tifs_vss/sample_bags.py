@@ -25,7 +25,7 @@ from pathlib import Path
 import yaml
 
 from . import bag
-from .core.config import repo_root, resolve
+from .core.contract.config import repo_root, resolve
 
 Q_TRIP_LIMIT = 1.0  # [deg/s] the test limit of the tripped sample: the elevator step's q peaks at 1.24 deg/s
 

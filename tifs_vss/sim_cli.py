@@ -32,8 +32,8 @@ import numpy as np
 from . import progress as progress_mod
 from .core import batch, factory
 from .core import scenario as scenario_mod
-from .core.config import ConfigError, exit_on_config_error
-from .core.signals import VssStatus
+from .core.contract.config import ConfigError, exit_on_config_error
+from .core.contract.signals import VssStatus
 
 HELP = "fly scenarios through the closed-loop batch simulator (no ROS); print following errors; write bags"
 

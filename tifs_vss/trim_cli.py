@@ -19,9 +19,9 @@ import math
 import re
 import sys
 
-from .core import units
 from .core.aircraft import load_aircraft
-from .core.config import ConfigError
+from .core.contract import units
+from .core.contract.config import ConfigError
 from .core.linearize import linearize
 from .core.trim import AIRSPEED_KINDS, FlightCondition, TrimError, load_condition, trim
 

@@ -28,8 +28,8 @@ from functools import cache
 from pathlib import Path
 from typing import Any
 
-from .core import msgdef, signals
-from .core.config import ConfigError, Section, config_dir
+from .core.contract import msgdef, signals
+from .core.contract.config import ConfigError, Section, config_dir
 
 log = logging.getLogger("tifs_vss.zenoh_link")
 

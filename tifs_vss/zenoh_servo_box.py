@@ -27,7 +27,7 @@ from typing import Any
 
 from . import zenoh_link as zl
 from .core import batch, factory, servo
-from .core.config import ConfigError
+from .core.contract.config import ConfigError
 
 HELP = "run the servo emulation (Table 4.1) as a separate servo box over Zenoh, with its own fail-safe"
 DEFAULT_LISTEN = "tcp/127.0.0.1:7447"

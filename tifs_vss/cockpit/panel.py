@@ -22,8 +22,9 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from ..core import atmosphere, units
-from ..core.signals import VssStatus
+from ..core import atmosphere
+from ..core.contract import units
+from ..core.contract.signals import VssStatus
 from .settings import AXES, CockpitSettings
 
 STANDARD_RATE = 3.0 * units.DEG  # [rad/s] a standard-rate turn: the turn needle's reference deflection

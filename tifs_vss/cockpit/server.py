@@ -43,7 +43,7 @@ class CockpitHub:
     """The graph side: raw subscriptions, the newest frames, the pilot-input publisher and the dump button."""
 
     def __init__(self, cfg: settings_mod.CockpitSettings, scenario: Any = None, client: Any = None):
-        from ..core import patch_panel as pp
+        from ..core.contract import patch_panel as pp
         from ..graph_client import GraphClient
         from ..nodes.base import message_type, topic_qos
         from .panel import ModelThrust, Panel

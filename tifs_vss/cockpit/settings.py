@@ -1,13 +1,14 @@
 """The evaluation cockpit's settings, ``config/cockpit.yaml``: server, MF-RF default, pilot-input mappings,
-flight director and lights. One-line :class:`~tifs_vss.core.config.ConfigError` on a bad value."""
+flight director and lights. One-line :class:`~tifs_vss.core.contract.config.ConfigError` on a bad value."""
 
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from ..core import feel, units
-from ..core.config import Section
+from ..core import feel
+from ..core.contract import units
+from ..core.contract.config import Section
 
 CONFIG_FILE = "cockpit.yaml"
 SOURCES = ("model", "tifs")  # the MF-RF switch: the computed model or the TIFS's own sensors

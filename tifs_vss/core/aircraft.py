@@ -26,11 +26,12 @@ from typing import Any
 
 import numpy as np
 
-from . import codegen, units
+from . import codegen
 from .codegen import FLOW_ARGS
-from .config import ConfigError, Section, load_yaml, resolve
+from .contract import units
+from .contract.config import ConfigError, Section, load_yaml, resolve
+from .contract.units import G0
 from .transforms import cross, vec3
-from .units import G0
 
 # Built-in variables: name -> (dimension, description)
 BUILTIN_VARIABLES: dict[str, tuple[str, str]] = {

@@ -38,8 +38,9 @@ from typing import Any
 
 import numpy as np
 
-from . import atmosphere, signals
+from . import atmosphere
 from .aircraft import AircraftModel, load_aircraft
+from .contract import signals
 from .rigid_body import FlightDynamics, Gust, nan_state
 from .trim import TrimResult
 

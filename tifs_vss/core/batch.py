@@ -33,17 +33,18 @@ from typing import Any
 
 import numpy as np
 
-from . import analysis, patch_panel, signals
+from . import analysis
 from . import feel as feel_mod
 from . import gust_estimator as gust_mod
 from . import scenario as scenario_mod
 from . import servo as servo_mod
 from .airframe import Airframe
-from .config import ConfigError
+from .contract import patch_panel, signals
+from .contract.config import ConfigError
+from .contract.units import DEG
 from .factory import Settings, build_blocks, prepare_scenario
 from .model_computer import EnsembleModelComputer
 from .safety import SafetyTrip, TripRecord
-from .units import DEG
 
 ENGAGED = signals.VssStatus.STATE_ENGAGED
 ENGAGE_STATION = "rig"  # the station `tifs rig` engages from

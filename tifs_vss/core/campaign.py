@@ -44,8 +44,9 @@ from typing import Any
 
 import numpy as np
 
-from . import factory, patch_panel, servo, units
-from .config import ConfigError, Section, config_dir, resolve
+from . import factory, servo
+from .contract import patch_panel, units
+from .contract.config import ConfigError, Section, config_dir, resolve
 
 KINDS = ("scenario", "plan_monte_carlo")
 TURBULENCE = ("scenario", "on", "off")

@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from . import atmosphere
-from .units import G0
+from .contract.units import G0
 
 RATE_STEP = 0.01  # [rad/s] the alpha-dot / beta-dot probe of rigid_body (exact for affine fits)
 N_STATES = 12

@@ -22,10 +22,11 @@ from . import feel as feel_mod
 from . import gust_estimator as gust_mod
 from . import scenario as scenario_mod
 from . import servo as servo_mod
-from . import signals, streams, turbulence
+from . import streams, turbulence
 from .aircraft import AircraftModel, load_aircraft
 from .airframe import Airframe
-from .config import ConfigError, config_dir
+from .contract import signals
+from .contract.config import ConfigError, config_dir
 from .model_computer import EnsembleModelComputer, ModelComputer
 from .safety import SafetyTrip
 from .sensors import BLOCK_ID_AIR_DATA, AirDataSensors

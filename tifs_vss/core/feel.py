@@ -22,10 +22,10 @@ from typing import Any
 
 import numpy as np
 
-from . import msgdef, units
-from .config import ConfigError, Section
+from .contract import msgdef, units
+from .contract.config import ConfigError, Section
+from .contract.signals import CockpitControls, ModelControls
 from .servo import second_order_foh, stack
-from .signals import CockpitControls, ModelControls
 
 AXES = ("column", "wheel", "pedals")
 # model control and cockpit-record prefix of each axis

@@ -29,13 +29,14 @@ import yaml
 from scipy.linalg import solve_continuous_are, solve_continuous_lyapunov
 from scipy.optimize import minimize
 
-from . import atmosphere, servo, transforms, units
+from . import atmosphere, servo, transforms
 from .aircraft import load_aircraft
-from .config import ConfigError, Section, resolve
+from .contract import units
+from .contract.config import ConfigError, Section, resolve
+from .contract.units import DEG, FT, G0
 from .linearize import GUSTS, STATES, LinearModel, linearize
 from .rigid_body import gravity_body
 from .trim import TrimError, require_converged, trim
-from .units import DEG, FT, G0
 
 # -- names ----------------------------------------------------------------------------------------------------
 

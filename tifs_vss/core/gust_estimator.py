@@ -18,8 +18,8 @@ from typing import Any
 
 import numpy as np
 
-from . import signals, units
-from .config import Section
+from .contract import signals, units
+from .contract.config import Section
 from .sensors import SensorSettings, Vane, cross, load_sensor_settings
 from .turbulence import COMPONENTS, FirstOrderLag, air_angles
 

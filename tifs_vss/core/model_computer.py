@@ -38,8 +38,9 @@ from typing import Any
 
 import numpy as np
 
-from . import signals, transforms
+from . import transforms
 from .aircraft import AircraftModel, load_aircraft
+from .contract import signals
 from .rigid_body import FlightDynamics, Gust, nan_state
 from .trim import FlightCondition, TrimError, TrimResult, trim
 

@@ -24,8 +24,9 @@ from typing import Any
 
 import numpy as np
 
-from . import signals, transforms
+from . import transforms
 from .aircraft import load_aircraft
+from .contract import signals
 from .gain_synthesis import (
     CONTROLS,
     ERROR_SIGNAL,

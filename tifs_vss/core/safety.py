@@ -25,12 +25,13 @@ from typing import Any
 
 import numpy as np
 
-from . import envelopes, hinge_moments, limits, patch_panel, signals, units
+from . import envelopes, hinge_moments, limits
 from .aircraft import load_aircraft
-from .config import ConfigError, Section
+from .contract import patch_panel, signals, units
+from .contract.config import ConfigError, Section
+from .contract.signals import EngageEnable, VssStatus
 from .servo import HYDRAULIC_CHANNELS, ServoConfig
 from .servo import load_config as load_servo_config
-from .signals import EngageEnable, VssStatus
 
 VSS_CHANNELS = ("elevator", "aileron", "rudder", "throttle", "side_force_surface", "direct_lift_flap")
 NAN_ALLOWED = ("cmd.fowler_flap", "cmd.gear")  # NaN there means "no command on this channel"

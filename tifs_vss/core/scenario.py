@@ -4,7 +4,8 @@ A scenario is ``config/scenarios/<name>.yaml``: the model and flight condition i
 condition files stay the one source of truth), duration, frame rate (Section VIII: 100 samples/s), seed,
 engage time, gust sources and the inputs, each a shape (step, pulse, doublet, ramp, sine, sweep, 3211, table)
 on a patch-panel channel (``pilot.*``, ``auto.*``, ``safety_pilot.*``). Every value carries its unit and is
-checked and converted to SI by :class:`tifs_vss.core.config.Section`; a bad file stops with one ``ConfigError``.
+checked and converted to SI by :class:`tifs_vss.core.contract.config.Section`; a bad file stops with one
+``ConfigError``.
 
 Public API (used by ``tifs_vss.core.batch`` and ``tifs_vss.nodes.pilot_source``)::
 
@@ -27,8 +28,8 @@ from typing import Any
 
 import numpy as np
 
-from . import msgdef, signals, units
-from .config import ConfigError, Section, config_dir
+from .contract import msgdef, signals, units
+from .contract.config import ConfigError, Section, config_dir
 from .trim import load_condition
 
 # channel prefix -> record type (the patch panel's prefixes of the pilot source's outputs)

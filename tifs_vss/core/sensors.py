@@ -41,8 +41,9 @@ from typing import Any
 import numpy as np
 from scipy import linalg
 
-from . import atmosphere, signals, streams
-from .config import Section
+from . import atmosphere, streams
+from .contract import signals
+from .contract.config import Section
 from .streams import MemberSeeds
 from .turbulence import body_velocity
 

@@ -24,10 +24,11 @@ from typing import Any
 import numpy as np
 from scipy.linalg import expm
 
-from . import hinge_moments, signals
+from . import hinge_moments
 from .aircraft import load_aircraft
-from .config import Section
-from .signals import ServoState, ServoStates
+from .contract import signals
+from .contract.config import Section
+from .contract.signals import ServoState, ServoStates
 
 FAILURE_NONE = ServoState.FAILURE_NONE
 FAILURE_STUCK = ServoState.FAILURE_STUCK

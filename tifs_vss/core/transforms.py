@@ -29,7 +29,7 @@ import numpy as np
 
 from . import codegen
 from .atmosphere import RHO0
-from .units import G0
+from .contract.units import G0
 
 
 def _is_scalar(x) -> bool:

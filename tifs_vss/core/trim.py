@@ -24,11 +24,12 @@ from typing import Any
 
 import numpy as np
 
-from . import atmosphere, transforms, units
+from . import atmosphere, transforms
 from .aircraft import AircraftModel
-from .config import Section
+from .contract import units
+from .contract.config import Section
+from .contract.units import DEG, G0
 from .rigid_body import FlightDynamics, body_rates_for_turn
-from .units import DEG, G0
 
 AIRSPEED_KINDS = ("tas", "eas", "cas", "ias")
 

@@ -28,9 +28,9 @@ from typing import Any
 
 import numpy as np
 
-from ..core import patch_panel as pp
-from ..core import signals
-from ..core.config import ConfigError
+from ..core.contract import patch_panel as pp
+from ..core.contract import signals
+from ..core.contract.config import ConfigError
 
 LOCKSTEP = "lockstep"
 REALTIME = "realtime"

@@ -36,8 +36,9 @@ import tty
 from typing import Any
 
 from ..cockpit import PILOT_INPUT_TOPIC
-from ..core import batch, factory, units
-from ..core.config import ConfigError
+from ..core import batch, factory
+from ..core.contract import units
+from ..core.contract.config import ConfigError
 from .base import Frame, Input, ParamSpec, VssNode, message_type, run_node
 
 AXES = ("column_force", "wheel_force", "pedal_force")

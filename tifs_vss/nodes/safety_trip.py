@@ -34,8 +34,9 @@ from typing import Any
 
 from tifs_msgs.srv import Disengage, Engage, ResetTrip
 
-from ..core import batch, factory, safety, signals
-from ..core.config import ConfigError
+from ..core import batch, factory, safety
+from ..core.contract import signals
+from ..core.contract.config import ConfigError
 from .base import Frame, Input, ParamSpec, VssNode, run_node
 
 MONITORED = batch.SUPERVISED  # read only for the age of their source node's data: model_ctl, model_tcg, gust

@@ -29,7 +29,8 @@ from __future__ import annotations
 import sys
 from typing import Any
 
-from ..core import batch, factory, servo, signals
+from ..core import batch, factory, servo
+from ..core.contract import signals
 from .base import Frame, Input, ParamSpec, VssNode, run_node
 
 # failure.<channel> value -> (FAILURE_* code, hardover direction)

@@ -30,8 +30,8 @@ from collections import deque
 from typing import Any
 
 from .. import zenoh_link as zl
-from ..core import signals
-from ..core.config import ConfigError
+from ..core.contract import signals
+from ..core.contract.config import ConfigError
 from .base import Frame, Input, ParamSpec, RingStats, VssNode, run_node
 
 DEFAULT_LISTEN = "tcp/127.0.0.1:7448"

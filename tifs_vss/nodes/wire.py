@@ -28,7 +28,7 @@ from functools import cache
 from typing import Any
 
 from .. import convert
-from ..core import msgdef, signals
+from ..core.contract import msgdef, signals
 
 _CODES = msgdef.STRUCT_CODES
 _FLOAT_CODES = {"d", "f"}

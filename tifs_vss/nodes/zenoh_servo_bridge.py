@@ -42,7 +42,7 @@ from typing import Any
 from diagnostic_msgs.msg import DiagnosticStatus
 
 from .. import zenoh_link as zl
-from ..core import signals
+from ..core.contract import signals
 from .base import Frame, Input, ParamSpec, RingStats, VssNode, run_node
 
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"

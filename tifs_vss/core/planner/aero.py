@@ -12,7 +12,7 @@ from scipy import optimize
 
 from .. import tifs_aero, transforms
 from ..aircraft import AircraftModel
-from ..units import DEG
+from ..contract.units import DEG
 from .inputs import _RHO0
 
 

@@ -12,7 +12,7 @@ from scipy import optimize
 
 from .. import model_following, tifs_aero, trim
 from ..aircraft import AircraftModel
-from ..units import DEG, G0
+from ..contract.units import DEG, G0
 from .aero import _root, coefficients, dlf_for_lift
 from .edges import find_edges
 from .inputs import FRAME_RATE, VSS_CHANNELS, PlanInputs

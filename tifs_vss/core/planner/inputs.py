@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 
 from .. import atmosphere, envelopes, tifs_aero, trim
 from ..aircraft import AircraftModel, load_aircraft
-from ..config import ConfigError, Section
+from ..contract.config import ConfigError, Section
 from ..servo import ServoConfig
 from ..servo import load_config as load_servo_config
 from .settings import PlanSettings, load_settings

@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 
 from .. import limits, tifs_aero
-from ..units import DEG, KT
+from ..contract.units import DEG, KT
 from .aero import coefficients, dlf_for_lift, eas_from_lift, pitch_trim
 from .edges import find_edges
 from .inputs import _RHO0, PlanInputs

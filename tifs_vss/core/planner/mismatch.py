@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from .. import limits, trim
-from ..units import DEG, G0
+from ..contract.units import DEG, G0
 from .aero import coefficients, dlf_for_lift
 from .edges import find_edges
 from .inputs import _RHO0, PlanInputs

@@ -12,7 +12,7 @@ import numpy as np
 
 from .. import atmosphere, trim
 from ..aircraft import AircraftModel
-from ..units import DEG, KT
+from ..contract.units import DEG, KT
 from .aero import _root, coefficients, dlf_for_lift, pitch_trim, throttle_for_thrust
 from .inputs import PlanInputs
 

@@ -10,8 +10,8 @@ from typing import Any
 
 import numpy as np
 
-from .. import units
-from ..units import DEG
+from ..contract import units
+from ..contract.units import DEG
 
 # Names of the limits an edge can be set by (keys of every margins dict), with their report references.
 LIMIT_LABELS: dict[str, str] = {

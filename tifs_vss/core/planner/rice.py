@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 
 from .. import atmosphere, model_following, turbulence
-from ..units import DEG, FT
+from ..contract.units import DEG, FT
 from .aero import coefficients, pitch_trim
 from .inputs import PlanInputs
 from .operating_points import OperatingPoint

@@ -6,7 +6,7 @@ import os
 from dataclasses import dataclass
 from typing import Any
 
-from ..config import Section
+from ..contract.config import Section
 
 
 @dataclass(frozen=True)

@@ -13,7 +13,7 @@ import numpy as np
 
 from .. import limits
 from ..aircraft import AircraftModel
-from ..units import DEG
+from ..contract.units import DEG
 from .aero import lateral_trim, pitch_trim
 from .edges import find_edges
 from .flight_path import approach_point

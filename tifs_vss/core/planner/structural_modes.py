@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 from scipy import optimize
 
-from ..units import DEG
+from ..contract.units import DEG
 from .inputs import PlanInputs
 from .margins import _travel, available_range
 from .operating_points import OperatingPoint

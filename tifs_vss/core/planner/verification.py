@@ -11,8 +11,8 @@ from typing import Any
 import numpy as np
 
 from .. import trim
-from ..config import ConfigError
-from ..units import DEG
+from ..contract.config import ConfigError
+from ..contract.units import DEG
 from .dynamic import dlf_shaped_position
 from .inputs import FRAME_RATE, PlanInputs
 from .results import PlanReport, limit_label, to_display

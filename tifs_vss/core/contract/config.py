@@ -62,7 +62,7 @@ class Quantity:
 
 def repo_root() -> Path:
     """The checkout this package was imported from (where ``config/`` lives in development)."""
-    return Path(__file__).resolve().parents[2]
+    return Path(__file__).resolve().parents[3]
 
 
 def config_dir() -> Path:

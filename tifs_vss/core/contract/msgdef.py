@@ -60,7 +60,7 @@ class MsgDef:
 
 def msg_dir() -> Path:
     """Where the ``.msg`` files are: the checkout's ``tifs_msgs/msg``, else an installed ``share``."""
-    local = Path(__file__).resolve().parents[2] / "tifs_msgs" / "msg"
+    local = Path(__file__).resolve().parents[3] / "tifs_msgs" / "msg"
     if local.is_dir():
         return local
     for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
