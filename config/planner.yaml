@@ -1,6 +1,6 @@
 # Settings of the capability planner, `tifs plan` (tifs_vss/core/planner.py, docs/planner.md).
 # The physics, limits and servo data are NOT here: they come from config/tifs.yaml, config/servos.yaml,
-# config/safety.yaml (load-factor envelope, SFS stall) and tifs_vss/core/limits.py. This file holds only what an
+# config/safety.yaml (load-factor envelope, SFS stall) and tifs_vss/core/physics/limits.py. This file holds only what an
 # experiment plan chooses: the speeds to sweep, the maneuvers and disturbances to size, the TIFS configurations to
 # offer. Defaults are the choices of the report's running example (AFFDL-TR-72-39 Sections 3.3, 3.4, 4.4, 4.5).
 # Every value: {value, unit, min, max, source, description}, read through tifs_vss.core.contract.config.Section.

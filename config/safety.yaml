@@ -2,7 +2,7 @@
 # Every value: {value, unit, min, max, source, description}. Signals are patch-panel names
 # (config/patch_panel.yaml, `tifs patch-panel`): <prefix>.<field>, e.g. servo.elevator.hinge_moment.
 # Travel and hinge-moment limits come from config/servos.yaml, the envelope functions from
-# tifs_vss/core/limits.py, the TIFS weight and wing area (for C_L) from config/tifs.yaml: one source each.
+# tifs_vss/core/physics/limits.py, the TIFS weight and wing area (for C_L) from config/tifs.yaml: one source each.
 #
 # "The safety trip system can easily be connected to monitor in flight any of the several hundred signals
 # available on the VSS computer patch panel ... Any value of one or preselected combination of these
@@ -53,7 +53,7 @@ builtin:
   max_speed: {enabled: true, persistence_frames: 1}                 # (3.18) air.equivalent_airspeed <= 295 KEAS
   fowler_flap: {enabled: true, persistence_frames: 1}               # (3.19) servo.fowler_flap.position vs V_e
   vertical_tail: {enabled: true, persistence_frames: 1}             # (4.19) ellipse ratio <= 1 (75 % allowable fin load)
-  load_factor: {enabled: true, persistence_frames: 1}               # 75 % load-factor envelope (tifs_vss/core/envelopes.py)
+  load_factor: {enabled: true, persistence_frames: 1}               # 75 % load-factor envelope (tifs_vss/core/physics/envelopes.py)
   side_force_surface_stall:                                         # SFS below stall, eq. (3.22)
     enabled: true
     persistence_frames: 1

@@ -8,7 +8,7 @@
 #     limited to the load-dependent rate r(H) = r_0 sqrt(1 - H/H_stall)  (flow through a servo valve),
 # omega_n = 2 pi f_90 (phase lag 90 deg at f_90 for any damping), H_stall chosen so that r(H_design) equals
 # the table's rate "under design servo hinge moment". The relief valve caps the servo's hinge moment at
-# hinge_moment_limit, which against the aerodynamic hinge moment (tifs_vss/core/hinge_moments.py) is the
+# hinge_moment_limit, which against the aerodynamic hinge moment (tifs_vss/core/physics/hinge_moments.py) is the
 # Table 4.1 deflection limit in q-bar. Values marked "assumed" are not in the report.
 
 heartbeat_timeout_frames:

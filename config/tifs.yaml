@@ -1,5 +1,5 @@
 # The Total In-Flight Simulator (C-131H TIFS) as data: AFFDL-TR-72-39 Table 3.2 and the fits of Sections 3.2 and 4.2.
-# Same schema as every model aircraft (tifs_vss/core/aircraft.py); config/models/tifs_identity.yaml uses this very
+# Same schema as every model aircraft (tifs_vss/core/physics/aircraft.py); config/models/tifs_identity.yaml uses this very
 # file as the model that is the TIFS itself. Each coefficient keeps its report equation number. The fits take
 # angles in degrees, rates in deg/s and V in ft/s, as the report states ("all angles in degrees, V in fps").
 name: tifs

@@ -130,9 +130,9 @@ class NodeUnderTest:
 
 
 def trimmed_frame(k: int, servos_engaged: bool = False) -> dict[str, Any]:
-    """Consistent records of one frame with the TIFS trimmed at the Section 5.3 condition (tifs_vss.core.trim):
+    """Consistent records of one frame with the TIFS trimmed at the Section 5.3 condition (tifs_vss.core.physics.trim):
     state and air data at the trim, surfaces and commands at the trim controls, zero errors and gusts."""
-    from tifs_vss.core import aircraft, trim
+    from tifs_vss.core.physics import aircraft, trim
 
     global _TRIM
     if "_TRIM" not in globals():

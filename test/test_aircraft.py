@@ -1,5 +1,5 @@
-"""Model aircraft as data (core/aircraft.py): the restricted expression language, the YAML schema and its errors,
-and the shipped files (Table 3.1 bomber, Table 3.2 TIFS, the TIFS identity model)."""
+"""Model aircraft as data (core/physics/aircraft.py): the restricted expression language, the YAML schema and its
+errors, and the shipped files (Table 3.1 bomber, Table 3.2 TIFS, the TIFS identity model)."""
 
 import math
 import textwrap
@@ -7,9 +7,9 @@ import textwrap
 import numpy as np
 import pytest
 
-from tifs_vss.core.aircraft import ExpressionError, compile_expression, load_aircraft
 from tifs_vss.core.contract.config import ConfigError
 from tifs_vss.core.contract.units import DEG, FT, KT, LBF, PSF, SLUG_FT2
+from tifs_vss.core.physics.aircraft import ExpressionError, compile_expression, load_aircraft
 
 # -- expression language ---------------------------------------------------------------------------------
 

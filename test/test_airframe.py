@@ -8,8 +8,8 @@ import pytest
 from tifs_vss.core.airframe import Airframe
 from tifs_vss.core.contract import signals
 from tifs_vss.core.contract.units import DEG
+from tifs_vss.core.physics.trim import load_condition, trim
 from tifs_vss.core.sensors import AirDataSensors
-from tifs_vss.core.trim import load_condition, trim
 from tifs_vss.core.turbulence import TurbulenceSource
 
 DT = 0.01

@@ -6,8 +6,8 @@ import math
 import numpy as np
 import pytest
 
-from tifs_vss.core import atmosphere as atm
 from tifs_vss.core.contract.units import FT, KT, PSF
+from tifs_vss.core.physics import atmosphere as atm
 
 # (h [m], T [K], p [Pa], rho [kg/m^3], a [m/s]) -- US Standard Atmosphere 1976, Table I (= ICAO ISA below 32 km)
 STANDARD_TABLE = [

@@ -51,10 +51,11 @@ import math
 import numpy as np
 import pytest
 
-from tifs_vss.core import atmosphere, batch, factory, safety, scenario, servo
+from tifs_vss.core import batch, factory, safety, scenario, servo
 from tifs_vss.core.contract import signals
 from tifs_vss.core.contract.config import ConfigError, config_dir
 from tifs_vss.core.contract.units import DEG, FT, KT
+from tifs_vss.core.physics import atmosphere
 
 VSS = signals.VssStatus
 QUANTITIES = ("q", "theta", "alpha", "n_z", "p", "phi", "beta", "r")

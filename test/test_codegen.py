@@ -1,4 +1,4 @@
-"""The generated hot path (tifs_vss/core/codegen.py) against the reference it was generated from.
+"""The generated hot path (tifs_vss/core/physics/codegen.py) against the reference it was generated from.
 
 The reference is the expression language evaluated by ``eval`` of each compiled expression
 (AircraftModel._aero_reference, AircraftModel.evaluate) and the numpy equations of motion of rigid_body
@@ -14,10 +14,10 @@ import textwrap
 import numpy as np
 import pytest
 
-from tifs_vss.core import atmosphere, codegen
-from tifs_vss.core.aircraft import Table, load_aircraft
 from tifs_vss.core.contract.units import DEG
-from tifs_vss.core.rigid_body import FlightDynamics, Gust, air_flow
+from tifs_vss.core.physics import atmosphere, codegen
+from tifs_vss.core.physics.aircraft import Table, load_aircraft
+from tifs_vss.core.physics.rigid_body import FlightDynamics, Gust, air_flow
 
 REL = 1e-13
 

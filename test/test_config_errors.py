@@ -217,8 +217,8 @@ def broken_config(tmp: Path, rel: str, text: str) -> Path:
 
 
 def _clear_caches() -> None:
-    from tifs_vss.core import tifs_aero
     from tifs_vss.core.contract import patch_panel
+    from tifs_vss.core.physics import tifs_aero
 
     patch_panel.default.cache_clear()
     tifs_aero._cached.cache_clear()

@@ -57,9 +57,9 @@ SIGNIFICANT = 12  # digits of the quantized samples
 PORTABLE_RTOL = 1e-8  # of a signal's largest magnitude: 14 x the spread measured across OpenBLAS kernels
 PORTABLE_ATOL = 1e-9  # [SI]: a signal of round-off alone (gust estimates in smooth air, 1e-13 m/s)
 PHYSICS = [
-    "tifs_vss/core/codegen.py",
-    "tifs_vss/core/aircraft.py",
-    "tifs_vss/core/rigid_body.py",
+    "tifs_vss/core/physics/codegen.py",
+    "tifs_vss/core/physics/aircraft.py",
+    "tifs_vss/core/physics/rigid_body.py",
     "tifs_vss/core/airframe.py",
     "tifs_vss/core/model_computer.py",
     "tifs_vss/core/batch.py",
@@ -387,7 +387,7 @@ def _perturbed_config(tmp_path: Path, file: str, edit) -> Path:
 
 def _caught(monkeypatch, cfg: Path) -> list[str]:
     """The golden comparison of elevator_step's short flight flown with the configuration ``cfg``."""
-    from tifs_vss.core import tifs_aero
+    from tifs_vss.core.physics import tifs_aero
 
     monkeypatch.setenv("TIFS_CONFIG_DIR", str(cfg))
     tifs_aero._cached.cache_clear()

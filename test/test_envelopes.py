@@ -4,9 +4,9 @@ allowable load increment, ending at the 295 KEAS TIFS limit of Section IX; and i
 import numpy as np
 import pytest
 
-from tifs_vss.core import envelopes
 from tifs_vss.core.contract.config import ConfigError, Section
 from tifs_vss.core.contract.units import DEG, KT
+from tifs_vss.core.physics import envelopes
 
 ENV = envelopes.derive_c131h()
 

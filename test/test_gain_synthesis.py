@@ -14,13 +14,13 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from tifs_vss.core import atmosphere
 from tifs_vss.core import gain_synthesis as gs
-from tifs_vss.core.aircraft import load_aircraft
 from tifs_vss.core.contract.config import ConfigError, config_dir
 from tifs_vss.core.contract.units import DEG, FT, G0
-from tifs_vss.core.linearize import GUSTS, STATES, LinearModel, linearize
-from tifs_vss.core.trim import load_condition, trim
+from tifs_vss.core.physics import atmosphere
+from tifs_vss.core.physics.aircraft import load_aircraft
+from tifs_vss.core.physics.linearize import GUSTS, STATES, LinearModel, linearize
+from tifs_vss.core.physics.trim import load_condition, trim
 
 LA = "conditions/landing_approach_island.yaml"
 

@@ -6,8 +6,8 @@ import math
 import numpy as np
 import pytest
 
-from tifs_vss.core import atmosphere, hinge_moments
 from tifs_vss.core.contract.units import DEG, FT_LB, KT, PSF
+from tifs_vss.core.physics import atmosphere, hinge_moments
 
 Q_190KT = float(atmosphere.dynamic_pressure(190.0 * KT, 0.0))  # [Pa]
 ALPHA_TRIM = 0.68 * DEG  # Section 4.4.1 (SFS paragraph)

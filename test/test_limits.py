@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from tifs_vss.core import limits
-from tifs_vss.core.atmosphere import RHO0
 from tifs_vss.core.contract.units import DEG, FT, KT, PSF
+from tifs_vss.core.physics import limits
+from tifs_vss.core.physics.atmosphere import RHO0
 
 
 def test_dlf_operational_limit_3_14():

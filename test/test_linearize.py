@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 from scipy.linalg import expm
 
-from tifs_vss.core.aircraft import load_aircraft
 from tifs_vss.core.contract.units import DEG, FT, G0, KT
-from tifs_vss.core.linearize import GUSTS, LATERAL, LONGITUDINAL, STATES, _reduced_derivative, linearize
-from tifs_vss.core.trim import FlightCondition, load_condition, trim
+from tifs_vss.core.physics.aircraft import load_aircraft
+from tifs_vss.core.physics.linearize import GUSTS, LATERAL, LONGITUDINAL, STATES, _reduced_derivative, linearize
+from tifs_vss.core.physics.trim import FlightCondition, load_condition, trim
 
 BASE = FlightCondition(altitude=0.0, airspeed=190 * KT, airspeed_kind="eas")
 

@@ -6,12 +6,12 @@ import math
 import numpy as np
 import pytest
 
-from tifs_vss.core import transforms
 from tifs_vss.core.airframe import Airframe
 from tifs_vss.core.contract import signals
 from tifs_vss.core.contract.units import DEG, FT, G0
 from tifs_vss.core.model_computer import ModelComputer
-from tifs_vss.core.trim import load_condition, trim
+from tifs_vss.core.physics import transforms
+from tifs_vss.core.physics.trim import load_condition, trim
 
 DT = 0.01
 COND = "conditions/section_3_3_190kt_sea_level.yaml"

@@ -17,7 +17,7 @@ from tifs_vss.core.contract import signals
 from tifs_vss.core.contract.units import DEG, FT
 from tifs_vss.core.model_computer import EnsembleModelComputer, ModelComputer
 from tifs_vss.core.model_following import ModelFollowing, ModelFollowingSettings, control_shapes
-from tifs_vss.core.trim import load_condition
+from tifs_vss.core.physics.trim import load_condition
 
 ENGAGED = signals.VssStatus(state=signals.VssStatus.STATE_ENGAGED)
 DISENGAGED = signals.VssStatus(state=signals.VssStatus.STATE_DISENGAGED)

@@ -8,8 +8,9 @@ import math
 import pytest
 from node_harness import NodeUnderTest, same, trimmed_frame
 
-from tifs_vss.core import aircraft, model_computer, scenario, trim
+from tifs_vss.core import model_computer, scenario
 from tifs_vss.core.contract import signals
+from tifs_vss.core.physics import aircraft, trim
 
 pytestmark = pytest.mark.ros
 

@@ -29,9 +29,10 @@ import numpy as np
 import pytest
 from scipy import optimize
 
-from tifs_vss.core import limits, planner, trim
+from tifs_vss.core import planner
 from tifs_vss.core.contract.config import ConfigError, config_dir
 from tifs_vss.core.contract.units import DEG, FT, KT, LBF, PSF
+from tifs_vss.core.physics import limits, trim
 from tifs_vss.core.planner import limit_label
 
 MODEL = "models/bomber_table_3_1.yaml"

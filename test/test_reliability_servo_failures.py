@@ -7,7 +7,7 @@ the ServoEmulator's stuck, hardover and slow hooks, Table 4.1 servos). Measured 
 * which trip fires (cause, signal, message of /vss/status) and after how many frames;
 * the worst transient within ``WINDOW`` frames of the failure: the load-factor increment |n_z - n_z(failure)|
   at the c.g., and the vertical-tail load ratio of the (4.19) ellipse (1.0 = 75 % of the allowable fin load;
-  ``tifs_vss.core.limits.vertical_tail_load_ratio``) from the TIFS state and the rudder position.
+  ``tifs_vss.core.physics.limits.vertical_tail_load_ratio``) from the TIFS state and the rudder position.
 
 The failed surface stays failed after the disengage (a failed valve does not heal): the transient after the
 trip is the airframe's response to the failed surface with the others back on the safety pilot's positions.
@@ -108,7 +108,7 @@ def metrics(channel: str, failure: str, tifs: dict, servo: dict, trip, frames_on
     are taken over the same frames)."""
     import math
 
-    from tifs_vss.core import limits
+    from tifs_vss.core.physics import limits
 
     frames = [
         k

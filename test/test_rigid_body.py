@@ -6,11 +6,11 @@ import math
 import numpy as np
 import pytest
 
-from tifs_vss.core import transforms as tr
-from tifs_vss.core.aircraft import load_aircraft
 from tifs_vss.core.contract.units import DEG, G0, KT
-from tifs_vss.core.rigid_body import FlightDynamics, Gust, rigid_body_derivatives, rk4_step
-from tifs_vss.core.trim import FlightCondition, trim
+from tifs_vss.core.physics import transforms as tr
+from tifs_vss.core.physics.aircraft import load_aircraft
+from tifs_vss.core.physics.rigid_body import FlightDynamics, Gust, rigid_body_derivatives, rk4_step
+from tifs_vss.core.physics.trim import FlightCondition, trim
 
 
 @pytest.fixture(scope="module")

@@ -11,10 +11,11 @@ import numpy as np
 import pytest
 import yaml
 
-from tifs_vss.core import atmosphere, safety, servo
+from tifs_vss.core import safety, servo
 from tifs_vss.core.contract import signals
 from tifs_vss.core.contract.config import ConfigError
 from tifs_vss.core.contract.units import DEG, KT
+from tifs_vss.core.physics import atmosphere
 from tifs_vss.core.safety import State
 
 DT = 0.01
@@ -27,7 +28,7 @@ SERVO_CFG = servo.load_config()
 @functools.cache
 def _aircraft():
     """The TIFS weight and wing area (config/tifs.yaml, Table 3.2) for the C_L of (3.17)."""
-    from tifs_vss.core.aircraft import load_aircraft
+    from tifs_vss.core.physics.aircraft import load_aircraft
 
     return load_aircraft("tifs.yaml")
 

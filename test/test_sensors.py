@@ -1,6 +1,6 @@
 """The TIFS air-data sensors (tifs_vss/core/sensors.py): vane kinematics, pitot-static system, air-data computer.
 
-Report Sections 5.3 and 6.1; the standard atmosphere is core/atmosphere.py's. Each check is a closed form.
+Report Sections 5.3 and 6.1; the standard atmosphere is core/physics/atmosphere.py's. Each check is a closed form.
 """
 
 from __future__ import annotations
@@ -12,11 +12,11 @@ import numpy as np
 import pytest
 import yaml
 
-from tifs_vss.core import atmosphere
 from tifs_vss.core import sensors as sn
 from tifs_vss.core import turbulence as tb
 from tifs_vss.core.contract import signals, units
 from tifs_vss.core.contract.config import ConfigError, load_yaml
+from tifs_vss.core.physics import atmosphere
 
 FT, KT, DEG = units.FT, units.KT, units.DEG
 BOOM = (13.7, 0.4, -0.6)  # a vane off every axis, so every cross-product term shows

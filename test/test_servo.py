@@ -11,10 +11,11 @@ import numpy as np
 import pytest
 import yaml
 
-from tifs_vss.core import atmosphere, hinge_moments, servo
+from tifs_vss.core import servo
 from tifs_vss.core.contract import signals
 from tifs_vss.core.contract.config import ConfigError
 from tifs_vss.core.contract.units import DEG, FT, FT_LB, KT, LBF, PSF
+from tifs_vss.core.physics import atmosphere, hinge_moments
 
 CFG = servo.load_config()
 DT = 0.01
@@ -70,7 +71,7 @@ def test_config_carries_table_4_1(name):
 
 def test_travel_agrees_with_the_physics_aircraft_file():
     """Table 4.1 travel appears in config/servos.yaml and config/tifs.yaml: they must agree."""
-    aircraft = pytest.importorskip("tifs_vss.core.aircraft")
+    aircraft = pytest.importorskip("tifs_vss.core.physics.aircraft")
     tifs = aircraft.load_aircraft("tifs.yaml")
     for ch in signals.SERVO_CHANNELS:
         assert CFG.travel(ch) == pytest.approx(tifs.controls[ch].travel), ch
@@ -368,7 +369,7 @@ def test_thrust_lags_the_throttle_by_the_section_5_3_time_constant():
 
 
 def test_default_thrust_is_the_physics_core_eq_3_21():
-    pytest.importorskip("tifs_vss.core.aircraft")
+    pytest.importorskip("tifs_vss.core.physics.aircraft")
     fn = servo.tifs_thrust()
     for throttle, v, h in [(66.3, 190.0, 0.0), (90.0, 135.0, 10000.0), (34.0, 200.0, 5000.0)]:
         got = fn(throttle * DEG, v * KT, h * FT)

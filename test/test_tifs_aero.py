@@ -1,4 +1,4 @@
-"""TIFS aerodynamics and thrust (config/tifs.yaml via core/tifs_aero.py) against the report's worked numbers.
+"""TIFS aerodynamics and thrust (config/tifs.yaml via core/physics/tifs_aero.py) against the report's worked numbers.
 
 Every case cites its section. Tolerances: 1 % where the report computes with the equations at printed precision;
 wider (and said why) where the report reads a number from a figure.
@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq, fsolve
 
-from tifs_vss.core import atmosphere, limits, tifs_aero
 from tifs_vss.core.contract.units import DEG, KT, LBF
+from tifs_vss.core.physics import atmosphere, limits, tifs_aero
 
 V190 = 190 * KT  # the running example: 190 kt at sea level (Sections 3.3, 4.4)
 

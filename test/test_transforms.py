@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from tifs_vss.core import transforms as tr
 from tifs_vss.core.contract.signals import AircraftState
 from tifs_vss.core.contract.units import G0
+from tifs_vss.core.physics import transforms as tr
 
 RNG = np.random.default_rng(7)
 

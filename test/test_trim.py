@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from tifs_vss.core import limits, transforms
-from tifs_vss.core.aircraft import load_aircraft
 from tifs_vss.core.contract.config import ConfigError
 from tifs_vss.core.contract.units import DEG, FT, G0, KT, PSF
-from tifs_vss.core.trim import FlightCondition, TrimError, load_condition, plan, trim
+from tifs_vss.core.physics import limits, transforms
+from tifs_vss.core.physics.aircraft import load_aircraft
+from tifs_vss.core.physics.trim import FlightCondition, TrimError, load_condition, plan, trim
 
 ROOT = Path(__file__).resolve().parents[1]
 BASE = FlightCondition(altitude=0.0, airspeed=190 * KT, airspeed_kind="eas", name="190 kt sea level")

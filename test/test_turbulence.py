@@ -13,10 +13,10 @@ import numpy as np
 import pytest
 from scipy import signal, stats
 
-from tifs_vss.core import atmosphere
 from tifs_vss.core import turbulence as tb
 from tifs_vss.core.contract import signals, units
 from tifs_vss.core.contract.config import ConfigError, Section
+from tifs_vss.core.physics import atmosphere
 
 FT, KT, DEG = units.FT, units.KT, units.DEG
 SPAN_TIFS = 105.3 * FT  # Table 3.2

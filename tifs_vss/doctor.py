@@ -43,11 +43,12 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from .core import feel, gust_estimator, safety, sensors, servo, trim, turbulence
-from .core.aircraft import load_aircraft
+from .core import feel, gust_estimator, safety, sensors, servo, turbulence
 from .core.contract import patch_panel as pp
 from .core.contract import signals
 from .core.contract.config import ConfigError, load_yaml
+from .core.physics import trim
+from .core.physics.aircraft import load_aircraft
 
 PASS, WARN, FAIL = "pass", "warn", "fail"
 

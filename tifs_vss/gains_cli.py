@@ -28,7 +28,7 @@ import sys
 
 from .core import gain_synthesis as gs
 from .core.contract.config import ConfigError
-from .core.trim import TrimError
+from .core.physics.trim import TrimError
 from .trim_cli import add_condition_arguments, condition_from_args, parse_quantity
 
 HELP = "synthesize, show, compare or write model-following gain sets (feedforward, gust compensation, feedback)"

@@ -445,7 +445,7 @@ def render_html(report: planner.PlanReport, figures: dict[str, str], extras: dic
     out.append(
         "<p class='note'>Two methods where they differ: <b>report method</b> (the report's simplifications: "
         "T_zW and C_L,delta_e neglected, the DLF alone matches the lift) and <b>6-DOF trims</b> (both airplanes "
-        "trimmed by core/trim.py at each point). An edge names the limit reached first.</p>"
+        "trimmed by core/physics/trim.py at each point). An edge names the limit reached first.</p>"
     )
     for key, sec in report.sections.items():
         out.append(f"<h2 id='{e(key)}'>{e(sec.title)} <span class='ref'>[{e(sec.reference)}]</span></h2>")

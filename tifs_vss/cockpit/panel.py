@@ -22,9 +22,9 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from ..core import atmosphere
 from ..core.contract import units
 from ..core.contract.signals import VssStatus
+from ..core.physics import atmosphere
 from .settings import AXES, CockpitSettings
 
 STANDARD_RATE = 3.0 * units.DEG  # [rad/s] a standard-rate turn: the turn needle's reference deflection
@@ -90,8 +90,8 @@ class ModelThrust:
 
     @classmethod
     def for_scenario(cls, scenario: Any) -> ModelThrust:
-        from ..core.aircraft import load_aircraft
-        from ..core.trim import trim
+        from ..core.physics.aircraft import load_aircraft
+        from ..core.physics.trim import trim
 
         model = load_aircraft(str(scenario.model_file))
         return cls(model, trim(model, scenario.flight_condition()).controls)

@@ -13,7 +13,7 @@ by the previous :meth:`step` (the surfaces are where servo[k-1] left them: zero-
 AircraftState record (true inertial state at the c.g., total air data, accelerometers at c.g. and pilot
 station, eq. 4.5); (4) the air-data sensors (``sensors``, an :class:`~tifs_vss.core.sensors.AirDataSensors`,
 see that module) produce the AirData record; without sensors, a perfect pitot-static system and vanes at the
-c.g. (:func:`tifs_vss.core.atmosphere.air_data`).
+c.g. (:func:`tifs_vss.core.physics.atmosphere.air_data`).
 
 Order of effects in :meth:`step`: (1) surface positions from the ServoStates record (``<channel>.position``)
 or a mapping; a missing or non-finite position keeps the last good one and counts an input fault (one per
@@ -38,11 +38,11 @@ from typing import Any
 
 import numpy as np
 
-from . import atmosphere
-from .aircraft import AircraftModel, load_aircraft
 from .contract import signals
-from .rigid_body import FlightDynamics, Gust, nan_state
-from .trim import TrimResult
+from .physics import atmosphere
+from .physics.aircraft import AircraftModel, load_aircraft
+from .physics.rigid_body import FlightDynamics, Gust, nan_state
+from .physics.trim import TrimResult
 
 SURFACE_CHANNELS = signals.SERVO_CHANNELS  # elevator ... gear, the ServoStates channels
 

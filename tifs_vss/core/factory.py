@@ -23,14 +23,14 @@ from . import gust_estimator as gust_mod
 from . import scenario as scenario_mod
 from . import servo as servo_mod
 from . import streams, turbulence
-from .aircraft import AircraftModel, load_aircraft
 from .airframe import Airframe
 from .contract import signals
 from .contract.config import ConfigError, config_dir
 from .model_computer import EnsembleModelComputer, ModelComputer
+from .physics.aircraft import AircraftModel, load_aircraft
+from .physics.trim import TrimResult, trim
 from .safety import SafetyTrip
 from .sensors import BLOCK_ID_AIR_DATA, AirDataSensors
-from .trim import TrimResult, trim
 
 EQUATIONS = ("full", "small_angle")  # Section 2.1: the full nonlinear set or the small-angle set
 # the feel system's controls into the model computer: increments from the model's trim (its neutral), or absolute

@@ -29,14 +29,15 @@ import yaml
 from scipy.linalg import solve_continuous_are, solve_continuous_lyapunov
 from scipy.optimize import minimize
 
-from . import atmosphere, servo, transforms
-from .aircraft import load_aircraft
+from . import servo
 from .contract import units
 from .contract.config import ConfigError, Section, resolve
 from .contract.units import DEG, FT, G0
-from .linearize import GUSTS, STATES, LinearModel, linearize
-from .rigid_body import gravity_body
-from .trim import TrimError, require_converged, trim
+from .physics import atmosphere, transforms
+from .physics.aircraft import load_aircraft
+from .physics.linearize import GUSTS, STATES, LinearModel, linearize
+from .physics.rigid_body import gravity_body
+from .physics.trim import TrimError, require_converged, trim
 
 # -- names ----------------------------------------------------------------------------------------------------
 

@@ -24,8 +24,6 @@ from typing import Any
 
 import numpy as np
 
-from . import transforms
-from .aircraft import load_aircraft
 from .contract import signals
 from .gain_synthesis import (
     CONTROLS,
@@ -38,6 +36,8 @@ from .gain_synthesis import (
     load_gain_set,
     state_signals,
 )
+from .physics import transforms
+from .physics.aircraft import load_aircraft
 
 PARTS = ("feedforward", "feedback", "gust")
 _THROTTLE = CONTROLS.index("throttle")

@@ -30,7 +30,7 @@ import numpy as np
 
 from .contract import msgdef, signals, units
 from .contract.config import ConfigError, Section, config_dir
-from .trim import load_condition
+from .physics.trim import load_condition
 
 # channel prefix -> record type (the patch panel's prefixes of the pilot source's outputs)
 CHANNEL_TYPES = {"pilot": "PilotForces", "auto": "ModelControls", "safety_pilot": "SurfaceCommands"}
@@ -159,7 +159,7 @@ class Scenario:
         return config_dir() / "conditions" / f"{self.condition}.yaml"
 
     def flight_condition(self) -> Any:
-        """The flight condition to trim at (a :class:`tifs_vss.core.trim.FlightCondition`)."""
+        """The flight condition to trim at (a :class:`tifs_vss.core.physics.trim.FlightCondition`)."""
         return load_condition(self.condition_file)
 
     def turbulence_overrides(self, section: str) -> dict:

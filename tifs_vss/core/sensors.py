@@ -1,5 +1,5 @@
 """The TIFS air-data sensors as the airframe produces them: flow vanes on the nose boom and the pitot-static
-system with its air-data computer (report Sections 2.5, 5.3, 6.1; the atmosphere is core/atmosphere.py).
+system with its air-data computer (report Sections 2.5, 5.3, 6.1; the atmosphere is core/physics/atmosphere.py).
 
 Vane kinematics (exact, rigid body). A probe at body position r (from the c.g., FRD) moves through the air at
 
@@ -41,9 +41,10 @@ from typing import Any
 import numpy as np
 from scipy import linalg
 
-from . import atmosphere, streams
+from . import streams
 from .contract import signals
 from .contract.config import Section
+from .physics import atmosphere
 from .streams import MemberSeeds
 from .turbulence import body_velocity
 

@@ -20,7 +20,7 @@ import sys
 from typing import Any
 
 from ..core import batch, factory
-from ..core.aircraft import load_aircraft
+from ..core.physics.aircraft import load_aircraft
 from .base import Frame, FrameMasterNode, Input, ParamSpec, run_node
 
 

@@ -16,7 +16,7 @@ import sys
 from typing import Any
 
 from ..core import batch, factory
-from ..core.aircraft import load_aircraft
+from ..core.physics.aircraft import load_aircraft
 from .base import Frame, Input, ParamSpec, VssNode, run_node
 
 

@@ -8,9 +8,9 @@ from typing import Any
 
 import numpy as np
 
-from .. import tifs_aero as tifs_aero
-from .. import trim
 from ..contract.units import DEG, FT, KT
+from ..physics import tifs_aero as tifs_aero
+from ..physics import trim
 from .aero import coefficients, dlf_for_lift, eas_from_lift, lateral_trim, pitch_trim, throttle_for_thrust
 from .dynamic import _PRIMARY as _PRIMARY
 from .dynamic import (

@@ -10,9 +10,9 @@ from typing import Any
 import numpy as np
 from scipy import optimize
 
-from .. import tifs_aero, transforms
-from ..aircraft import AircraftModel
 from ..contract.units import DEG
+from ..physics import tifs_aero, transforms
+from ..physics.aircraft import AircraftModel
 from .inputs import _RHO0
 
 

@@ -10,9 +10,10 @@ from typing import Any
 import numpy as np
 from scipy import optimize
 
-from .. import model_following, tifs_aero, trim
-from ..aircraft import AircraftModel
+from .. import model_following
 from ..contract.units import DEG, G0
+from ..physics import tifs_aero, trim
+from ..physics.aircraft import AircraftModel
 from .aero import _root, coefficients, dlf_for_lift
 from .edges import find_edges
 from .inputs import FRAME_RATE, VSS_CHANNELS, PlanInputs
@@ -442,7 +443,7 @@ def normal_acceleration(inputs: PlanInputs, *, with_trims: bool = True) -> PlanS
     """Section 4.4.3: steady normal acceleration, one-to-one. The model's pull-up line (elevator trimming C_m
     with the pitch rate of the maneuver, 4.49), the TIFS's C_L = (W/S)/(W/S)_m C_L,m and its DLF at the model's
     alpha, against the DLF limits and the 75 % load-factor envelope (Figures 4.2-4.7 as derived in
-    core/envelopes.py)."""
+    core/physics/envelopes.py)."""
     sec = PlanSection("normal_acceleration", "Steady normal acceleration, one-to-one", "Section 4.4.3, Figure 4.4")
     ve = inputs.equivalent_airspeed
     ratio = inputs.wing_loading_ratio()

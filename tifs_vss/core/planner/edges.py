@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 from scipy import optimize
 
-from .. import trim
+from ..physics import trim
 
 _FAILURES = (trim.TrimError, ValueError, ArithmeticError, np.linalg.LinAlgError)
 

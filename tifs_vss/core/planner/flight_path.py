@@ -10,7 +10,7 @@ from collections.abc import Mapping
 import numpy as np
 from scipy import optimize
 
-from .. import limits, tifs_aero
+from ..physics import limits, tifs_aero
 from .aero import coefficients, dlf_for_lift, pitch_trim, throttle_for_thrust
 from .inputs import _RHO0, PlanInputs
 from .operating_points import _model_alpha_for_lift

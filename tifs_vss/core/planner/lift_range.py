@@ -9,8 +9,8 @@ from typing import Any
 
 import numpy as np
 
-from .. import limits, tifs_aero
 from ..contract.units import DEG, KT
+from ..physics import limits, tifs_aero
 from .aero import coefficients, dlf_for_lift, eas_from_lift, pitch_trim
 from .edges import find_edges
 from .inputs import _RHO0, PlanInputs

@@ -8,8 +8,8 @@ from collections.abc import Mapping
 
 from scipy import optimize
 
-from .. import hinge_moments, limits, tifs_aero, trim
 from ..contract.units import DEG
+from ..physics import hinge_moments, limits, tifs_aero, trim
 from ..servo import HYDRAULIC_CHANNELS
 from .inputs import _RHO0, VSS_CHANNELS, PlanInputs
 from .operating_points import OperatingPoint

@@ -10,8 +10,8 @@ from typing import Any
 
 import numpy as np
 
-from .. import limits, trim
 from ..contract.units import DEG, G0
+from ..physics import limits, trim
 from .aero import coefficients, dlf_for_lift
 from .edges import find_edges
 from .inputs import _RHO0, PlanInputs

@@ -10,9 +10,9 @@ from typing import Any
 
 import numpy as np
 
-from .. import atmosphere, trim
-from ..aircraft import AircraftModel
 from ..contract.units import DEG, KT
+from ..physics import atmosphere, trim
+from ..physics.aircraft import AircraftModel
 from .aero import _root, coefficients, dlf_for_lift, pitch_trim, throttle_for_thrust
 from .inputs import PlanInputs
 

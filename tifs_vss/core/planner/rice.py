@@ -9,8 +9,9 @@ from typing import Any
 
 import numpy as np
 
-from .. import atmosphere, model_following, turbulence
+from .. import model_following, turbulence
 from ..contract.units import DEG, FT
+from ..physics import atmosphere
 from .aero import coefficients, pitch_trim
 from .inputs import PlanInputs
 from .operating_points import OperatingPoint

@@ -11,9 +11,9 @@ from typing import Any
 
 import numpy as np
 
-from .. import limits
-from ..aircraft import AircraftModel
 from ..contract.units import DEG
+from ..physics import limits
+from ..physics.aircraft import AircraftModel
 from .aero import lateral_trim, pitch_trim
 from .edges import find_edges
 from .flight_path import approach_point

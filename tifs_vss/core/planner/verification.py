@@ -10,9 +10,9 @@ from typing import Any
 
 import numpy as np
 
-from .. import trim
 from ..contract.config import ConfigError
 from ..contract.units import DEG
+from ..physics import trim
 from .dynamic import dlf_shaped_position
 from .inputs import FRAME_RATE, PlanInputs
 from .results import PlanReport, limit_label, to_display

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .contract.units import G0
+from ..contract.units import G0
 
 GAMMA = 1.4  # ratio of specific heats of air [1]
 R_AIR = 287.05287  # specific gas constant of dry air [J/(kg K)] (ISA)

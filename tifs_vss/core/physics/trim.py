@@ -24,11 +24,11 @@ from typing import Any
 
 import numpy as np
 
+from ..contract import units
+from ..contract.config import Section
+from ..contract.units import DEG, G0
 from . import atmosphere, transforms
 from .aircraft import AircraftModel
-from .contract import units
-from .contract.config import Section
-from .contract.units import DEG, G0
 from .rigid_body import FlightDynamics, body_rates_for_turn
 
 AIRSPEED_KINDS = ("tas", "eas", "cas", "ias")

@@ -26,11 +26,11 @@ from typing import Any
 
 import numpy as np
 
+from ..contract import units
+from ..contract.config import ConfigError, Section, load_yaml, resolve
+from ..contract.units import G0
 from . import codegen
 from .codegen import FLOW_ARGS
-from .contract import units
-from .contract.config import ConfigError, Section, load_yaml, resolve
-from .contract.units import G0
 from .transforms import cross, vec3
 
 # Built-in variables: name -> (dimension, description)

@@ -1,6 +1,6 @@
 """The TIFS aerodynamics and thrust of AFFDL-TR-72-39, evaluated from ``config/tifs.yaml``.
 
-The data live in one place, the aircraft file (same schema as every model, :mod:`tifs_vss.core.aircraft`):
+The data live in one place, the aircraft file (same schema as every model, :mod:`tifs_vss.core.physics.aircraft`):
 C_L (3.12), C_D (3.13), C_Y (3.22), C_l (4.16), C_n (4.17), C_m (4.18, reconstructed), thrust (3.21,
 reconstructed), the Table 3.2 mass, geometry and inertia, and the c.g. This module gives SI access to them
 for the blocks that need TIFS numbers directly (servo emulation, safety trip, planner, tests):
@@ -13,7 +13,7 @@ for the blocks that need TIFS numbers directly (servo emulation, safety trip, pl
   local angle);
 * :func:`stall_lift_coefficient` and :func:`min_speed_lift_coefficient` -- C_L at the stall angle of (3.15),
   and the 1 g operational limit of Section 3.3.1, V >= 1.15 V_s, i.e. C_L <= C_L,stall / 1.15^2;
-* :func:`envelope` -- the Section 3.2 margins (core/limits.py) of a TIFS trim or state.
+* :func:`envelope` -- the Section 3.2 margins (core/physics/limits.py) of a TIFS trim or state.
 
 Reconstructions (OCR): see the comments of ``config/tifs.yaml`` and ``docs/physics.md``. In short, (3.21) is
 T = (delta_T - 34)[320 + (V/100)(8.88 h_p/10^4 - 36.4) - 63.2 h_p/10^4] lb, which reproduces Section 4.4.1's

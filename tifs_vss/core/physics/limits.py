@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .contract.units import DEG, FT, KT, PSF
+from ..contract.units import DEG, FT, KT, PSF
 
 # (3.14): operational limit of the direct-lift flaps; the physical stops are at +-40 deg.
 DLF_OPERATIONAL_LIMIT = 35.0 * DEG  # [rad]

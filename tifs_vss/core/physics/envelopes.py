@@ -29,8 +29,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .contract.config import Section
-from .contract.units import KT
+from ..contract.config import Section
+from ..contract.units import KT
 
 
 @dataclass(frozen=True)

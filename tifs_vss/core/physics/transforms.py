@@ -27,9 +27,9 @@ from typing import Any
 
 import numpy as np
 
+from ..contract.units import G0
 from . import codegen
 from .atmosphere import RHO0
-from .contract.units import G0
 
 
 def _is_scalar(x) -> bool:

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .contract.units import DEG, FT_LB, PSF
+from ..contract.units import DEG, FT_LB, PSF
 
 # Reconstructed DLF floating offset (see the module docstring): delta_0 = -B (1 + c alpha), B [deg], c [1/deg]
 DLF_FLOAT_OFFSET_DEG = 4.7

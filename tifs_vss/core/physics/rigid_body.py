@@ -22,10 +22,10 @@ from typing import Any
 
 import numpy as np
 
+from ..contract.signals import AircraftState
+from ..contract.units import G0
 from . import atmosphere, codegen, transforms
 from .aircraft import AeroResult, AircraftModel
-from .contract.signals import AircraftState
-from .contract.units import G0
 
 STATE_NAMES = ("north", "east", "down", "u", "v", "w", "p", "q", "r", "phi", "theta", "psi")
 SMALL_ANGLE_STATE_NAMES = ("north", "east", "down", "V", "alpha", "beta", "p", "q", "r", "phi", "theta", "psi")
