@@ -1,5 +1,5 @@
 # Evaluation-cockpit feel system (report AFFDL-TR-72-39, Section VII; Tables 7.1, 7.2 and 7.3).
-# Read by tifs_vss/core/feel.py (FeelSystem). Every value: {value, unit, min, max, source, description}.
+# Read by tifs_vss/core/blocks/feel.py (FeelSystem). Every value: {value, unit, min, max, source, description}.
 # min/max are Table 7.1's ranges (Tables 7.2, 7.3 for trim); the code enforces the tables whatever is written
 # here, so a value outside them stops start-up with a one-line ConfigError.
 #

@@ -1,4 +1,4 @@
-# The gust estimator (tifs_vss/core/gust_estimator.py, report Section 6.1 and Fig. 6.1). The vane and pitot
+# The gust estimator (tifs_vss/core/blocks/gust_estimator.py, report Section 6.1 and Fig. 6.1). The vane and pitot
 # geometry it compensates for is config/sensors.yaml's (one source of truth).
 
 mode: {value: alleviate_only, source: "Section 2.5",

@@ -1,4 +1,4 @@
-# The VSS safety trip (report AFFDL-TR-72-39, Sections IV.3.1, VIII and IX). Read by tifs_vss/core/safety.py.
+# The VSS safety trip (report AFFDL-TR-72-39, Sections IV.3.1, VIII and IX). Read by tifs_vss/core/blocks/safety.py.
 # Every value: {value, unit, min, max, source, description}. Signals are patch-panel names
 # (config/patch_panel.yaml, `tifs patch-panel`): <prefix>.<field>, e.g. servo.elevator.hinge_moment.
 # Travel and hinge-moment limits come from config/servos.yaml, the envelope functions from

@@ -1,4 +1,4 @@
-# TIFS air-data sensors as the airframe produces them (tifs_vss/core/sensors.py): flow vanes on the nose boom
+# TIFS air-data sensors as the airframe produces them (tifs_vss/core/blocks/sensors.py): flow vanes on the nose boom
 # and the pitot-static system. The gust estimator (config/gust_estimator.yaml) compensates with the same
 # geometry. Report Sections 5.3 and 6.1. Positions are body axes FRD from the TIFS c.g.
 # The report gives no vane or probe location ("vanes have been mounted on the TIFS vehicle", Section 6.1);

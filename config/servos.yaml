@@ -1,9 +1,9 @@
 # TIFS control-surface servos (report AFFDL-TR-72-39, Section 4.3.2, Table 4.1 "Control Servo Characteristics").
-# Read by tifs_vss/core/servo.py (ServoEmulator) and by the safety trip (travel and hinge-moment limits).
+# Read by tifs_vss/core/blocks/servo.py (ServoEmulator) and by the safety trip (travel and hinge-moment limits).
 # Every value: {value, unit, min, max, source, description}; loaded through tifs_vss.core.contract.config.Section,
 # which converts to SI and rejects a value outside [min, max] or an unknown key.
 #
-# Servo model (tifs_vss/core/servo.py): valve-saturated second-order position servo
+# Servo model (tifs_vss/core/blocks/servo.py): valve-saturated second-order position servo
 #     x'' = omega_n^2 (u - x) - 2 zeta omega_n x',  with the valve's rate command omega_n/(2 zeta) (u - x)
 #     limited to the load-dependent rate r(H) = r_0 sqrt(1 - H/H_stall)  (flow through a servo valve),
 # omega_n = 2 pi f_90 (phase lag 90 deg at f_90 for any damping), H_stall chosen so that r(H_design) equals

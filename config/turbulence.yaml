@@ -1,5 +1,5 @@
 # Turbulence: the canned (taped) gust fed to the model and the natural atmosphere the TIFS flies through.
-# Read by tifs_vss/core/turbulence.py (load_settings, TurbulenceSource). Report AFFDL-TR-72-39 Sections 2.5,
+# Read by tifs_vss/core/blocks/turbulence.py (load_settings, TurbulenceSource). Report AFFDL-TR-72-39 Sections 2.5,
 # 4.4.4 (the Dryden spectrum 4.35) and 6.4; MIL-F-8785B/C 3.7 (the report's Reference 18).
 # Every physical value: {value, unit, min, max, source, description}. Units are converted to SI on load.
 # A scenario may override any key of a section (scenario gust.turbulence), e.g. {canned: {intensity: severe}}.

@@ -1,16 +1,16 @@
-"""The TIFS plant block (core/airframe.py): frame protocol, servo and thrust inputs, gusts, sensors, faults."""
+"""The TIFS plant block (core/blocks/airframe.py): frame protocol, servo and thrust inputs, gusts, sensors, faults."""
 
 import math
 
 import numpy as np
 import pytest
 
-from tifs_vss.core.airframe import Airframe
+from tifs_vss.core.blocks.airframe import Airframe
+from tifs_vss.core.blocks.sensors import AirDataSensors
+from tifs_vss.core.blocks.turbulence import TurbulenceSource
 from tifs_vss.core.contract import signals
 from tifs_vss.core.contract.units import DEG
 from tifs_vss.core.physics.trim import load_condition, trim
-from tifs_vss.core.sensors import AirDataSensors
-from tifs_vss.core.turbulence import TurbulenceSource
 
 DT = 0.01
 

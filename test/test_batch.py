@@ -51,7 +51,8 @@ import math
 import numpy as np
 import pytest
 
-from tifs_vss.core import batch, factory, safety, scenario, servo
+from tifs_vss.core import batch, factory, scenario
+from tifs_vss.core.blocks import safety, servo
 from tifs_vss.core.contract import signals
 from tifs_vss.core.contract.config import ConfigError, config_dir
 from tifs_vss.core.contract.units import DEG, FT, KT
@@ -231,7 +232,7 @@ def _flap_limit_rice(gain: float, airspeed: float, margin_deg: float, sigma_ft: 
     """Rice (4.28) for the flaps alleviating alpha_g = -w_g/V with gust gain ``gain`` [deg/deg], through the 6.4-Hz
     gust filter (Section 6.3) and the Memo 130 DLF servo (4.33: omega_n 10 rad/s, zeta .7), in the Dryden (4.35)
     turbulence of sigma_w, L = 1000 ft: the mean time [s] between crossings of ``margin_deg`` towards the limit."""
-    from tifs_vss.core import turbulence
+    from tifs_vss.core.blocks import turbulence
 
     wn, zeta, tau = 10.0, 0.7, 1.0 / (2.0 * math.pi * 6.4)
     spec = turbulence.TurbulenceSpec.isotropic(sigma_ft * FT, 1000.0 * FT, 105.3 * FT)

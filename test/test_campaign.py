@@ -290,7 +290,7 @@ def test_an_interrupted_campaign_resumes_without_redoing_or_duplicating(tmp_path
 
 
 def test_an_ensemble_task_of_member_seeds_flies_the_single_runs_of_its_seeds(tmp_path):
-    """``members: 3``: one vectorized task of seeds 11, 12, 13 (each member its own streams, core/streams.py)
+    """``members: 3``: one vectorized task of seeds 11, 12, 13 (each member its own streams, core/blocks/streams.py)
     gives each seed's single-run numbers to rounding, and the same exceedance counts."""
     from tifs_vss.core import campaign
 

@@ -60,8 +60,8 @@ PHYSICS = [
     "tifs_vss/core/physics/codegen.py",
     "tifs_vss/core/physics/aircraft.py",
     "tifs_vss/core/physics/rigid_body.py",
-    "tifs_vss/core/airframe.py",
-    "tifs_vss/core/model_computer.py",
+    "tifs_vss/core/blocks/airframe.py",
+    "tifs_vss/core/blocks/model_computer.py",
     "tifs_vss/core/batch.py",
 ]
 REBLESS = (

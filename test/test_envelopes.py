@@ -78,7 +78,7 @@ def test_table_with_flap_axis_replaces_the_derivation():
 
 
 def test_shipped_safety_config_uses_the_derivation():
-    from tifs_vss.core import safety
+    from tifs_vss.core.blocks import safety
 
     env = safety.load_config().envelope
     np.testing.assert_allclose(env.n_max, ENV.n_max)

@@ -12,13 +12,13 @@ import pytest
 import yaml
 from scipy import integrate, optimize
 
-from tifs_vss.core import feel
+from tifs_vss.core.blocks import feel
 from tifs_vss.core.contract import signals, units
 from tifs_vss.core.contract.config import ConfigError
 from tifs_vss.core.contract.units import DEG, G0, IN, LBF, PSF
 
 DT = 0.01
-CONFIG_FILE = Path(feel.__file__).parents[2] / "config" / "feel.yaml"
+CONFIG_FILE = Path(feel.__file__).parents[3] / "config" / "feel.yaml"
 
 
 def axis(**kw):

@@ -1,8 +1,8 @@
-"""The gust estimator (tifs_vss/core/gust_estimator.py), report Section 6.1 and Fig. 6.1.
+"""The gust estimator (tifs_vss/core/blocks/gust_estimator.py), report Section 6.1 and Fig. 6.1.
 
 The requirement, "the estimator recovers a known injected gust from synthetic vane and inertial signals", is
 done with real kinematics: a rigid body flies with rates through a known gust field; the vanes and the pitot
-at their boom positions read the local flow of that field (core/sensors.py, eq. 1, with the field evaluated at
+at their boom positions read the local flow of that field (core/blocks/sensors.py, eq. 1, with the field evaluated at
 each probe's position in space); the estimator sees only the AirData and the inertial state.
 """
 
@@ -16,9 +16,9 @@ import pytest
 import yaml
 from scipy import linalg
 
-from tifs_vss.core import gust_estimator as ge
-from tifs_vss.core import sensors as sn
-from tifs_vss.core import turbulence as tb
+from tifs_vss.core.blocks import gust_estimator as ge
+from tifs_vss.core.blocks import sensors as sn
+from tifs_vss.core.blocks import turbulence as tb
 from tifs_vss.core.contract import signals, units
 from tifs_vss.core.contract.config import ConfigError, load_yaml
 

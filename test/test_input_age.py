@@ -13,7 +13,7 @@ import math
 import pytest
 from node_harness import NodeUnderTest
 
-from tifs_vss.core import safety
+from tifs_vss.core.blocks import safety
 from tifs_vss.core.contract import signals
 from tifs_vss.nodes.base import LOCKSTEP, FrameSync, Input
 

@@ -1,4 +1,4 @@
-"""The model computer (core/model_computer.py): the identity check of the whole chain, tracking and smooth
+"""The model computer (core/blocks/model_computer.py): the identity check of the whole chain, tracking and smooth
 engagement, the frame rule, the model at the TIFS c.g. (eqs. 4.5, 4.10 to 4.15)."""
 
 import math
@@ -6,10 +6,10 @@ import math
 import numpy as np
 import pytest
 
-from tifs_vss.core.airframe import Airframe
+from tifs_vss.core.blocks.airframe import Airframe
+from tifs_vss.core.blocks.model_computer import ModelComputer
 from tifs_vss.core.contract import signals
 from tifs_vss.core.contract.units import DEG, FT, G0
-from tifs_vss.core.model_computer import ModelComputer
 from tifs_vss.core.physics import transforms
 from tifs_vss.core.physics.trim import load_condition, trim
 

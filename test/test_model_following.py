@@ -1,4 +1,4 @@
-"""The model-following block (tifs_vss/core/model_following.py): the control law of AFFDL-TR-72-39 Section V
+"""The model-following block (tifs_vss/core/blocks/model_following.py): the control law of AFFDL-TR-72-39 Section V
 (feedforward + feedback + gust compensation, eqs. 5.1-5.5), engage transients (Section 2.5), loop switches
 (Section 6.3), anti-windup, the pseudo angle of attack (2.46)-(2.47), and the nonlinear identity check:
 the TIFS following the TIFS itself (config/models/tifs_identity.yaml) with the feedforward alone."""
@@ -12,11 +12,11 @@ import numpy as np
 import pytest
 
 from tifs_vss.core import gain_synthesis as gs
-from tifs_vss.core.airframe import Airframe
+from tifs_vss.core.blocks.airframe import Airframe
+from tifs_vss.core.blocks.model_computer import EnsembleModelComputer, ModelComputer
+from tifs_vss.core.blocks.model_following import ModelFollowing, ModelFollowingSettings, control_shapes
 from tifs_vss.core.contract import signals
 from tifs_vss.core.contract.units import DEG, FT
-from tifs_vss.core.model_computer import EnsembleModelComputer, ModelComputer
-from tifs_vss.core.model_following import ModelFollowing, ModelFollowingSettings, control_shapes
 from tifs_vss.core.physics.trim import load_condition
 
 ENGAGED = signals.VssStatus(state=signals.VssStatus.STATE_ENGAGED)

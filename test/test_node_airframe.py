@@ -8,7 +8,8 @@ import math
 import pytest
 from node_harness import NodeUnderTest, same, trimmed_frame
 
-from tifs_vss.core import airframe, scenario, sensors, turbulence
+from tifs_vss.core import scenario
+from tifs_vss.core.blocks import airframe, sensors, turbulence
 from tifs_vss.core.physics import aircraft, trim
 
 pytestmark = pytest.mark.ros

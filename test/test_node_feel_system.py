@@ -7,7 +7,7 @@ import math
 import pytest
 from node_harness import NodeUnderTest, same
 
-from tifs_vss.core import feel
+from tifs_vss.core.blocks import feel
 from tifs_vss.core.contract import signals, units
 
 pytestmark = pytest.mark.ros
@@ -30,7 +30,7 @@ def _pilot(k):
 
 
 def _model(k):
-    # the model computer writes its own state in the model's axes (frame_id "model", core/model_computer.py)
+    # the model computer writes its own state in the model's axes (frame_id "model", core/blocks/model_computer.py)
     return signals.AircraftState(
         frame=k, stamp=k * 0.01, n_z=-1.0 - 0.01 * k, q_dot=0.002 * k, airspeed=97.0, frame_id="model"
     )

@@ -8,7 +8,8 @@ import math
 import pytest
 from node_harness import NodeUnderTest, same
 
-from tifs_vss.core import gust_estimator, scenario
+from tifs_vss.core import scenario
+from tifs_vss.core.blocks import gust_estimator
 from tifs_vss.core.contract import signals
 
 pytestmark = pytest.mark.ros

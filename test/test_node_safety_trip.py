@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 from node_harness import NodeUnderTest, same, trimmed_frame
 
-from tifs_vss.core import safety
+from tifs_vss.core.blocks import safety
 from tifs_vss.core.contract import signals
 
 pytestmark = pytest.mark.ros

@@ -8,7 +8,7 @@ import math
 import pytest
 from node_harness import NodeUnderTest, same
 
-from tifs_vss.core import servo
+from tifs_vss.core.blocks import servo
 from tifs_vss.core.contract import signals, units
 
 pytestmark = pytest.mark.ros

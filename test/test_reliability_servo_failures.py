@@ -156,7 +156,7 @@ def test_the_failure_parameters_fail_the_servo_on_the_chosen_frame_as_the_block_
 
     release_shared_graph()  # its servo_emulator would answer for this one
 
-    from tifs_vss.core import servo
+    from tifs_vss.core.blocks import servo
 
     node = NodeUnderTest("servo_emulator", ["cmd", "safety_pilot", "tifs", "enable"], ["servo"], ros_env)
     block = servo.ServoEmulator(servo.load_config("servos.yaml"))

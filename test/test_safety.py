@@ -11,12 +11,12 @@ import numpy as np
 import pytest
 import yaml
 
-from tifs_vss.core import safety, servo
+from tifs_vss.core.blocks import safety, servo
+from tifs_vss.core.blocks.safety import State
 from tifs_vss.core.contract import signals
 from tifs_vss.core.contract.config import ConfigError
 from tifs_vss.core.contract.units import DEG, KT
 from tifs_vss.core.physics import atmosphere
-from tifs_vss.core.safety import State
 
 DT = 0.01
 Q = float(atmosphere.dynamic_pressure(190.0 * KT, 0.0))  # Section 3.3 example: 190 kt at sea level
@@ -124,7 +124,7 @@ class Rig:
 
 
 def _config_file(tmp_path: Path, edit) -> Path:
-    data = yaml.safe_load((Path(safety.__file__).parents[2] / "config" / "safety.yaml").read_text())
+    data = yaml.safe_load((Path(safety.__file__).parents[3] / "config" / "safety.yaml").read_text())
     edit(data)
     p = tmp_path / "safety.yaml"
     p.write_text(yaml.safe_dump(data))

@@ -1,4 +1,4 @@
-"""The TIFS air-data sensors (tifs_vss/core/sensors.py): vane kinematics, pitot-static system, air-data computer.
+"""The TIFS air-data sensors (tifs_vss/core/blocks/sensors.py): vane kinematics, pitot-static system, air-data computer.
 
 Report Sections 5.3 and 6.1; the standard atmosphere is core/physics/atmosphere.py's. Each check is a closed form.
 """
@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 import yaml
 
-from tifs_vss.core import sensors as sn
-from tifs_vss.core import turbulence as tb
+from tifs_vss.core.blocks import sensors as sn
+from tifs_vss.core.blocks import turbulence as tb
 from tifs_vss.core.contract import signals, units
 from tifs_vss.core.contract.config import ConfigError, load_yaml
 from tifs_vss.core.physics import atmosphere

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import yaml
 
-from tifs_vss.core import servo
+from tifs_vss.core.blocks import servo
 from tifs_vss.core.contract import signals
 from tifs_vss.core.contract.config import ConfigError
 from tifs_vss.core.contract.units import DEG, FT, FT_LB, KT, LBF, PSF
@@ -78,7 +78,7 @@ def test_travel_agrees_with_the_physics_aircraft_file():
 
 
 def _edit_config(tmp_path: Path, edit) -> Path:
-    data = yaml.safe_load((Path(servo.__file__).parents[2] / "config" / "servos.yaml").read_text())
+    data = yaml.safe_load((Path(servo.__file__).parents[3] / "config" / "servos.yaml").read_text())
     edit(data)
     p = tmp_path / "servos.yaml"
     p.write_text(yaml.safe_dump(data))

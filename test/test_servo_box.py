@@ -30,7 +30,7 @@ from test_zenoh_link import free_port, read_event
 
 from tifs_vss import convert
 from tifs_vss import zenoh_link as zl
-from tifs_vss.core import servo
+from tifs_vss.core.blocks import servo
 from tifs_vss.core.contract import patch_panel
 from tifs_vss.graph_client import GraphClient, wait_for
 from tifs_vss.nodes.base import message_type, topic_qos

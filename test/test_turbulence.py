@@ -1,4 +1,4 @@
-"""Canned turbulence, its analytic spectra and the Rice integrals (tifs_vss/core/turbulence.py).
+"""Canned turbulence, its analytic spectra and the Rice integrals (tifs_vss/core/blocks/turbulence.py).
 
 Report AFFDL-TR-72-39 Section 4.4.4 (eqs. 4.28 to 4.37, the Dryden spectrum 4.35), Sections 6.3 and 6.4;
 MIL-F-8785C 3.7. Each check is against a closed form or a number printed in the report.
@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from scipy import signal, stats
 
-from tifs_vss.core import turbulence as tb
+from tifs_vss.core.blocks import turbulence as tb
 from tifs_vss.core.contract import signals, units
 from tifs_vss.core.contract.config import ConfigError, Section
 from tifs_vss.core.physics import atmosphere

@@ -43,7 +43,7 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from .core import feel, gust_estimator, safety, sensors, servo, turbulence
+from .core.blocks import feel, gust_estimator, safety, sensors, servo, turbulence
 from .core.contract import patch_panel as pp
 from .core.contract import signals
 from .core.contract.config import ConfigError, load_yaml

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from .core import analysis, reduction
-from .core import servo as servo_mod
+from .core.blocks import servo as servo_mod
 from .quicklook import display_unit
 from .reduce_data import (
     ENGAGE_SETTLE,

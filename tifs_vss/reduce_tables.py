@@ -10,8 +10,8 @@ from scipy import signal as sps
 
 from .core import analysis, reduction
 from .core import fdr as fdr_mod
-from .core import safety as safety_mod
-from .core import servo as servo_mod
+from .core.blocks import safety as safety_mod
+from .core.blocks import servo as servo_mod
 from .quicklook import display_unit
 from .reduce_data import (
     AXIS_GROUP,

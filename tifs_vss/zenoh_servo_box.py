@@ -1,8 +1,9 @@
 """`tifs servo-box`: the servo emulation as a process of its own on the servo host, talking over Zenoh only.
 
-The box runs the same core block as the graph's ``servo_emulator`` node, :class:`tifs_vss.core.servo.ServoEmulator`
-(Table 4.1), built by the same factory, where the servo amplifiers would be, through the same step function
-(:func:`tifs_vss.core.batch.servo_emulator_step`), with no DDS and no ROS runtime. Each ``servo/enable`` of
+The box runs the same core block as the graph's ``servo_emulator`` node,
+:class:`tifs_vss.core.blocks.servo.ServoEmulator` (Table 4.1), built by the same factory, where the servo
+amplifiers would be, through the same step function (:func:`tifs_vss.core.batch.servo_emulator_step`), with
+no DDS and no ROS runtime. Each ``servo/enable`` of
 frame k from the VSS side's ``zenoh_servo_bridge`` steps it once and ``servo/state`` of frame k goes back
 (key expressions: :mod:`tifs_vss.zenoh_link`). When the VSS link is lost or falls silent, the box steps on its
 own clock with no engage-enable, so the block's own heartbeat logic hands the surfaces to the safety pilot;
@@ -26,7 +27,8 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from . import zenoh_link as zl
-from .core import batch, factory, servo
+from .core import batch, factory
+from .core.blocks import servo
 from .core.contract.config import ConfigError
 
 HELP = "run the servo emulation (Table 4.1) as a separate servo box over Zenoh, with its own fail-safe"

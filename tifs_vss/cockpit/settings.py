@@ -6,7 +6,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from ..core import feel
+from ..core.blocks import feel
 from ..core.contract import units
 from ..core.contract.config import Section
 

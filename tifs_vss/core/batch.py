@@ -34,17 +34,17 @@ from typing import Any
 import numpy as np
 
 from . import analysis
-from . import feel as feel_mod
-from . import gust_estimator as gust_mod
 from . import scenario as scenario_mod
-from . import servo as servo_mod
-from .airframe import Airframe
+from .blocks import feel as feel_mod
+from .blocks import gust_estimator as gust_mod
+from .blocks import servo as servo_mod
+from .blocks.airframe import Airframe
+from .blocks.model_computer import EnsembleModelComputer
+from .blocks.safety import SafetyTrip, TripRecord
 from .contract import patch_panel, signals
 from .contract.config import ConfigError
 from .contract.units import DEG
 from .factory import Settings, build_blocks, prepare_scenario
-from .model_computer import EnsembleModelComputer
-from .safety import SafetyTrip, TripRecord
 
 ENGAGED = signals.VssStatus.STATE_ENGAGED
 ENGAGE_STATION = "rig"  # the station `tifs rig` engages from

@@ -44,7 +44,8 @@ from typing import Any
 
 import numpy as np
 
-from . import factory, servo
+from . import factory
+from .blocks import servo
 from .contract import patch_panel, units
 from .contract.config import ConfigError, Section, config_dir, resolve
 

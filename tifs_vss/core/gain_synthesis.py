@@ -29,7 +29,7 @@ import yaml
 from scipy.linalg import solve_continuous_are, solve_continuous_lyapunov
 from scipy.optimize import minimize
 
-from . import servo
+from .blocks import servo
 from .contract import units
 from .contract.config import ConfigError, Section, resolve
 from .contract.units import DEG, FT, G0

@@ -1,7 +1,7 @@
 """The `airframe` node: the TIFS plant and its sensors, the frame master of the graph (owns simulated time).
 
 Steps 0 and 8 of the frame (docs/architecture.md): it publishes ``tifs[k]`` (the inertial state from the
-sensors) and ``air[k]`` (vanes and pitot-static) of :class:`tifs_vss.core.airframe.Airframe`, and integrates
+sensors) and ``air[k]`` (vanes and pitot-static) of :class:`tifs_vss.core.blocks.airframe.Airframe`, and integrates
 x_p[k] -> x_p[k+1] with ``servo[k]``. The clock, the hold at a frame, the re-send of an incomplete frame and
 the real-time deadline loop are the :class:`~tifs_vss.nodes.base.FrameMasterNode`'s; this file is the wiring.
 

@@ -1,7 +1,7 @@
 """The `feel_system` node: evaluation-pilot forces in, cockpit controls and model controls out (Section VII).
 
 Step 2 of the frame (docs/architecture.md): ``pilot[k]`` and the model's state of frame k-1 (bobweight and
-gradient schedules) into :class:`tifs_vss.core.feel.FeelSystem`; out ``cockpit[k]`` and ``model_ctl[k]``.
+gradient schedules) into :class:`tifs_vss.core.blocks.feel.FeelSystem`; out ``cockpit[k]`` and ``model_ctl[k]``.
 The first frame has no model state yet: the block takes ``None`` (no bobweight), as the batch simulator does.
 Model controls are increments from the model's trim deflections (the block's default neutral).
 """

@@ -1,6 +1,6 @@
 """The `gust_estimator` node: the measured gust, vane minus inertial (Section 6.1, Fig. 6.1).
 
-Step 3 of the frame: ``tifs[k]`` and ``air[k]`` into :class:`tifs_vss.core.gust_estimator.GustEstimator`;
+Step 3 of the frame: ``tifs[k]`` and ``air[k]`` into :class:`tifs_vss.core.blocks.gust_estimator.GustEstimator`;
 out ``gust[k]``, to the alleviation path of the model following and, when the scenario patches it so, to the
 model computer. The estimator's mode follows the scenario's model gust source (Section 2.5 table).
 """

@@ -2,7 +2,7 @@
 
 Step 4 of the frame (docs/architecture.md): ``model_ctl[k]`` (feel system), ``auto[k]`` (automatic test
 inputs), ``model_gust[k]`` (the patch panel's choice: measured, canned or nothing), ``vss[k-1]`` and
-``tifs[k]`` into :class:`tifs_vss.core.model_computer.ModelComputer`; out ``model[k]`` and ``model_tcg[k]``.
+``tifs[k]`` into :class:`tifs_vss.core.blocks.model_computer.ModelComputer`; out ``model[k]`` and ``model_tcg[k]``.
 
 While ``vss[k-1]`` is not ENGAGED the model tracks the TIFS; on the first frame it is, the block initializes
 from ``tifs[k]`` in its own trim (smooth engagement, Section 2.5). The feel system's controls are increments

@@ -2,7 +2,7 @@
 
 Step 5 of the frame (docs/architecture.md): ``model_tcg[k]`` (the model at the TIFS c.g.), ``tifs[k]``,
 ``gust[k]`` (gust alleviation), ``vss[k-1]`` (engage state) and ``safety_pilot[k]`` (the positions it tracks
-while disengaged) into :class:`tifs_vss.core.model_following.ModelFollowing`; out ``cmd[k]`` (the surface
+while disengaged) into :class:`tifs_vss.core.blocks.model_following.ModelFollowing`; out ``cmd[k]`` (the surface
 commands) and ``err[k]`` (the following errors), published in that order (the safety trip triggers on err).
 
 The gains are built as the batch simulator builds them (:func:`tifs_vss.core.factory.build_gains`): the gain

@@ -1,7 +1,7 @@
 """The `safety_trip` node: monitors the graph, serves engage, dump and reset, publishes status and heartbeat.
 
 Step 6 of the frame (docs/architecture.md): ``cmd[k]``, ``tifs[k]``, ``air[k]``, ``err[k]`` and ``servo[k-1]``
-into :class:`tifs_vss.core.safety.SafetyTrip`; out ``vss[k]`` (VssStatus: engage light, disengage warning,
+into :class:`tifs_vss.core.blocks.safety.SafetyTrip`; out ``vss[k]`` (VssStatus: engage light, disengage warning,
 trip latch and cause) and ``enable[k]`` (the engage-enable heartbeat the servos obey, Section VIII).
 
 Node supervision is by data age, not DDS liveliness (a killed process stays in the DDS graph for the ~20 s
@@ -34,7 +34,8 @@ from typing import Any
 
 from tifs_msgs.srv import Disengage, Engage, ResetTrip
 
-from ..core import batch, factory, safety
+from ..core import batch, factory
+from ..core.blocks import safety
 from ..core.contract import signals
 from ..core.contract.config import ConfigError
 from .base import Frame, Input, ParamSpec, VssNode, run_node

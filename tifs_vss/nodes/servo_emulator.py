@@ -1,7 +1,7 @@
 """The `servo_emulator` node: the TIFS control-surface servos (Table 4.1) behind the engage-enable heartbeat.
 
 Step 7 of the frame: ``cmd[k]``, ``enable[k]``, ``safety_pilot[k]`` and ``tifs[k]`` (q-bar and alpha for the
-hinge moments, airspeed and altitude for the thrust) into :class:`tifs_vss.core.servo.ServoEmulator`; out
+hinge moments, airspeed and altitude for the thrust) into :class:`tifs_vss.core.blocks.servo.ServoEmulator`; out
 ``servo[k]``. The node only feeds the block: the block obeys ``cmd`` only while the heartbeat is fresh
 (its ``sequence`` advancing) and otherwise drives the surfaces to the safety pilot's positions.
 
@@ -29,7 +29,8 @@ from __future__ import annotations
 import sys
 from typing import Any
 
-from ..core import batch, factory, servo
+from ..core import batch, factory
+from ..core.blocks import servo
 from ..core.contract import signals
 from .base import Frame, Input, ParamSpec, VssNode, run_node
 

@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 from scipy import optimize
 
-from .. import model_following
+from ..blocks import model_following
 from ..contract.units import DEG, G0
 from ..physics import tifs_aero, trim
 from ..physics.aircraft import AircraftModel

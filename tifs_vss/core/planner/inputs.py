@@ -7,11 +7,11 @@ import math
 import os
 from dataclasses import dataclass, field
 
+from ..blocks.servo import ServoConfig
+from ..blocks.servo import load_config as load_servo_config
 from ..contract.config import ConfigError, Section
 from ..physics import atmosphere, envelopes, tifs_aero, trim
 from ..physics.aircraft import AircraftModel, load_aircraft
-from ..servo import ServoConfig
-from ..servo import load_config as load_servo_config
 from .settings import PlanSettings, load_settings
 
 VSS_CHANNELS = tifs_aero.VSS_CONTROLS

@@ -8,9 +8,9 @@ from collections.abc import Mapping
 
 from scipy import optimize
 
+from ..blocks.servo import HYDRAULIC_CHANNELS
 from ..contract.units import DEG
 from ..physics import hinge_moments, limits, tifs_aero, trim
-from ..servo import HYDRAULIC_CHANNELS
 from .inputs import _RHO0, VSS_CHANNELS, PlanInputs
 from .operating_points import OperatingPoint
 

@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from .. import model_following, turbulence
+from ..blocks import model_following, turbulence
 from ..contract.units import DEG, FT
 from ..physics import atmosphere
 from .aero import coefficients, pitch_trim

@@ -163,7 +163,7 @@ def monte_carlo(
         ],
         "tables": _exceedance_tables(rows, trip_rows),
         "notes": [
-            "The TIFS flies the model-following law of core/model_following.py with gains synthesized for the "
+            "The TIFS flies the model-following law of core/blocks/model_following.py with gains synthesized for the "
             "condition; Rice's (4.36)/(4.37) assume the DLF cancels the gust lift through its servo alone. The "
             "difference between the two columns is what the real law adds (feedback, the model's short-period "
             "response to the gust, the servo's load-dependent rate).",

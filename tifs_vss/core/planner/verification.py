@@ -18,7 +18,7 @@ from .inputs import FRAME_RATE, PlanInputs
 from .results import PlanReport, limit_label, to_display
 from .simulation import one_to_one_condition, planned_scenario
 
-# what the safety trip calls each planner limit (core/safety.py check names), for --verify
+# what the safety trip calls each planner limit (core/blocks/safety.py check names), for --verify
 SAFETY_CHECKS: dict[str, tuple[str, ...]] = {
     "dlf_operational": ("cmd.direct_lift_flap",),
     "stall": ("limits.stall",),

@@ -24,9 +24,9 @@ from typing import Any, Protocol
 import numpy as np
 from scipy import linalg
 
+from ..contract import signals, units
+from ..contract.config import ConfigError, Section, load_yaml, resolve
 from . import streams
-from .contract import signals, units
-from .contract.config import ConfigError, Section, load_yaml, resolve
 
 COMPONENTS = ("u", "v", "w", "p", "q", "r")
 MODELS = ("dryden", "von_karman")

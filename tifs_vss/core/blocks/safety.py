@@ -25,11 +25,11 @@ from typing import Any
 
 import numpy as np
 
-from .contract import patch_panel, signals, units
-from .contract.config import ConfigError, Section
-from .contract.signals import EngageEnable, VssStatus
-from .physics import envelopes, hinge_moments, limits
-from .physics.aircraft import load_aircraft
+from ..contract import patch_panel, signals, units
+from ..contract.config import ConfigError, Section
+from ..contract.signals import EngageEnable, VssStatus
+from ..physics import envelopes, hinge_moments, limits
+from ..physics.aircraft import load_aircraft
 from .servo import HYDRAULIC_CHANNELS, ServoConfig
 from .servo import load_config as load_servo_config
 

@@ -1,7 +1,7 @@
 """The gust estimator of the TIFS (report Section 6.1, Fig. 6.1): gust = compensated vane minus inertial.
 
 The vane and pitot signals are compensated for position error and angular rates (the exact inverse of the
-vane kinematics of core/sensors.py), the inertial angles come from the TIFS state's inertial velocity, and
+vane kinematics of core/blocks/sensors.py), the inertial angles come from the TIFS state's inertial velocity, and
 alpha_g, beta_g, V_g and (u_g, v_g, w_g) are their differences, with no small-angle assumption. q_g and r_g
 come from the frozen-field hypothesis or are NaN; p_g is NaN. Every output passes a first-order lag (6.4 Hz
 by default, Section 6.3). The modes (Section 2.5) choose alleviation and the model's gust input.
@@ -18,8 +18,8 @@ from typing import Any
 
 import numpy as np
 
-from .contract import signals, units
-from .contract.config import Section
+from ..contract import signals, units
+from ..contract.config import Section
 from .sensors import SensorSettings, Vane, cross, load_sensor_settings
 from .turbulence import COMPONENTS, FirstOrderLag, air_angles
 

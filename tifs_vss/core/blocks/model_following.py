@@ -24,8 +24,8 @@ from typing import Any
 
 import numpy as np
 
-from .contract import signals
-from .gain_synthesis import (
+from ..contract import signals
+from ..gain_synthesis import (
     CONTROLS,
     ERROR_SIGNAL,
     ERRORS,
@@ -36,8 +36,8 @@ from .gain_synthesis import (
     load_gain_set,
     state_signals,
 )
-from .physics import transforms
-from .physics.aircraft import load_aircraft
+from ..physics import transforms
+from ..physics.aircraft import load_aircraft
 
 PARTS = ("feedforward", "feedback", "gust")
 _THROTTLE = CONTROLS.index("throttle")

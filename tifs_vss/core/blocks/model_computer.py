@@ -38,11 +38,11 @@ from typing import Any
 
 import numpy as np
 
-from .contract import signals
-from .physics import transforms
-from .physics.aircraft import AircraftModel, load_aircraft
-from .physics.rigid_body import FlightDynamics, Gust, nan_state
-from .physics.trim import FlightCondition, TrimError, TrimResult, trim
+from ..contract import signals
+from ..physics import transforms
+from ..physics.aircraft import AircraftModel, load_aircraft
+from ..physics.rigid_body import FlightDynamics, Gust, nan_state
+from ..physics.trim import FlightCondition, TrimError, TrimResult, trim
 
 
 class ModelComputer:

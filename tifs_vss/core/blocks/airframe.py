@@ -7,11 +7,11 @@
     airframe.step(dt, servo_k)                     # step 8: integrate x_p[k] -> x_p[k+1] with servo[k] held
 
 Order of effects in :meth:`output`: (1) the gust of frame k -- the ``gust`` argument, else the block's own
-natural-turbulence source (``turbulence``, a :class:`~tifs_vss.core.turbulence.TurbulenceSource`), else
+natural-turbulence source (``turbulence``, a :class:`~tifs_vss.core.blocks.turbulence.TurbulenceSource`), else
 smooth air -- is latched for the frame; (2) the derivatives at x_p[k] with the surfaces and thrust latched
 by the previous :meth:`step` (the surfaces are where servo[k-1] left them: zero-order hold); (3) the
 AircraftState record (true inertial state at the c.g., total air data, accelerometers at c.g. and pilot
-station, eq. 4.5); (4) the air-data sensors (``sensors``, an :class:`~tifs_vss.core.sensors.AirDataSensors`,
+station, eq. 4.5); (4) the air-data sensors (``sensors``, an :class:`~tifs_vss.core.blocks.sensors.AirDataSensors`,
 see that module) produce the AirData record; without sensors, a perfect pitot-static system and vanes at the
 c.g. (:func:`tifs_vss.core.physics.atmosphere.air_data`).
 
@@ -38,11 +38,11 @@ from typing import Any
 
 import numpy as np
 
-from .contract import signals
-from .physics import atmosphere
-from .physics.aircraft import AircraftModel, load_aircraft
-from .physics.rigid_body import FlightDynamics, Gust, nan_state
-from .physics.trim import TrimResult
+from ..contract import signals
+from ..physics import atmosphere
+from ..physics.aircraft import AircraftModel, load_aircraft
+from ..physics.rigid_body import FlightDynamics, Gust, nan_state
+from ..physics.trim import TrimResult
 
 SURFACE_CHANNELS = signals.SERVO_CHANNELS  # elevator ... gear, the ServoStates channels
 

@@ -41,10 +41,10 @@ from typing import Any
 import numpy as np
 from scipy import linalg
 
+from ..contract import signals
+from ..contract.config import Section
+from ..physics import atmosphere
 from . import streams
-from .contract import signals
-from .contract.config import Section
-from .physics import atmosphere
 from .streams import MemberSeeds
 from .turbulence import body_velocity
 

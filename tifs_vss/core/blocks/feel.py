@@ -22,9 +22,9 @@ from typing import Any
 
 import numpy as np
 
-from .contract import msgdef, units
-from .contract.config import ConfigError, Section
-from .contract.signals import CockpitControls, ModelControls
+from ..contract import msgdef, units
+from ..contract.config import ConfigError, Section
+from ..contract.signals import CockpitControls, ModelControls
 from .servo import second_order_foh, stack
 
 AXES = ("column", "wheel", "pedals")

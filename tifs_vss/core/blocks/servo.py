@@ -24,11 +24,11 @@ from typing import Any
 import numpy as np
 from scipy.linalg import expm
 
-from .contract import signals
-from .contract.config import Section
-from .contract.signals import ServoState, ServoStates
-from .physics import hinge_moments
-from .physics.aircraft import load_aircraft
+from ..contract import signals
+from ..contract.config import Section
+from ..contract.signals import ServoState, ServoStates
+from ..physics import hinge_moments
+from ..physics.aircraft import load_aircraft
 
 FAILURE_NONE = ServoState.FAILURE_NONE
 FAILURE_STUCK = ServoState.FAILURE_STUCK
