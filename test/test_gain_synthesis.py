@@ -1,4 +1,4 @@
-"""Gain synthesis (tifs_vss/core/gain_synthesis.py) against AFFDL-TR-72-39 Sections II.3, II.4, V and VI.
+"""Gain synthesis (tifs_vss/core/design/gain_synthesis.py) against AFFDL-TR-72-39 Sections II.3, II.4, V and VI.
 
 The published gains (Tables 5.1 and 5.3, "Landing Approach Island" columns) were computed by Reference 4 from
 "the best estimates obtainable from wind tunnel data and engineering computation" (Section 6.2); ours come from
@@ -14,9 +14,9 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from tifs_vss.core import gain_synthesis as gs
 from tifs_vss.core.contract.config import ConfigError, config_dir
 from tifs_vss.core.contract.units import DEG, FT, G0
+from tifs_vss.core.design import gain_synthesis as gs
 from tifs_vss.core.physics import atmosphere
 from tifs_vss.core.physics.aircraft import load_aircraft
 from tifs_vss.core.physics.linearize import GUSTS, STATES, LinearModel, linearize

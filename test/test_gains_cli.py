@@ -13,8 +13,8 @@ import sys
 import pytest
 
 from tifs_vss import gains_cli
-from tifs_vss.core import gain_synthesis as gs
 from tifs_vss.core.contract.units import DEG
+from tifs_vss.core.design import gain_synthesis as gs
 
 LA = "conditions/landing_approach_island.yaml"
 

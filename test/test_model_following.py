@@ -11,12 +11,12 @@ import math
 import numpy as np
 import pytest
 
-from tifs_vss.core import gain_synthesis as gs
 from tifs_vss.core.blocks.airframe import Airframe
 from tifs_vss.core.blocks.model_computer import EnsembleModelComputer, ModelComputer
 from tifs_vss.core.blocks.model_following import ModelFollowing, ModelFollowingSettings, control_shapes
 from tifs_vss.core.contract import signals
 from tifs_vss.core.contract.units import DEG, FT
+from tifs_vss.core.design import gain_synthesis as gs
 from tifs_vss.core.physics.trim import load_condition
 
 ENGAGED = signals.VssStatus(state=signals.VssStatus.STATE_ENGAGED)

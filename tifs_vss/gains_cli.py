@@ -26,8 +26,8 @@ import argparse
 import json
 import sys
 
-from .core import gain_synthesis as gs
 from .core.contract.config import ConfigError
+from .core.design import gain_synthesis as gs
 from .core.physics.trim import TrimError
 from .trim_cli import add_condition_arguments, condition_from_args, parse_quantity
 

@@ -233,7 +233,7 @@ def gain_file(name: str) -> Path:
 def build_gains(sc: scenario_mod.Scenario, settings: Settings) -> tuple[Any, Any]:
     """(gain set, synthesis or None): the named gain file (settings, else the scenario's ``gains``), else gains
     synthesized for the scenario's condition and model (:func:`.gain_synthesis.synthesize`, Section V)."""
-    from . import gain_synthesis
+    from .design import gain_synthesis
 
     name = settings.gains or getattr(sc, "gains", None)
     if name:

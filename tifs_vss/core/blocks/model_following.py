@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from ..contract import signals
-from ..gain_synthesis import (
+from ..design.gain_synthesis import (
     CONTROLS,
     ERROR_SIGNAL,
     ERRORS,

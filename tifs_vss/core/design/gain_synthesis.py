@@ -29,15 +29,15 @@ import yaml
 from scipy.linalg import solve_continuous_are, solve_continuous_lyapunov
 from scipy.optimize import minimize
 
-from .blocks import servo
-from .contract import units
-from .contract.config import ConfigError, Section, resolve
-from .contract.units import DEG, FT, G0
-from .physics import atmosphere, transforms
-from .physics.aircraft import load_aircraft
-from .physics.linearize import GUSTS, STATES, LinearModel, linearize
-from .physics.rigid_body import gravity_body
-from .physics.trim import TrimError, require_converged, trim
+from ..blocks import servo
+from ..contract import units
+from ..contract.config import ConfigError, Section, resolve
+from ..contract.units import DEG, FT, G0
+from ..physics import atmosphere, transforms
+from ..physics.aircraft import load_aircraft
+from ..physics.linearize import GUSTS, STATES, LinearModel, linearize
+from ..physics.rigid_body import gravity_body
+from ..physics.trim import TrimError, require_converged, trim
 
 # -- names ----------------------------------------------------------------------------------------------------
 
@@ -1568,7 +1568,7 @@ def synthesize(
         name=name or f"synthesized_{plant.condition.name or 'condition'}",
         description=f"Synthesized from the linearized TIFS at {plant.condition.name or 'the condition'}"
         + (f" for the model {design.model}" if design.model else ""),
-        source="tifs gains --synthesize (tifs_vss.core.gain_synthesis)",
+        source="tifs gains --synthesize (tifs_vss.core.design.gain_synthesis)",
         design=design,
         feedforward=ff,
         forms=dict(forms),
