@@ -16,8 +16,8 @@ import math
 import numpy as np
 from scipy import signal as sps
 
-from tifs_vss.core.analysis import second_order_step
 from tifs_vss.core.contract import signals
+from tifs_vss.core.data.analysis import second_order_step
 
 DT = 0.01  # [s], 100 Hz frames (Section VIII)
 ALPHA_OMEGA_N, ALPHA_ZETA = 2.5, 0.8  # [rad/s], [1]

@@ -1,4 +1,4 @@
-"""Data-reduction functions (tifs_vss/core/analysis.py) against closed forms and the report's worked example.
+"""Data-reduction functions (tifs_vss/core/data/analysis.py) against closed forms and the report's worked example.
 
 Section VIII names the programs (least squares, harmonic analysis, natural frequency and damping of lightly
 damped modes and the maximum-slope method for heavily damped ones); Section VI the power spectra; Section
@@ -14,7 +14,7 @@ import pytest
 from scipy import integrate
 from scipy import signal as sps
 
-from tifs_vss.core import analysis as an
+from tifs_vss.core.data import analysis as an
 
 FS = 100.0
 

@@ -1,4 +1,4 @@
-"""Flight-data-recorder mode (tifs_vss/core/fdr.py) against report Section VIII and closed forms.
+"""Flight-data-recorder mode (tifs_vss/core/data/fdr.py) against report Section VIII and closed forms.
 
 Section VIII: "Up to 58 channels ... at speeds of 50 or 100 samples of each channel per second ... a 10-bit
 binary number plus a sign bit. The resulting recording system accuracy is approximately 2/10% or better.
@@ -14,9 +14,9 @@ import numpy as np
 import pytest
 import yaml
 
-from tifs_vss.core import fdr
 from tifs_vss.core.contract import patch_panel
 from tifs_vss.core.contract.config import ConfigError, config_dir
+from tifs_vss.core.data import fdr
 
 
 def _config(tmp_path, **changes):

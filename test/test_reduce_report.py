@@ -16,8 +16,9 @@ import pytest
 from scipy import stats
 
 from tifs_vss import reduce, sim_cli
-from tifs_vss.core import batch, reduction
+from tifs_vss.core import batch
 from tifs_vss.core.contract.config import config_dir
+from tifs_vss.core.data import reduction
 
 pytestmark = pytest.mark.slow
 BAGS = Path(__file__).resolve().parents[1] / "bags"
@@ -162,7 +163,7 @@ def test_numerically_zero_is_rounding_at_the_flights_scale():
 def test_band_ratio_interval_holds_the_true_ratio_of_white_noise():
     """Two seeded white records with a power ratio of 2.25: the F interval of their band powers contains it, and
     the same record against itself is told apart in no band."""
-    from tifs_vss.core import analysis
+    from tifs_vss.core.data import analysis
 
     rng = np.random.default_rng(11)
     a, b = 1.5 * rng.standard_normal(4096), rng.standard_normal(4096)

@@ -1807,7 +1807,7 @@ def read_signals(
     meta: dict[str, tuple[str, str, str, str]] = {}
     for name in names:
         if name.startswith("fdr:"):
-            from .core.fdr import FDR_TOPIC
+            from .core.data.fdr import FDR_TOPIC
 
             topic, field, unit, desc = FDR_TOPIC, name[4:], panel.signal(name[4:]).unit, "FDR channel"
         else:

@@ -20,7 +20,7 @@ nodes it sees in the graph (``tifs-record-graph: {...}``): the rig flies no fram
 matched every publisher of every recorded topic.
 
 With ``--fdr`` it also writes the flight-data-recorder channel table (report Section VIII;
-:mod:`tifs_vss.core.fdr`) on ``/fdr/channels`` alongside the full-rate topics.
+:mod:`tifs_vss.core.data.fdr`) on ``/fdr/channels`` alongside the full-rate topics.
 
 For the rig: :func:`start_recorder` runs it as a process and returns a :class:`RecorderProcess`.
 """
@@ -43,9 +43,9 @@ from typing import Any
 import numpy as np
 
 from . import bag
-from .core import fdr as fdr_core
 from .core.contract import patch_panel as patch_panel_mod
 from .core.contract import signals
+from .core.data import fdr as fdr_core
 
 HELP = "record patch-panel topics to a crash-safe rosbag2 MCAP bag (optionally with the FDR channel table)"
 SUMMARY_PREFIX = "tifs-record-summary: "
@@ -108,7 +108,7 @@ def qos_from_profile(profile: dict):
 class FdrTable:
     """Assembles FDR channels frame by frame from decoded messages and writes SignalSample records.
 
-    Frames are assembled across topics with :class:`tifs_vss.core.fdr.FrameAssembler`, so a frame's channels
+    Frames are assembled across topics with :class:`tifs_vss.core.data.fdr.FrameAssembler`, so a frame's channels
     all come from that frame, whatever order the topics arrive in.
     """
 

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from . import bag, bag_columns
-from .core import analysis
+from .core.data import analysis
 
 # (field, label) of the model-following pages (Figures 5.1 to 5.7); model_tcg.<field> against tifs.<field>
 LONGITUDINAL = [
@@ -324,7 +324,7 @@ def _sign(field: str) -> float:
 def scale(data: BagData, name: str) -> float:
     """The largest magnitude [SI] the quantity of ``name`` reaches in the record, over the model and TIFS
     channels of the same unit (angles with the trim attitudes, rates with rates, load factors and V-dot as
-    accelerations): the scale against which :func:`tifs_vss.core.reduction.numerically_zero` judges it."""
+    accelerations): the scale against which :func:`tifs_vss.core.data.reduction.numerically_zero` judges it."""
     s = data.get(name)
     unit = s.unit if s is not None else ""
     if unit not in data.scales:

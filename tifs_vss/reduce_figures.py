@@ -11,8 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .core import analysis, reduction
 from .core.blocks import servo as servo_mod
+from .core.data import analysis, reduction
 from .quicklook import display_unit
 from .reduce_data import (
     ENGAGE_SETTLE,
@@ -313,7 +313,7 @@ PSD_SEGMENT = 4096  # samples at most a Welch segment (0.024 Hz at 100/s): an ho
 
 
 def _quarter(n: int) -> int:
-    """:func:`tifs_vss.core.analysis.psd`'s default segment: the power of two below a quarter of the record."""
+    """:func:`tifs_vss.core.data.analysis.psd`'s default segment: the power of two below a quarter of the record."""
     return max(16, int(2 ** np.floor(np.log2(n / 4))))
 
 

@@ -4,7 +4,7 @@ channels that did not move, and band powers of the spectra compared (report Figu
 
 from __future__ import annotations
 
-from .core import reduction
+from .core.data import reduction
 from .reduce_figures import BANDS
 
 LABELS = {

@@ -8,10 +8,10 @@ import functools
 import numpy as np
 from scipy import signal as sps
 
-from .core import analysis, reduction
-from .core import fdr as fdr_mod
 from .core.blocks import safety as safety_mod
 from .core.blocks import servo as servo_mod
+from .core.data import analysis, reduction
+from .core.data import fdr as fdr_mod
 from .quicklook import display_unit
 from .reduce_data import (
     AXIS_GROUP,
@@ -51,7 +51,7 @@ PERIODOGRAM_POINTS = 1 << 17  # 0.0008 Hz at 100 frames/s
 
 def following_table(data: BagData) -> list[dict]:
     """Error statistics per channel; ``model_still`` / ``tifs_still`` where that record is numerically zero
-    (:func:`tifs_vss.core.reduction.numerically_zero` at the flight's scale of the quantity), so a ratio to
+    (:func:`tifs_vss.core.data.reduction.numerically_zero` at the flight's scale of the quantity), so a ratio to
     it, a correlation or a delay would be a number without meaning."""
     rows = []
     for f, label, _t, m, x in _following_pairs(data):
@@ -87,7 +87,7 @@ def following_table(data: BagData) -> list[dict]:
 def drift_table(data: BagData, limits: dict[str, float]) -> list[dict]:
     """Recorded following errors (err.*) against the configured limits over the engaged span: each one's peak
     as a fraction of its limit and, where its moving mean passes ``DRIFT_FRACTION`` of it, where the TIFS and
-    the model drift apart (:func:`tifs_vss.core.reduction.drift`), with both responses there."""
+    the model drift apart (:func:`tifs_vss.core.data.reduction.drift`), with both responses there."""
     rows = []
     for e, f in ERRORS.items():
         s, limit = data.get(f"err.{e}"), limits.get(e)

@@ -21,9 +21,9 @@ from rclpy.experimental import EventsExecutor
 from rclpy.serialization import deserialize_message
 
 from . import convert
-from .core import analysis
 from .core.contract import patch_panel as pp
 from .core.contract import signals, units
+from .core.data import analysis
 from .nodes import wire
 from .nodes.base import message_type, topic_qos
 
@@ -143,7 +143,7 @@ class Monitor:
     # -- summaries ---------------------------------------------------------------------------------------
     def following_summary(self) -> dict[str, dict[str, float]]:
         """RMS and max |error| of every following error over the frames the law flew engaged, in display units:
-        the same statistics as ``tifs sim`` (:func:`tifs_vss.core.analysis.engaged_error_statistics`)."""
+        the same statistics as ``tifs sim`` (:func:`tifs_vss.core.data.analysis.engaged_error_statistics`)."""
         with self.lock:
             if not self.errors:
                 return {"_frames": {"following": 0, "engaged": 0}}

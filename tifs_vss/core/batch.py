@@ -33,7 +33,6 @@ from typing import Any
 
 import numpy as np
 
-from . import analysis
 from . import scenario as scenario_mod
 from .blocks import feel as feel_mod
 from .blocks import gust_estimator as gust_mod
@@ -44,6 +43,7 @@ from .blocks.safety import SafetyTrip, TripRecord
 from .contract import patch_panel, signals
 from .contract.config import ConfigError
 from .contract.units import DEG
+from .data import analysis
 from .factory import Settings, build_blocks, prepare_scenario
 
 ENGAGED = signals.VssStatus.STATE_ENGAGED

@@ -463,7 +463,7 @@ def _json(x: Any) -> Any:
 def exceedance_totals(campaign: Campaign, rows: list[dict[str, Any]]) -> dict[str, Any]:
     """The exceedance counts of every row summed: per signal, the measured rate of each level with its exact
     95 % Poisson interval, the rms, N_0, and Rice's (4.28) with the measured sigma and N_0."""
-    from .analysis import poisson_interval
+    from .data.analysis import poisson_interval
 
     exc = campaign.exceedance
     done = [r for r in rows if "exceedances" in r]

@@ -11,9 +11,9 @@ from typing import Any
 
 import numpy as np
 
-from ..analysis import poisson_interval
 from ..contract import signals
 from ..contract.units import DEG, KT
+from ..data.analysis import poisson_interval
 from ..physics import trim
 from .inputs import FRAME_RATE, PlanInputs
 from .operating_points import matched_trim, model_condition, trim_operating_point

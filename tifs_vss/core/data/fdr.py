@@ -34,10 +34,10 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import signal as sps
 
-from .contract import units
-from .contract.config import ConfigError, Section
-from .contract.patch_panel import PatchPanel
-from .contract.patch_panel import default as default_panel
+from ..contract import units
+from ..contract.config import ConfigError, Section
+from ..contract.patch_panel import PatchPanel
+from ..contract.patch_panel import default as default_panel
 
 FDR_TOPIC = "/fdr/channels"  # the channel table in a bag (tifs_msgs/SignalSample)
 MAX_CHANNELS = 58  # Section VIII
