@@ -2,7 +2,7 @@
 
 JSBSim (the ``jsbsim`` wheel from PyPI, model ``c172x``) flies the same number of frames at the same frame rate as
 our closed loop; it runs in a temporary directory (it writes nothing into the checkout) with its output off.
-Our side is :mod:`tifs_vss.core.batch`: one run (two airframes, the controller, servos, feel system, sensors, gust
+Our side is :mod:`tifs_vss.core.sim.batch`: one run (two airframes, the controller, servos, feel system, sensors, gust
 estimator and safety trip in the frame order of docs/architecture.md) and a vectorized ensemble. Figures are
 frames per second of wall time for the flying only (set-up -- trims, gain synthesis -- is reported apart), the
 ensemble's as member-frames per second. The rounds interleave JSBSim and our runs so that a noisy neighbour on the
@@ -31,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from tifs_vss.core import batch
+from tifs_vss.core.sim import batch
 
 SINGLE_TARGET = 0.25  # one run >= 0.25 x JSBSim's frames/s
 ENSEMBLE_TARGET = 5.0  # an ensemble >= 5 x JSBSim's aggregate frames/s

@@ -29,8 +29,8 @@ from typing import Any
 import yaml
 
 from tifs_vss import campaign_runner as runner
-from tifs_vss.core import campaign
 from tifs_vss.core.contract.config import config_dir
+from tifs_vss.core.sim import campaign
 
 TARGET = 1.6  # 2 local workers >= 1.6 x one worker
 SOURCE = "campaigns/rice_section_4_4_4.yaml"

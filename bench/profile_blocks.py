@@ -1,6 +1,6 @@
 """Per-block cost of one frame of the closed loop: ms of CPU per frame for each block, single run and ensemble.
 
-Runs the batch simulator (tifs_vss.core.batch, the same step functions every node calls) with a timer around
+Runs the batch simulator (tifs_vss.core.sim.batch, the same step functions every node calls) with a timer around
 each block's entry point and prints JSON (and a short table on stderr)::
 
     python bench/profile_blocks.py [--scenario elevator_step] [--frames 600] [--ensemble 256] [--profile]
@@ -26,7 +26,7 @@ import sys
 import time
 from collections.abc import Callable
 
-from tifs_vss.core import batch
+from tifs_vss.core.sim import batch
 
 BLOCKS = (
     "airframe_output",

@@ -18,7 +18,7 @@ import sys
 from pathlib import Path
 
 from tifs_vss import rig as rig_mod
-from tifs_vss.core import scenario as scenario_mod
+from tifs_vss.core.sim import scenario as scenario_mod
 
 
 class DisengagedRig(rig_mod.Rig):

@@ -63,7 +63,7 @@ gust:
     damping_ratio: {value: 0.7, unit: "1", source: "Section 4.4.4: zeta = .7"}
 
 monte_carlo:
-  # Exceedance rates measured with the batch simulator (tifs_vss/core/batch.py) beside Rice's values.
+  # Exceedance rates measured with the batch simulator (tifs_vss/core/sim/batch.py) beside Rice's values.
   ensemble: {value: 16, unit: "1", min: 1, max: 4096, source: "planner", description: "runs flown at once (one vectorized batch)"}
   duration: {value: 120.0, unit: s, min: 5.0, max: 36000.0, source: "planner", description: "length of each run after engagement"}
   seed: {value: 409, unit: "1", min: 0, source: "planner", description: "seed of the ensemble (default_rng([seed, block_id]))"}

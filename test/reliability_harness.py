@@ -47,9 +47,9 @@ from typing import Any
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from tifs_vss import rig as rig_mod
-from tifs_vss.core import scenario as scenario_mod
 from tifs_vss.core.contract import patch_panel
 from tifs_vss.core.contract.config import Section
+from tifs_vss.core.sim import scenario as scenario_mod
 
 HERE = Path(__file__).resolve().parent
 SHIM_SOURCE = HERE / "clock_step_shim.c"

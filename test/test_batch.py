@@ -1,4 +1,4 @@
-"""core/batch.py: the closed loop of every VSS block in the frame order of docs/architecture.md.
+"""core/sim/batch.py: the closed loop of every VSS block in the frame order of docs/architecture.md.
 
 What is checked, and against what:
 
@@ -51,12 +51,12 @@ import math
 import numpy as np
 import pytest
 
-from tifs_vss.core import batch, factory, scenario
 from tifs_vss.core.blocks import safety, servo
 from tifs_vss.core.contract import signals
 from tifs_vss.core.contract.config import ConfigError, config_dir
 from tifs_vss.core.contract.units import DEG, FT, KT
 from tifs_vss.core.physics import atmosphere
+from tifs_vss.core.sim import batch, factory, scenario
 
 VSS = signals.VssStatus
 QUANTITIES = ("q", "theta", "alpha", "n_z", "p", "phi", "beta", "r")

@@ -18,8 +18,8 @@ import numpy as np
 import pytest
 
 from tifs_vss import bag, bench
-from tifs_vss.core import scenario as scenario_mod
 from tifs_vss.core.contract import signals
+from tifs_vss.core.sim import scenario as scenario_mod
 
 ROOT = Path(__file__).resolve().parents[1]
 TARGET_KEYS = {"name", "value", "unit", "baseline", "baseline_name", "baseline_unit", "limit", "target", "met", "note"}

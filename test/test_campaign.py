@@ -1,4 +1,4 @@
-"""``tifs campaign`` (tifs_vss/campaign.py, campaign_runner.py, core/campaign.py) on real parts: the campaign
+"""``tifs campaign`` (tifs_vss/campaign.py, campaign_runner.py, core/sim/campaign.py) on real parts: the campaign
 file checked once with one line; a LocalCluster of 2 worker processes equal to the serial run seed for seed; a
 ``dask scheduler`` and ``dask worker`` processes started as a user starts them (127.0.0.1, explicit ports, no
 dashboard), one worker SIGKILLed while it flies a task, the task flown again elsewhere and written once; a
@@ -292,7 +292,7 @@ def test_an_interrupted_campaign_resumes_without_redoing_or_duplicating(tmp_path
 def test_an_ensemble_task_of_member_seeds_flies_the_single_runs_of_its_seeds(tmp_path):
     """``members: 3``: one vectorized task of seeds 11, 12, 13 (each member its own streams, core/blocks/streams.py)
     gives each seed's single-run numbers to rounding, and the same exceedance counts."""
-    from tifs_vss.core import campaign
+    from tifs_vss.core.sim import campaign
 
     grid = json.loads(json.dumps(GRID))
     grid["grid"].pop("servo_failures")

@@ -62,7 +62,7 @@ PHYSICS = [
     "tifs_vss/core/physics/rigid_body.py",
     "tifs_vss/core/blocks/airframe.py",
     "tifs_vss/core/blocks/model_computer.py",
-    "tifs_vss/core/batch.py",
+    "tifs_vss/core/sim/batch.py",
 ]
 REBLESS = (
     "If the change is intended (a corrected formula, new gains, a changed scenario), re-bless with the reason:\n"
@@ -74,7 +74,7 @@ sys.path.insert(0, str(ROOT))
 
 
 def scenario_names() -> list[str]:
-    from tifs_vss.core import scenario
+    from tifs_vss.core.sim import scenario
 
     return scenario.names()
 
@@ -83,7 +83,7 @@ def short_frames(name: str) -> int:
     """Frames of the short flight: engagement, the first input of the scenario and 0.5 s of its response (the
     shipped scenarios all fly the same trim until their first input, so a shorter flight would not tell them
     apart)."""
-    from tifs_vss.core import scenario
+    from tifs_vss.core.sim import scenario
 
     sc = scenario.load(name)
     t = np.arange(sc.n_frames) * sc.dt
@@ -94,7 +94,7 @@ def short_frames(name: str) -> int:
 
 def fly(name: str, frames: int | None) -> dict[str, np.ndarray]:
     """The recorded signals of one scenario, first ``frames`` frames (None: the whole flight)."""
-    from tifs_vss.core import batch, scenario
+    from tifs_vss.core.sim import batch, scenario
 
     sc = scenario.load(name)
     settings = batch.Settings(duration=None if frames is None else frames * sc.dt)
@@ -309,8 +309,8 @@ def test_a_lockstep_rig_bag_reproduces_the_golden_digest(tmp_path, ros_env):
     DDS between them, the recorder writing MCAP); the bag's records, frame by frame, give the golden digest bit
     for bit (the graph equals the batch simulator: test/test_lockstep_equals_batch.py)."""
     from tifs_vss import bag
-    from tifs_vss.core import batch
     from tifs_vss.core.contract import patch_panel
+    from tifs_vss.core.sim import batch
 
     name = "elevator_step"
     doc = json.loads(golden_path(name).read_text())

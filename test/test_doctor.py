@@ -21,7 +21,7 @@ from conftest import ROOT
 
 from tifs_vss import doctor
 from tifs_vss import rig as rig_mod
-from tifs_vss.core import scenario as scenario_mod
+from tifs_vss.core.sim import scenario as scenario_mod
 
 
 @pytest.fixture(scope="module")

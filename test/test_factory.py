@@ -1,12 +1,12 @@
-"""The block factory (tifs_vss/core/factory.py): a node's parameters build the block the batch simulator builds."""
+"""The block factory (tifs_vss/core/sim/factory.py): a node's parameters build the block the batch simulator builds."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from tifs_vss.core import factory
 from tifs_vss.core.contract.config import ConfigError
+from tifs_vss.core.sim import factory
 
 
 def test_node_parameters_give_the_block_settings_and_not_the_run_overrides():

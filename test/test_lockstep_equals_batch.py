@@ -1,7 +1,7 @@
 """The node graph in lockstep equals the batch simulator frame for frame (docs/architecture.md, the frame protocol).
 
 `tifs rig` flies the scenario with every node as its own process over DDS and records every topic; the
-batch simulator (tifs_vss/core/batch.py) flies the same scenario and seed in one loop. Every record of every
+batch simulator (tifs_vss/core/sim/batch.py) flies the same scenario and seed in one loop. Every record of every
 frame must be the same, field for field: float64 values bit-identical (they pass through the messages
 unchanged), stamps to the header's 1 ns (t_k = k dt is carried in whole nanoseconds, and a stamp of exactly 0,
 frame 0, reads back as "unknown").
@@ -17,8 +17,8 @@ import pytest
 from node_harness import same
 
 from tifs_vss import bag, rig
-from tifs_vss.core import batch
 from tifs_vss.core.contract import patch_panel
+from tifs_vss.core.sim import batch
 
 DESC = rig.load()
 pytestmark = [

@@ -112,7 +112,7 @@ def test_disengage_returns_to_the_safety_pilot_and_reengage_restarts_the_integra
 
 
 def test_no_status_yet_is_disengaged(syn, rec, pilot):
-    """Frame 0 of a run has no vss[k-1]: the block is disengaged (the model computer too, core/batch.py)."""
+    """Frame 0 of a run has no vss[k-1]: the block is disengaged (the model computer too, core/sim/batch.py)."""
     mf = _block(syn)
     cmd, _ = mf.step(DT, rec(q=0.01), rec(), None, None, pilot)
     assert not mf.engaged and cmd.source == "safety_pilot"

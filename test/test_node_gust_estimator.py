@@ -8,9 +8,9 @@ import math
 import pytest
 from node_harness import NodeUnderTest, same
 
-from tifs_vss.core import scenario
 from tifs_vss.core.blocks import gust_estimator
 from tifs_vss.core.contract import signals
+from tifs_vss.core.sim import scenario
 
 pytestmark = pytest.mark.ros
 

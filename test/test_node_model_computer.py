@@ -8,10 +8,10 @@ import math
 import pytest
 from node_harness import NodeUnderTest, same, trimmed_frame
 
-from tifs_vss.core import scenario
 from tifs_vss.core.blocks import model_computer
 from tifs_vss.core.contract import signals
 from tifs_vss.core.physics import aircraft, trim
+from tifs_vss.core.sim import scenario
 
 pytestmark = pytest.mark.ros
 

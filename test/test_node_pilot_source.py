@@ -10,9 +10,9 @@ import subprocess
 import pytest
 from node_harness import NodeUnderTest, ros2_run, same, trimmed_frame, wait_matched
 
-from tifs_vss.core import factory, scenario
 from tifs_vss.core.blocks import turbulence
 from tifs_vss.core.contract import units
+from tifs_vss.core.sim import factory, scenario
 
 pytestmark = pytest.mark.ros
 

@@ -979,7 +979,7 @@ def test_bad_inputs_are_config_errors(tmp_path):
 
 
 # ---------------------------------------------------------------------------------------------------------
-# Simulation in the loop (core/batch.py)
+# Simulation in the loop (core/sim/batch.py)
 # ---------------------------------------------------------------------------------------------------------
 @pytest.mark.slow
 def test_monte_carlo_beside_rice(inputs, report):

@@ -22,9 +22,9 @@ from data_synthetic import (
 )
 
 from tifs_vss import cli, reduce
-from tifs_vss.core import batch
 from tifs_vss.core.contract.config import config_dir
 from tifs_vss.core.data import analysis
+from tifs_vss.core.sim import batch
 
 pytestmark = pytest.mark.slow
 ALLEVIATION = 0.8  # the on flight's TIFS gust response is (1 - 0.8) of the off flight's: 0.04 of its power

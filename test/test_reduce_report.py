@@ -16,9 +16,9 @@ import pytest
 from scipy import stats
 
 from tifs_vss import reduce, sim_cli
-from tifs_vss.core import batch
 from tifs_vss.core.contract.config import config_dir
 from tifs_vss.core.data import reduction
+from tifs_vss.core.sim import batch
 
 pytestmark = pytest.mark.slow
 BAGS = Path(__file__).resolve().parents[1] / "bags"

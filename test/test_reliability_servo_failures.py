@@ -86,8 +86,8 @@ def batch_failure(channel: str, failure: str, frames_only: set[int] | None = Non
 
     from reliability_harness import ENGAGE_FRAME
 
-    from tifs_vss.core import batch
-    from tifs_vss.core import scenario as scenario_mod
+    from tifs_vss.core.sim import batch
+    from tifs_vss.core.sim import scenario as scenario_mod
     from tifs_vss.nodes.servo_emulator import FAILURES
 
     sc = scenario_mod.load("elevator_step")

@@ -19,8 +19,8 @@ import pytest
 from conftest import ROOT
 
 from tifs_vss import rig
-from tifs_vss.core import batch, scenario
 from tifs_vss.core.contract.config import ConfigError
+from tifs_vss.core.sim import batch, scenario
 
 DESC = rig.load()
 ALL_NODES_WRITTEN = all(rig.node_class(n.executable) is not None for n in DESC.nodes)

@@ -1,4 +1,4 @@
-"""tifs_vss.core.scenario: the scenario schema, the input shapes and the player.
+"""tifs_vss.core.sim.scenario: the scenario schema, the input shapes and the player.
 
 The shipped scenarios are the inputs of Figures 5.1 to 5.7 at the Section 5.3 flight condition
 (V_ind = 135 kt, h_p = 10,000 ft, delta_F = 30 deg, delta_z = 17 deg, gamma = 0). Each shape is checked
@@ -13,9 +13,9 @@ import textwrap
 import numpy as np
 import pytest
 
-from tifs_vss.core import scenario
 from tifs_vss.core.contract import signals, units
 from tifs_vss.core.contract.config import ConfigError
+from tifs_vss.core.sim import scenario
 
 FIGURES = {  # Section 5.3, the table of inputs: figure -> (scenario, channel, shape, source)
     "5-1": ("elevator_step", "auto.elevator", "step"),

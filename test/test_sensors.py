@@ -95,7 +95,7 @@ def test_rate_gusts_act_like_body_rates_and_agree_with_the_field():
 
 @pytest.mark.parametrize("h_ft, v_kt", [(0.0, 100.0), (5000.0, 161.7), (10000.0, 232.7), (25000.0, 300.0)])
 def test_pitot_static_air_data_are_the_atmosphere_s(h_ft, v_kt):
-    """Perfect probes at the c.g. line and no rates: the air-data computer returns core/atmosphere's air data."""
+    """Perfect probes at the c.g. line and no rates: the air-data computer returns the atmosphere's air data."""
     sens = sn.AirDataSensors(_settings(pitot_position=(14.0, 0.0, 0.0)))
     V, h = v_kt * KT, h_ft * FT
     air = sens.step(0.01, _state(V, 3 * DEG, 0.0, h=h))

@@ -504,7 +504,7 @@ def test_the_rig_flies_the_elevator_step_through_the_servo_box(tmp_path, ros_env
 
     if needs_every_node.args[0]:
         pytest.skip(needs_every_node.kwargs["reason"])
-    from tifs_vss.core import scenario
+    from tifs_vss.core.sim import scenario
 
     env = dict(ros_env)
     prefix = _prefix_with_the_bridge(tmp_path)

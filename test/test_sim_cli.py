@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 from tifs_vss import bag, sim_cli
-from tifs_vss.core import batch
 from tifs_vss.core.contract.config import config_dir
+from tifs_vss.core.sim import batch
 
 SHORT = ["--duration", "1.5"]
 

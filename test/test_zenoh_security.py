@@ -171,7 +171,7 @@ ATTACKER = r"""
 import json, sys, time, zenoh
 sys.path.insert(0, sys.argv[2])
 from tifs_vss import zenoh_link as zl
-from tifs_vss.core import signals
+from tifs_vss.core.contract import signals
 s = zenoh.open(zenoh.Config.from_json5(sys.argv[1]))
 got = []
 sub = s.declare_subscriber("tifs/tifs/servo/state", lambda x: got.append(1))

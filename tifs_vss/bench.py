@@ -978,8 +978,8 @@ def _merge_memory(into: dict | None, sample: dict[str, dict[str, float]], label:
 # --- lockstep ------------------------------------------------------------------------------------------------
 def bench_lockstep_rtf(plan: Plan, work: Path, progress: Progress, memory_out: dict | None = None) -> dict[str, Any]:
     """Figure 2: the lockstep graph's real-time factor at 100 Hz, the batch simulator's beside it."""
-    from .core import batch
-    from .core import scenario as scenario_mod
+    from .core.sim import batch
+    from .core.sim import scenario as scenario_mod
 
     env = ros_env()
     sc = scenario_mod.load(plan.lockstep_scenario)
@@ -1301,7 +1301,7 @@ def synthesize_hour(segment: Path, out: Path, seconds: float, frame_rate: float,
 
 def bench_reduce(plan: Plan, work: Path, progress: Progress, memory_out: dict | None = None) -> dict[str, Any]:
     """Figure 5: ``tifs reduce`` of a 1-hour bag against rosbags deserializing the same bag, same run."""
-    from .core import scenario as scenario_mod
+    from .core.sim import scenario as scenario_mod
 
     env = ros_env()
     sc = scenario_mod.load(plan.reduce_scenario)

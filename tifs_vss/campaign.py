@@ -1,4 +1,4 @@
-"""``tifs campaign FILE``: a Monte Carlo campaign of batch-simulator flights (:mod:`tifs_vss.core.campaign`) on
+"""``tifs campaign FILE``: a Monte Carlo campaign of batch-simulator flights (:mod:`tifs_vss.core.sim.campaign`) on
 ``dask.distributed``, streamed to a store, resumable, summarized with its exceedance plots.
 
 Examples::
@@ -29,9 +29,9 @@ import numpy as np
 
 from . import campaign_runner as runner
 from . import progress as progress_mod
-from .core import campaign as campaign_mod
 from .core.contract import units
 from .core.contract.config import ConfigError, exit_on_config_error
+from .core.sim import campaign as campaign_mod
 
 HELP = "run a Monte Carlo campaign (a YAML grid of flights) on Dask; resumable store; exceedance report"
 

@@ -1,4 +1,4 @@
-"""Running a campaign's tasks (:mod:`tifs_vss.core.campaign`): serially in this process (the oracle), or on
+"""Running a campaign's tasks (:mod:`tifs_vss.core.sim.campaign`): serially in this process (the oracle), or on
 ``dask.distributed`` (a LocalCluster here, or a running scheduler), each row streamed to the store as its task
 finishes.
 
@@ -19,8 +19,8 @@ from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any
 
-from .core import campaign as campaign_mod
 from .core.contract.config import ConfigError
+from .core.sim import campaign as campaign_mod
 
 STORE = "results.jsonl"
 META = "campaign.json"

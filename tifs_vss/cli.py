@@ -56,7 +56,7 @@ def version() -> str:
 
 
 def _scenario_names(**_kwargs) -> list[str]:
-    from .core import scenario
+    from .core.sim import scenario
 
     return scenario.names()
 

@@ -15,7 +15,7 @@ from dataclasses import asdict
 from typing import Any
 
 from . import rig
-from .core import scenario as scenario_mod
+from .core.sim import scenario as scenario_mod
 from .doctor import graph_checks, report, static_checks
 from .graph_client import GraphClient, wait_for
 

@@ -151,7 +151,7 @@ def _json_default(x):
 
 
 def _simulate(inputs, report, *, monte_carlo: bool, verify: bool, quiet: bool) -> dict[str, Any]:
-    """Monte Carlo exceedance rates and the --verify runs: the batch simulator (tifs_vss.core.batch)."""
+    """Monte Carlo exceedance rates and the --verify runs: the batch simulator (tifs_vss.core.sim.batch)."""
     out: dict[str, Any] = {}
     if monte_carlo:
         out["monte_carlo"] = planner.monte_carlo(inputs, report, progress=None if quiet else _stderr)

@@ -47,10 +47,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .core import scenario as scenario_mod
 from .core.contract import patch_panel as pp
 from .core.contract import signals
 from .core.contract.config import ConfigError, Section, repo_root
+from .core.sim import scenario as scenario_mod
 from .rig_processes import Child, Scheduling, describe_exit
 
 HELP = "run the hardware-in-the-loop rig: every VSS node as a process, lifecycle bring-up, engage, fly, record"

@@ -82,8 +82,8 @@ def _rig(scenario: str, duration: float, *params: str) -> Callable[[Path, Path],
 
 def _sim(scenario: str, duration: float | None, alleviation: bool | None = None, topics=None):
     def make(work: Path, out: Path) -> Path:
-        from .core import batch
         from .core.blocks import model_following
+        from .core.sim import batch
         from .sim_cli import write_bag
 
         sim = batch.BatchSimulator(scenario, batch.Settings(duration=duration))

@@ -1,4 +1,4 @@
-"""``tifs sim``: fly scenarios through the closed loop in one process, no ROS (:mod:`tifs_vss.core.batch`).
+"""``tifs sim``: fly scenarios through the closed loop in one process, no ROS (:mod:`tifs_vss.core.sim.batch`).
 
 Examples::
 
@@ -30,10 +30,10 @@ from typing import Any, TextIO
 import numpy as np
 
 from . import progress as progress_mod
-from .core import batch, factory
-from .core import scenario as scenario_mod
 from .core.contract.config import ConfigError, exit_on_config_error
 from .core.contract.signals import VssStatus
+from .core.sim import batch, factory
+from .core.sim import scenario as scenario_mod
 
 HELP = "fly scenarios through the closed-loop batch simulator (no ROS); print following errors; write bags"
 
@@ -95,7 +95,7 @@ def write_bag(result: batch.Result, directory: str | Path) -> Path:
         "tifs.scenario": sc.name,
         "tifs.flight_condition": cond.description or cond.name,
         "tifs.label": f"{sc.name} (tifs sim, seed {sc.seed})",
-        "tifs.source": "tifs sim (tifs_vss.core.batch)",
+        "tifs.source": "tifs sim (tifs_vss.core.sim.batch)",
         "tifs.seed": str(sc.seed),
         "tifs.frame_rate": f"{sc.frame_rate:g}",
         "tifs.gains": result.gains_name or "synthesized",
@@ -319,7 +319,7 @@ def campaign_ensemble(sc, args: argparse.Namespace, settings: batch.Settings) ->
     import time
 
     from . import campaign_runner
-    from .core import campaign
+    from .core.sim import campaign
 
     seeds = [sc.seed + i for i in range(args.ensemble)]
     workers = args.workers or 1

@@ -2,7 +2,7 @@
 
 The box runs the same core block as the graph's ``servo_emulator`` node,
 :class:`tifs_vss.core.blocks.servo.ServoEmulator` (Table 4.1), built by the same factory, where the servo
-amplifiers would be, through the same step function (:func:`tifs_vss.core.batch.servo_emulator_step`), with
+amplifiers would be, through the same step function (:func:`tifs_vss.core.sim.batch.servo_emulator_step`), with
 no DDS and no ROS runtime. Each ``servo/enable`` of
 frame k from the VSS side's ``zenoh_servo_bridge`` steps it once and ``servo/state`` of frame k goes back
 (key expressions: :mod:`tifs_vss.zenoh_link`). When the VSS link is lost or falls silent, the box steps on its
@@ -27,9 +27,9 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from . import zenoh_link as zl
-from .core import batch, factory
 from .core.blocks import servo
 from .core.contract.config import ConfigError
+from .core.sim import batch, factory
 
 HELP = "run the servo emulation (Table 4.1) as a separate servo box over Zenoh, with its own fail-safe"
 DEFAULT_LISTEN = "tcp/127.0.0.1:7447"

@@ -19,8 +19,8 @@ from __future__ import annotations
 import sys
 from typing import Any
 
-from ..core import batch, factory
 from ..core.physics.aircraft import load_aircraft
+from ..core.sim import batch, factory
 from .base import Frame, FrameMasterNode, Input, ParamSpec, run_node
 
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 import sys
 from typing import Any
 
-from ..core import batch, factory
+from ..core.sim import batch, factory
 from .base import Frame, Input, ParamSpec, VssNode, run_node
 
 

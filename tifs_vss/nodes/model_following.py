@@ -5,7 +5,7 @@ Step 5 of the frame (docs/architecture.md): ``model_tcg[k]`` (the model at the T
 while disengaged) into :class:`tifs_vss.core.blocks.model_following.ModelFollowing`; out ``cmd[k]`` (the surface
 commands) and ``err[k]`` (the following errors), published in that order (the safety trip triggers on err).
 
-The gains are built as the batch simulator builds them (:func:`tifs_vss.core.factory.build_gains`): the gain
+The gains are built as the batch simulator builds them (:func:`tifs_vss.core.sim.factory.build_gains`): the gain
 file named by ``gains``, else gains synthesized for the scenario's flight condition and model. On the first
 frame there is no ``vss[k-1]``; the block takes ``None`` exactly as the batch simulator passes it.
 """
@@ -15,7 +15,7 @@ from __future__ import annotations
 import sys
 from typing import Any
 
-from ..core import batch, factory
+from ..core.sim import batch, factory
 from .base import Frame, Input, ParamSpec, VssNode, run_node
 
 

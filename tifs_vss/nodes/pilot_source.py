@@ -6,7 +6,7 @@ trim plus the scenario's ``safety_pilot.*`` inputs), ``auto[k]`` (automatic inpu
 and, when the scenario connects the model's gust input to canned turbulence, ``canned_gust[k]`` (the report
 fed "a taped gust signal to the model", Section 2.5: this node is that tape).
 
-The same :class:`tifs_vss.core.scenario.InputPlayer` feeds the batch simulator, so both see the same inputs.
+The same :class:`tifs_vss.core.sim.scenario.InputPlayer` feeds the batch simulator, so both see the same inputs.
 
 ``pilot_input`` selects who flies the evaluation cockpit: ``scenario`` (scripted), ``keyboard`` (a person at
 the terminal: w/s column push/pull, a/d wheel left/right, q/e pedals left/right, space releases all forces;
@@ -36,9 +36,9 @@ import tty
 from typing import Any
 
 from ..cockpit import PILOT_INPUT_TOPIC
-from ..core import batch, factory
 from ..core.contract import units
 from ..core.contract.config import ConfigError
+from ..core.sim import batch, factory
 from .base import Frame, Input, ParamSpec, VssNode, message_type, run_node
 
 AXES = ("column_force", "wheel_force", "pedal_force")

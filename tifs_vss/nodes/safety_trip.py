@@ -34,10 +34,10 @@ from typing import Any
 
 from tifs_msgs.srv import Disengage, Engage, ResetTrip
 
-from ..core import batch, factory
 from ..core.blocks import safety
 from ..core.contract import signals
 from ..core.contract.config import ConfigError
+from ..core.sim import batch, factory
 from .base import Frame, Input, ParamSpec, VssNode, run_node
 
 MONITORED = batch.SUPERVISED  # read only for the age of their source node's data: model_ctl, model_tcg, gust

@@ -29,9 +29,9 @@ from __future__ import annotations
 import sys
 from typing import Any
 
-from ..core import batch, factory
 from ..core.blocks import servo
 from ..core.contract import signals
+from ..core.sim import batch, factory
 from .base import Frame, Input, ParamSpec, VssNode, run_node
 
 # failure.<channel> value -> (FAILURE_* code, hardover direction)

@@ -35,7 +35,7 @@ def planned_scenario(
 ) -> Any:
     """A batch-simulator scenario for the plan's model and a condition of the planner's own (not a config file):
     the scenario schema names its model and condition files, so this subclass answers both from the plan."""
-    from .. import scenario as scenario_mod
+    from ..sim import scenario as scenario_mod
 
     @dataclass(frozen=True)
     class PlannedScenario(scenario_mod.Scenario):
@@ -117,7 +117,7 @@ def monte_carlo(
     the gust simulation of (4.36), (4.37). The DLF and SFS surface rates are counted against each level and
     shown beside Rice's prediction for the same levels (from the plan's ``rice`` section, or computed), and
     beside Rice's equation with the measured sigma and N_0 (is the measured process Gaussian?)."""
-    from .. import batch
+    from ..sim import batch
 
     st = inputs.settings
     n = st.mc_ensemble if ensemble is None else int(ensemble)
@@ -202,7 +202,7 @@ def _exceedance_tables(rows: list, trip_rows: list) -> list[dict[str, Any]]:
 
 def _canned_gust(inputs: PlanInputs) -> Any:
     """The model's canned Dryden turbulence of :func:`monte_carlo` (v and w, no output filter, as (4.35))."""
-    from .. import scenario as scenario_mod
+    from ..sim import scenario as scenario_mod
 
     st = inputs.settings
     gust = scenario_mod.GustSettings(

@@ -166,7 +166,7 @@ def _verify_tables(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     """The table of :func:`verify`: each predicted edge flown, the first trip and saturation, the verdict."""
     return [
         {
-            "caption": "Each predicted edge flown in the closed loop (core/batch.py)",
+            "caption": "Each predicted edge flown in the closed loop (core/sim/batch.py)",
             "columns": [
                 "edge",
                 "where",
@@ -225,7 +225,7 @@ def _speed_cases(inputs: PlanInputs, report: PlanReport, frac: float) -> list[di
 
 def _elevator_step_cases(inputs: PlanInputs, report: PlanReport, frac: float) -> list[dict[str, Any]]:
     """The runs of :func:`verify` for the largest abrupt model elevator step (4.4.1, (4.22)): inside and beyond."""
-    from .. import scenario as scenario_mod
+    from ..sim import scenario as scenario_mod
 
     cases = []
     cg = report.sections.get("cg_offset")
@@ -282,7 +282,7 @@ def _planned_increments(inputs: PlanInputs, cg: Any, amp: float) -> dict[str, fl
 
 def _fly_case(inputs: PlanInputs, c: Mapping[str, Any], dur: float) -> tuple[dict[str, Any], list[str]]:
     """One run of :func:`verify`: its first event (engagement, trip, saturation, peak commands) and the messages."""
-    from .. import batch
+    from ..sim import batch
 
     sc = planned_scenario(
         inputs, c["condition"](), name=f"verify_{c['edge']}_{c['where']}", duration=dur, inputs_=c["inputs"]

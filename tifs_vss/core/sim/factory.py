@@ -18,19 +18,19 @@ from typing import Any
 
 import numpy as np
 
+from ..blocks import feel as feel_mod
+from ..blocks import gust_estimator as gust_mod
+from ..blocks import servo as servo_mod
+from ..blocks import streams, turbulence
+from ..blocks.airframe import Airframe
+from ..blocks.model_computer import EnsembleModelComputer, ModelComputer
+from ..blocks.safety import SafetyTrip
+from ..blocks.sensors import BLOCK_ID_AIR_DATA, AirDataSensors
+from ..contract import signals
+from ..contract.config import ConfigError, config_dir
+from ..physics.aircraft import AircraftModel, load_aircraft
+from ..physics.trim import TrimResult, trim
 from . import scenario as scenario_mod
-from .blocks import feel as feel_mod
-from .blocks import gust_estimator as gust_mod
-from .blocks import servo as servo_mod
-from .blocks import streams, turbulence
-from .blocks.airframe import Airframe
-from .blocks.model_computer import EnsembleModelComputer, ModelComputer
-from .blocks.safety import SafetyTrip
-from .blocks.sensors import BLOCK_ID_AIR_DATA, AirDataSensors
-from .contract import signals
-from .contract.config import ConfigError, config_dir
-from .physics.aircraft import AircraftModel, load_aircraft
-from .physics.trim import TrimResult, trim
 
 EQUATIONS = ("full", "small_angle")  # Section 2.1: the full nonlinear set or the small-angle set
 # the feel system's controls into the model computer: increments from the model's trim (its neutral), or absolute
@@ -233,7 +233,7 @@ def gain_file(name: str) -> Path:
 def build_gains(sc: scenario_mod.Scenario, settings: Settings) -> tuple[Any, Any]:
     """(gain set, synthesis or None): the named gain file (settings, else the scenario's ``gains``), else gains
     synthesized for the scenario's condition and model (:func:`.gain_synthesis.synthesize`, Section V)."""
-    from .design import gain_synthesis
+    from ..design import gain_synthesis
 
     name = settings.gains or getattr(sc, "gains", None)
     if name:
@@ -247,7 +247,7 @@ def build_gains(sc: scenario_mod.Scenario, settings: Settings) -> tuple[Any, Any
 def build_model_following(gains: Any, settings: Settings, tifs: AircraftModel | None = None) -> Any:
     """The model-following controller (eqs. 5.1 to 5.5) flying ``gains``, with the TIFS travel limits and
     control shapes."""
-    from .blocks import model_following as mf_mod
+    from ..blocks import model_following as mf_mod
 
     tifs = _tifs(settings, tifs)
     travel = {c: tuple(tifs.controls[c].travel) for c in mf_mod.CONTROLS}

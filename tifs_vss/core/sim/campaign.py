@@ -44,10 +44,10 @@ from typing import Any
 
 import numpy as np
 
+from ..blocks import servo
+from ..contract import patch_panel, units
+from ..contract.config import ConfigError, Section, config_dir, resolve
 from . import factory
-from .blocks import servo
-from .contract import patch_panel, units
-from .contract.config import ConfigError, Section, config_dir, resolve
 
 KINDS = ("scenario", "plan_monte_carlo")
 TURBULENCE = ("scenario", "on", "off")
@@ -359,7 +359,7 @@ def _scenario_flight(task: Task) -> tuple[Any, int]:
 @functools.cache
 def _plan_inputs(plan: tuple[str, str, str]) -> Any:
     """The plan's inputs, loaded once per process (the files are the same for every task of a campaign)."""
-    from . import planner
+    from .. import planner
 
     model, condition, settings = plan
     return planner.PlanInputs.load(model, condition, settings=settings)
@@ -367,7 +367,8 @@ def _plan_inputs(plan: tuple[str, str, str]) -> Any:
 
 def _plan_flight(task: Task) -> tuple[Any, int]:
     """The planner's Monte Carlo flight (``planner.monte_carlo_scenario``) of a kind-plan_monte_carlo task."""
-    from . import batch, planner
+    from .. import planner
+    from . import batch
 
     inputs = _plan_inputs(task.plan)
     duration = task.duration if task.duration is not None else inputs.settings.mc_duration
@@ -463,7 +464,7 @@ def _json(x: Any) -> Any:
 def exceedance_totals(campaign: Campaign, rows: list[dict[str, Any]]) -> dict[str, Any]:
     """The exceedance counts of every row summed: per signal, the measured rate of each level with its exact
     95 % Poisson interval, the rms, N_0, and Rice's (4.28) with the measured sigma and N_0."""
-    from .data.analysis import poisson_interval
+    from ..data.analysis import poisson_interval
 
     exc = campaign.exceedance
     done = [r for r in rows if "exceedances" in r]
@@ -490,8 +491,8 @@ def rice_predictions(campaign: Campaign) -> dict[str, dict[str, Any]]:
     transfer function and, for the DLF, Rice's integral through the (3.12) flap (``planner.shaped_flap_rate``)."""
     if campaign.plan is None:
         return {}
-    from . import planner
-    from .planner.rice import shaped_flap_rate
+    from .. import planner
+    from ..planner.rice import shaped_flap_rate
 
     model, condition, settings = campaign.plan
     inputs = planner.PlanInputs.load(model, condition, settings=settings)

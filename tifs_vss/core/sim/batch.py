@@ -33,17 +33,17 @@ from typing import Any
 
 import numpy as np
 
+from ..blocks import feel as feel_mod
+from ..blocks import gust_estimator as gust_mod
+from ..blocks import servo as servo_mod
+from ..blocks.airframe import Airframe
+from ..blocks.model_computer import EnsembleModelComputer
+from ..blocks.safety import SafetyTrip, TripRecord
+from ..contract import patch_panel, signals
+from ..contract.config import ConfigError
+from ..contract.units import DEG
+from ..data import analysis
 from . import scenario as scenario_mod
-from .blocks import feel as feel_mod
-from .blocks import gust_estimator as gust_mod
-from .blocks import servo as servo_mod
-from .blocks.airframe import Airframe
-from .blocks.model_computer import EnsembleModelComputer
-from .blocks.safety import SafetyTrip, TripRecord
-from .contract import patch_panel, signals
-from .contract.config import ConfigError
-from .contract.units import DEG
-from .data import analysis
 from .factory import Settings, build_blocks, prepare_scenario
 
 ENGAGED = signals.VssStatus.STATE_ENGAGED

@@ -7,7 +7,7 @@ on a patch-panel channel (``pilot.*``, ``auto.*``, ``safety_pilot.*``). Every va
 checked and converted to SI by :class:`tifs_vss.core.contract.config.Section`; a bad file stops with one
 ``ConfigError``.
 
-Public API (used by ``tifs_vss.core.batch`` and ``tifs_vss.nodes.pilot_source``)::
+Public API (used by ``tifs_vss.core.sim.batch`` and ``tifs_vss.nodes.pilot_source``)::
 
     sc = scenario.load("elevator_step")          # or a path; raises ConfigError
     player = scenario.InputPlayer(sc, base={"safety_pilot": trim_positions})
@@ -28,9 +28,9 @@ from typing import Any
 
 import numpy as np
 
-from .contract import msgdef, signals, units
-from .contract.config import ConfigError, Section, config_dir
-from .physics.trim import load_condition
+from ..contract import msgdef, signals, units
+from ..contract.config import ConfigError, Section, config_dir
+from ..physics.trim import load_condition
 
 # channel prefix -> record type (the patch panel's prefixes of the pilot source's outputs)
 CHANNEL_TYPES = {"pilot": "PilotForces", "auto": "ModelControls", "safety_pilot": "SurfaceCommands"}
