@@ -232,11 +232,11 @@ def _flap_limit_rice(gain: float, airspeed: float, margin_deg: float, sigma_ft: 
     """Rice (4.28) for the flaps alleviating alpha_g = -w_g/V with gust gain ``gain`` [deg/deg], through the 6.4-Hz
     gust filter (Section 6.3) and the Memo 130 DLF servo (4.33: omega_n 10 rad/s, zeta .7), in the Dryden (4.35)
     turbulence of sigma_w, L = 1000 ft: the mean time [s] between crossings of ``margin_deg`` towards the limit."""
-    from tifs_vss.core.blocks import turbulence
+    from tifs_vss.core.physics import turbulence_model
 
     wn, zeta, tau = 10.0, 0.7, 1.0 / (2.0 * math.pi * 6.4)
-    spec = turbulence.TurbulenceSpec.isotropic(sigma_ft * FT, 1000.0 * FT, 105.3 * FT)
-    stats = turbulence.gust_response_statistics(
+    spec = turbulence_model.TurbulenceSpec.isotropic(sigma_ft * FT, 1000.0 * FT, 105.3 * FT)
+    stats = turbulence_model.gust_response_statistics(
         [gain / airspeed * wn**2], np.polymul([tau, 1.0], [1.0, 2 * zeta * wn, wn**2]), spec, airspeed
     )
     return stats.mean_time_between(margin_deg * DEG, both_signs=False), stats

@@ -21,6 +21,7 @@ from tifs_vss.core.blocks import sensors as sn
 from tifs_vss.core.blocks import turbulence as tb
 from tifs_vss.core.contract import signals, units
 from tifs_vss.core.contract.config import ConfigError, load_yaml
+from tifs_vss.core.physics import turbulence_model
 
 FT, DEG = units.FT, units.DEG
 DT = 0.01
@@ -58,7 +59,7 @@ class Flight:
     def state(self):
         vi = np.array(self.velocity(self.t))
         p, q, r = self.rates(self.t)
-        speed, alpha, beta = tb.air_angles(*(vi - self.wind_body((0, 0, 0))))
+        speed, alpha, beta = turbulence_model.air_angles(*(vi - self.wind_body((0, 0, 0))))
         return signals.AircraftState(
             frame=self.k, stamp=self.t, u=vi[0], v=vi[1], w=vi[2], p=p, q=q, r=r,
             airspeed=speed, alpha=alpha, beta=beta, altitude=H0 - self.pos[2],
@@ -116,9 +117,9 @@ def test_recovers_a_uniform_gust_exactly_through_maneuvering_flight():
     worst = 0.0
     for st, _air, est, _t in rows:
         vi = (st.u, st.v, st.w)
-        vt = tb.body_velocity(st.airspeed, st.alpha, st.beta)
+        vt = turbulence_model.body_velocity(st.airspeed, st.alpha, st.beta)
         wind = np.array(vi) - np.array(vt)
-        a_g, b_g, v_g = tb.gust_angles(vi, vt)
+        a_g, b_g, v_g = turbulence_model.gust_angles(vi, vt)
         err = max(
             abs(est.alpha_g - a_g), abs(est.beta_g - b_g), abs(est.airspeed_g - v_g) / 100,
             *(abs(getattr(est, f"{c}_g") - wind[i]) / 100 for i, c in enumerate("uvw")),
@@ -136,8 +137,8 @@ def test_rate_compensation_is_what_makes_it_exact():
     rows = _fly(flight, sn.AirDataSensors(OFF_AXIS), _estimator(at_cg), 600)
     err = []
     for st, _air, est, _t in rows:
-        vt = tb.body_velocity(st.airspeed, st.alpha, st.beta)
-        a_g, _, _ = tb.gust_angles((st.u, st.v, st.w), vt)
+        vt = turbulence_model.body_velocity(st.airspeed, st.alpha, st.beta)
+        a_g, _, _ = turbulence_model.gust_angles((st.u, st.v, st.w), vt)
         predicted = -st.q * 13.7 / st.airspeed + st.p * 0.5 / st.airspeed  # first-order vane kinematics
         err.append((est.alpha_g - a_g, predicted))
     err = np.array(err)
@@ -171,7 +172,7 @@ def test_recovers_a_frozen_field_at_the_boom_and_leads_the_cg():
     level = Flight(velocity=lambda t: (120.0, 0.0, 0.0), rates=lambda t: (0, 0, 0), field=field, euler0=(0, 0, 0))
     rows = _fly(level, sn.AirDataSensors(probes), _estimator(probes), 400)
     lead = round(13.7 / 120.0 / DT)  # 11 frames
-    cg_w = np.array([r[0].w - tb.body_velocity(r[0].airspeed, r[0].alpha, r[0].beta)[2] for r in rows])
+    cg_w = np.array([r[0].w - turbulence_model.body_velocity(r[0].airspeed, r[0].alpha, r[0].beta)[2] for r in rows])
     est_w = np.array([r[2].w_g for r in rows])
     same_time = np.max(np.abs(est_w - cg_w))
     previewed = np.max(np.abs(est_w[:-lead] - cg_w[lead:]))
@@ -194,13 +195,13 @@ def test_natural_turbulence_end_to_end():
         vi = (118.0, 2.0 * math.sin(t), 6.0)
         gust = natural.sample(DT, 118.0, H0)
         vt = tuple(a - b for a, b in zip(vi, (gust.u_g, gust.v_g, gust.w_g), strict=True))
-        speed, alpha, beta = tb.air_angles(*vt)
+        speed, alpha, beta = turbulence_model.air_angles(*vt)
         st = signals.AircraftState(
             frame=k, stamp=t, u=vi[0], v=vi[1], w=vi[2], p=0.05, q=0.1 * math.sin(2 * t), r=-0.02,
             airspeed=speed, alpha=alpha, beta=beta, altitude=H0,
         )  # fmt: skip
         out = est.step(DT, st, sensors.step(DT, st, gust=gust))
-        truth = tb.wind_at(gust, station)
+        truth = turbulence_model.wind_at(gust, station)
         worst = max(worst, *(abs(getattr(out, f"{c}_g") - truth[i]) for i, c in enumerate("uvw")))
         biggest = max(biggest, abs(gust.w_g))
     assert worst < 1e-9 and biggest > 0.5, (worst, biggest)
@@ -243,8 +244,8 @@ def test_filtered_estimate_is_the_filtered_truth():
     rows = _fly(flight, sn.AirDataSensors(OFF_AXIS), _estimator(OFF_AXIS, filter_hz=1.6), 300)
     lag = tb.FirstOrderLag(corner_hz=1.6)
     for st, _air, est, _t in rows:
-        vt = tb.body_velocity(st.airspeed, st.alpha, st.beta)
-        a_g, _, _ = tb.gust_angles((st.u, st.v, st.w), vt)
+        vt = turbulence_model.body_velocity(st.airspeed, st.alpha, st.beta)
+        a_g, _, _ = turbulence_model.gust_angles((st.u, st.v, st.w), vt)
         assert est.alpha_g == pytest.approx(lag.step(DT, a_g), abs=1e-12)
 
 
@@ -286,8 +287,8 @@ def test_vane_calibration_is_removed():
     flight = _maneuvering(_uniform_gust)
     rows = _fly(flight, sn.AirDataSensors(cal), _estimator(cal), 100)
     for st, _air, est, _t in rows:
-        vt = tb.body_velocity(st.airspeed, st.alpha, st.beta)
-        assert est.alpha_g == pytest.approx(tb.gust_angles((st.u, st.v, st.w), vt)[0], abs=1e-12)
+        vt = turbulence_model.body_velocity(st.airspeed, st.alpha, st.beta)
+        assert est.alpha_g == pytest.approx(turbulence_model.gust_angles((st.u, st.v, st.w), vt)[0], abs=1e-12)
 
 
 def test_a_failed_vane_is_nan_and_the_estimator_recovers():
@@ -305,10 +306,10 @@ def test_a_failed_vane_is_nan_and_the_estimator_recovers():
 
 def test_ensemble():
     n = 6
-    va = tb.body_velocity(np.linspace(90, 140, n), np.linspace(0, 0.1, n), np.linspace(-0.05, 0.05, n))
+    va = turbulence_model.body_velocity(np.linspace(90, 140, n), np.linspace(0, 0.1, n), np.linspace(-0.05, 0.05, n))
     wind = (np.full(n, 1.0), np.linspace(-2, 2, n), np.full(n, 3.0))
     vi = tuple(a + w for a, w in zip(va, wind, strict=True))
-    speed, alpha, beta = tb.air_angles(*va)
+    speed, alpha, beta = turbulence_model.air_angles(*va)
     st = signals.AircraftState(
         u=vi[0], v=vi[1], w=vi[2], p=np.full(n, 0.1), q=np.full(n, -0.1), r=np.zeros(n),
         airspeed=speed, alpha=alpha, beta=beta, altitude=np.full(n, H0),

@@ -13,10 +13,9 @@ import pytest
 import yaml
 
 from tifs_vss.core.blocks import sensors as sn
-from tifs_vss.core.blocks import turbulence as tb
 from tifs_vss.core.contract import signals, units
 from tifs_vss.core.contract.config import ConfigError, load_yaml
-from tifs_vss.core.physics import atmosphere
+from tifs_vss.core.physics import atmosphere, turbulence_model
 
 FT, KT, DEG = units.FT, units.KT, units.DEG
 BOOM = (13.7, 0.4, -0.6)  # a vane off every axis, so every cross-product term shows
@@ -30,7 +29,7 @@ def _settings(**kw) -> sn.SensorSettings:
 
 def _state(V=120.0, alpha=5 * DEG, beta=3 * DEG, p=0.0, q=0.0, r=0.0, h=3000.0, wind=(0.0, 0.0, 0.0)):
     """A TIFS state with air-relative V, alpha, beta and the given wind (inertial = air + wind)."""
-    va = tb.body_velocity(V, alpha, beta)
+    va = turbulence_model.body_velocity(V, alpha, beta)
     vi = tuple(a + w for a, w in zip(va, wind, strict=True))
     return signals.AircraftState(
         frame=5, stamp=0.05, u=vi[0], v=vi[1], w=vi[2], p=p, q=q, r=r, airspeed=V, alpha=alpha, beta=beta, altitude=h
@@ -55,7 +54,7 @@ def test_rate_induced_flow_at_the_vanes_exact_and_first_order():
     sens = sn.AirDataSensors(_settings())
     air = sens.step(0.01, _state(V, a, b, p, q, r))
     s = sens.settings
-    v_air = np.array(tb.body_velocity(V, a, b))
+    v_air = np.array(turbulence_model.body_velocity(V, a, b))
     la = v_air + np.cross([p, q, r], s.alpha_vane.position)
     lb = v_air + np.cross([p, q, r], s.beta_vane.position)
     assert air.alpha_vane == pytest.approx(math.atan2(la[2], la[0]), abs=1e-14)
@@ -73,20 +72,20 @@ def test_rate_gusts_act_like_body_rates_and_agree_with_the_field():
     """A gust pitch rate q_g is seen like q (q_T = q_I + q_g); the linear-field form (gust record) and the
     explicit field W(r) = W_cg - omega_g x r (wind_at) give the same vane angles."""
     wind = (1.0, -2.0, 3.0)
-    gust = tb.GustSample(*wind, 0.03, 0.05, -0.04)
+    gust = turbulence_model.GustSample(*wind, 0.03, 0.05, -0.04)
     st = _state(120.0, 4 * DEG, 1 * DEG, 0.1, 0.02, -0.05, wind=(0, 0, 0))
     # air-relative angles at the c.g. follow from inertial minus wind
     vi = (st.u, st.v, st.w)
     vt = tuple(a - w for a, w in zip(vi, wind, strict=True))
-    V, a, b = tb.air_angles(*vt)
+    V, a, b = turbulence_model.air_angles(*vt)
     st_gust = _state(V, a, b, 0.1, 0.02, -0.05, wind=wind)
     sens = sn.AirDataSensors(_settings())
     by_record = sens.step(0.01, st_gust, gust=gust)
-    by_field = sens.step(0.01, st_gust, wind_at=lambda r: tb.wind_at(gust, r))
+    by_field = sens.step(0.01, st_gust, wind_at=lambda r: turbulence_model.wind_at(gust, r))
     assert by_record.alpha_vane == pytest.approx(by_field.alpha_vane, abs=1e-13)
     assert by_record.beta_vane == pytest.approx(by_field.beta_vane, abs=1e-13)
     assert by_record.true_airspeed == pytest.approx(by_field.true_airspeed, rel=1e-12)
-    no_gust_rates = sens.step(0.01, st_gust, gust=tb.GustSample(*wind, 0.0, 0.0, 0.0))
+    no_gust_rates = sens.step(0.01, st_gust, gust=turbulence_model.GustSample(*wind, 0.0, 0.0, 0.0))
     assert abs(no_gust_rates.alpha_vane - by_record.alpha_vane) > 1e-3  # q_g x / V: the rate gust matters ...
     as_body_rates = sens.step(0.01, _state(V, a, b, 0.1 + 0.03, 0.02 + 0.05, -0.05 - 0.04, wind=wind))
     assert as_body_rates.alpha_vane == pytest.approx(by_record.alpha_vane, abs=1e-14)  # ... exactly like q

@@ -16,13 +16,13 @@ from scipy import signal, stats
 from tifs_vss.core.blocks import turbulence as tb
 from tifs_vss.core.contract import signals, units
 from tifs_vss.core.contract.config import ConfigError, Section
-from tifs_vss.core.physics import atmosphere
+from tifs_vss.core.physics import atmosphere, turbulence_model
 
 FT, KT, DEG = units.FT, units.KT, units.DEG
 SPAN_TIFS = 105.3 * FT  # Table 3.2
 V = 100.0  # [m/s]
-DRYDEN = tb.TurbulenceSpec.isotropic(2.0, 300.0, SPAN_TIFS)
-VON_KARMAN = tb.TurbulenceSpec.isotropic(2.0, 300.0, SPAN_TIFS, model="von_karman")
+DRYDEN = turbulence_model.TurbulenceSpec.isotropic(2.0, 300.0, SPAN_TIFS)
+VON_KARMAN = turbulence_model.TurbulenceSpec.isotropic(2.0, 300.0, SPAN_TIFS, model="von_karman")
 
 
 # -- the spectra ------------------------------------------------------------------------------------------
@@ -31,25 +31,29 @@ VON_KARMAN = tb.TurbulenceSpec.isotropic(2.0, 300.0, SPAN_TIFS, model="von_karma
 def test_dryden_4_35_integrates_to_sigma_squared():
     """(4.35) is two-sided: its integral over all omega is sigma_w^2 (and likewise for u and v)."""
     for c in ("u", "v", "w"):
-        total = tb.spectral_moment(lambda w, c=c: tb.psd(c, w, DRYDEN, V), 0, scale=V / 300.0)
+        total = turbulence_model.spectral_moment(
+            lambda w, c=c: turbulence_model.psd(c, w, DRYDEN, V), 0, scale=V / 300.0
+        )
         assert total == pytest.approx(4.0, rel=1e-7), c
 
 
 def test_4_35_as_printed():
     """The vertical spectrum is (4.35) verbatim: L/(2 pi V) (1 + 3 L^2 w^2/V^2) / (1 + L^2 w^2/V^2)^2 sigma^2."""
     L, sigma = 1000.0 * FT, 8.0 * FT
-    spec = tb.TurbulenceSpec.isotropic(sigma, L, SPAN_TIFS)
+    spec = turbulence_model.TurbulenceSpec.isotropic(sigma, L, SPAN_TIFS)
     w = np.logspace(-3, 2, 50)
     printed = L / (2 * math.pi * V) * (1 + 3 * L**2 / V**2 * w**2) / (1 + L**2 / V**2 * w**2) ** 2 * sigma**2
-    np.testing.assert_allclose(tb.psd("w", w, spec, V), printed, rtol=1e-13)
+    np.testing.assert_allclose(turbulence_model.psd("w", w, spec, V), printed, rtol=1e-13)
 
 
-@pytest.mark.parametrize("component", tb.COMPONENTS)
+@pytest.mark.parametrize("component", turbulence_model.COMPONENTS)
 def test_dryden_forming_filters_are_the_mil_spectra(component):
     """|H(i w)|^2 / (2 pi) of each Dryden forming filter is the MIL-F-8785C spectrum, to rounding."""
     w = np.logspace(-4, 3, 200)
     np.testing.assert_allclose(
-        tb.psd(component, w, DRYDEN, V, form="filter"), tb.psd(component, w, DRYDEN, V), rtol=1e-10
+        turbulence_model.psd(component, w, DRYDEN, V, form="filter"),
+        turbulence_model.psd(component, w, DRYDEN, V),
+        rtol=1e-10,
     )
 
 
@@ -62,30 +66,38 @@ def test_von_karman_rational_approximation():
     w = np.linspace(1e-6, 10.0 * V / L, 4001)
     worst = {}
     for c in ("u", "v", "w", "q", "r"):
-        ratio = tb.psd(c, w, VON_KARMAN, V, form="filter") / tb.psd(c, w, VON_KARMAN, V)
+        ratio = turbulence_model.psd(c, w, VON_KARMAN, V, form="filter") / turbulence_model.psd(c, w, VON_KARMAN, V)
         worst[c] = float(np.max(np.abs(ratio - 1.0)))
         assert worst[c] < 0.05, (c, worst[c])
     print("von Karman rational approximation, max |ratio - 1| for L Omega <= 10:", worst)
     for c in ("u", "w"):
-        var_filter = tb.autocovariance(c, 0.0, VON_KARMAN, V)
-        var_exact = tb.spectral_moment(lambda w, c=c: tb.psd(c, w, VON_KARMAN, V), 0, scale=V / L)
+        var_filter = turbulence_model.autocovariance(c, 0.0, VON_KARMAN, V)
+        var_exact = turbulence_model.spectral_moment(
+            lambda w, c=c: turbulence_model.psd(c, w, VON_KARMAN, V), 0, scale=V / L
+        )
         assert var_exact == pytest.approx(4.0, rel=1e-4), c
         print(f"  {c}: variance of the rational filter / sigma^2 = {var_filter / 4.0:.4f}")
         assert 0.96 < var_filter / 4.0 < 0.98, c
-    np.testing.assert_allclose(tb.psd("p", w, VON_KARMAN, V, form="filter"), tb.psd("p", w, VON_KARMAN, V), rtol=1e-12)
+    np.testing.assert_allclose(
+        turbulence_model.psd("p", w, VON_KARMAN, V, form="filter"),
+        turbulence_model.psd("p", w, VON_KARMAN, V),
+        rtol=1e-12,
+    )
 
 
 def test_dryden_autocovariances_closed_form():
     """R_u = sigma^2 exp(-V tau/L); R_w = sigma^2 (1 - V tau/(2L)) exp(-V tau/L) (Dryden)."""
     tau = np.array([0.0, 0.5, 1.0, 3.0, 10.0])
     x = V * tau / 300.0
-    np.testing.assert_allclose(tb.autocovariance("u", tau, DRYDEN, V), 4.0 * np.exp(-x), rtol=1e-10, atol=1e-14)
     np.testing.assert_allclose(
-        tb.autocovariance("w", tau, DRYDEN, V), 4.0 * (1 - x / 2) * np.exp(-x), rtol=1e-9, atol=1e-12
+        turbulence_model.autocovariance("u", tau, DRYDEN, V), 4.0 * np.exp(-x), rtol=1e-10, atol=1e-14
+    )
+    np.testing.assert_allclose(
+        turbulence_model.autocovariance("w", tau, DRYDEN, V), 4.0 * (1 - x / 2) * np.exp(-x), rtol=1e-9, atol=1e-12
     )
 
 
-@pytest.mark.parametrize("component", tb.COMPONENTS)
+@pytest.mark.parametrize("component", turbulence_model.COMPONENTS)
 def test_sampled_spectrum_is_the_aliased_continuous_one(component):
     """Exact discretization: the spectrum of the frame-rate samples is sum_k Phi(omega + 2 pi k / dt), so the
     samples carry exactly the continuous process's second-order statistics at any frame rate."""
@@ -93,13 +105,13 @@ def test_sampled_spectrum_is_the_aliased_continuous_one(component):
     f = np.array([0.003, 0.05, 0.5, 5.0, 25.0, 49.0])
     k = np.arange(1, 40001)[:, None]
     fs = 1.0 / dt
-    aliased = tb.one_sided_hz(
-        tb.psd(component, 2 * np.pi * f, DRYDEN, V)
-        + np.sum(tb.psd(component, 2 * np.pi * (f + k * fs), DRYDEN, V), axis=0)
-        + np.sum(tb.psd(component, 2 * np.pi * (k * fs - f), DRYDEN, V), axis=0)
+    aliased = turbulence_model.one_sided_hz(
+        turbulence_model.psd(component, 2 * np.pi * f, DRYDEN, V)
+        + np.sum(turbulence_model.psd(component, 2 * np.pi * (f + k * fs), DRYDEN, V), axis=0)
+        + np.sum(turbulence_model.psd(component, 2 * np.pi * (k * fs - f), DRYDEN, V), axis=0)
     )
     # the omega^-2 tail beyond k = 40000 is below 2e-5 of the total at every f above
-    np.testing.assert_allclose(tb.sampled_psd(component, f, DRYDEN, V, dt), aliased, rtol=5e-5)
+    np.testing.assert_allclose(turbulence_model.sampled_psd(component, f, DRYDEN, V, dt), aliased, rtol=5e-5)
 
 
 # -- the generator against the spectra: Welch --------------------------------------------------------------
@@ -109,10 +121,10 @@ def _expected_welch(component, spec, airspeed, dt, window):
     """E[Welch estimate] of the sampled process, exactly: 2/(fs sum w^2) sum_m R[m] r_w[m] e^{-i 2 pi f m / fs},
     with R[m] = c Phi^m P c' the autocovariance of the exactly discretized filters and r_w the window's own
     autocorrelation (the leakage of the window, included rather than neglected)."""
-    sys = tb.gust_system(spec, airspeed)
-    Phi, _ = tb.discretize(sys.A, sys.B, dt)
-    P = tb.stationary_covariance(sys.A, sys.B)
-    c = sys.C[tb.COMPONENTS.index(component)]
+    sys = turbulence_model.gust_system(spec, airspeed)
+    Phi, _ = turbulence_model.discretize(sys.A, sys.B, dt)
+    P = turbulence_model.stationary_covariance(sys.A, sys.B)
+    c = sys.C[turbulence_model.COMPONENTS.index(component)]
     M = len(window)
     R = np.empty(M)
     X = P.copy()
@@ -167,7 +179,7 @@ def test_generated_spectra_match_the_analytic_psds_welch(spec):
     nu = 2.0 / sigma_b**2
     lo, hi = stats.chi2.ppf(alpha / 2, nu) / nu, stats.chi2.ppf(1 - alpha / 2, nu) / nu
     report = []
-    for i, comp in enumerate(tb.COMPONENTS):
+    for i, comp in enumerate(turbulence_model.COMPONENTS):
         f, pxx = signal.welch(y[:, :, i].T, fs=1 / dt, window=window, noverlap=nperseg // 2, detrend=False)
         pxx = pxx.mean(axis=0)
         fj, expected = _expected_welch(comp, spec, V, dt, window)
@@ -177,7 +189,7 @@ def test_generated_spectra_match_the_analytic_psds_welch(spec):
         report.append((comp, bands.min(), bands.max()))
         assert np.all((bands > lo) & (bands < hi)), (comp, bands, lo, hi)
         # and the total variance against sigma^2 from the spectrum
-        assert y[:, :, i].var() == pytest.approx(tb.autocovariance(comp, 0.0, spec, V), rel=0.15)
+        assert y[:, :, i].var() == pytest.approx(turbulence_model.autocovariance(comp, 0.0, spec, V), rel=0.15)
     print(f"\n{spec.model}: band ratios must lie in [{lo:.4f}, {hi:.4f}] (sigma_band = {sigma_b:.4f})")
     for comp, a, b in report:
         print(f"  {comp}: band ratio Welch / analytic in [{a:.4f}, {b:.4f}]")
@@ -189,37 +201,37 @@ def test_generated_spectra_match_the_analytic_psds_welch(spec):
 def test_mil_f_8785c_low_altitude():
     """h = 500 ft, moderate: sigma_w = 0.1 W20 = 3 kt, sigma_u = sigma_w/(0.177 + 0.000823 h)^0.4,
     L_w = h, L_u = h/(0.177 + 0.000823 h)^1.2 (MIL-F-8785C 3.7.2.3)."""
-    s = tb.MilF8785C("moderate").spec(500 * FT)
+    s = turbulence_model.MilF8785C("moderate").spec(500 * FT)
     k = 0.177 + 0.000823 * 500
     assert s.sigma_w == pytest.approx(3.0 * KT)
     assert s.sigma_u == pytest.approx(3.0 * KT / k**0.4) and s.sigma_v == s.sigma_u
     assert s.L_w == pytest.approx(500 * FT) and s.L_u == pytest.approx(500 * FT / k**1.2)
-    assert tb.MilF8785C("severe").spec(500 * FT).sigma_w == pytest.approx(4.5 * KT)
-    assert tb.MilF8785C("light").spec(0.0).L_w == pytest.approx(10 * FT)  # clipped at 10 ft
+    assert turbulence_model.MilF8785C("severe").spec(500 * FT).sigma_w == pytest.approx(4.5 * KT)
+    assert turbulence_model.MilF8785C("light").spec(0.0).L_w == pytest.approx(10 * FT)  # clipped at 10 ft
 
 
 def test_mil_f_8785c_medium_high_altitude_and_blend():
     """10,000 ft moderate: Fig. 7 (1e-3) between 7500 ft (10.1 ft/s) and 15,000 ft (8.0): 9.4 ft/s, L = 1750 ft
     Dryden, 2500 ft von Karman; 1500 ft is halfway between the 1000 ft and 2000 ft values."""
-    s = tb.MilF8785C("moderate").spec(10000 * FT)
+    s = turbulence_model.MilF8785C("moderate").spec(10000 * FT)
     assert s.sigma_w == pytest.approx(9.4 * FT) and s.sigma_u == s.sigma_w
     assert s.L_w == pytest.approx(1750 * FT)
-    assert tb.MilF8785C("moderate", "von_karman").spec(10000 * FT).L_u == pytest.approx(2500 * FT)
-    lo, hi, mid = (tb.MilF8785C("moderate").spec(h * FT) for h in (1000, 2000, 1500))
+    assert turbulence_model.MilF8785C("moderate", "von_karman").spec(10000 * FT).L_u == pytest.approx(2500 * FT)
+    lo, hi, mid = (turbulence_model.MilF8785C("moderate").spec(h * FT) for h in (1000, 2000, 1500))
     assert mid.sigma_u == pytest.approx(0.5 * (lo.sigma_u + hi.sigma_u))
     assert mid.L_w == pytest.approx(0.5 * (1000 + 1750) * FT)
     assert hi.sigma_w == pytest.approx((9.6 + 250 / 2000 * 1.0) * FT)  # Fig. 7 between 1750 and 3750 ft
-    arr = tb.MilF8785C("severe").spec(np.array([100.0, 3000.0]))
+    arr = turbulence_model.MilF8785C("severe").spec(np.array([100.0, 3000.0]))
     assert arr.sigma_w.shape == (2,)
 
 
 def test_spec_rejects_bad_values():
     with pytest.raises(ValueError, match="sigma_w"):
-        tb.TurbulenceSpec(1, 1, -1, 1, 1, 1, 1)
+        turbulence_model.TurbulenceSpec(1, 1, -1, 1, 1, 1, 1)
     with pytest.raises(ValueError, match="model"):
-        tb.MilF8785C("moderate", "kolmogorov")
+        turbulence_model.MilF8785C("moderate", "kolmogorov")
     with pytest.raises(ValueError, match="severity"):
-        tb.MilF8785C("horrible")
+        turbulence_model.MilF8785C("horrible")
 
 
 # -- Rice's equation: the TIFS Memo 130 example of Section 4.4.4 -------------------------------------------
@@ -229,11 +241,11 @@ def test_rice_closed_form_second_order():
     """Unit white noise through w_n^2/(s^2 + 2 zeta w_n s + w_n^2): sigma^2 = w_n/(4 zeta), sigma_dot^2 =
     w_n^3/(4 zeta), so N_0 = w_n/(2 pi): the zero-crossing rate of a second-order response."""
     wn, z = 7.0, 0.3
-    st = tb.transfer_function_statistics([wn**2], [1, 2 * z * wn, wn**2])
+    st = turbulence_model.transfer_function_statistics([wn**2], [1, 2 * z * wn, wn**2])
     assert st.sigma**2 == pytest.approx(wn / (4 * z))
     assert st.sigma_rate**2 == pytest.approx(wn**3 / (4 * z))
     assert st.n0 == pytest.approx(wn / (2 * math.pi))
-    assert math.isinf(tb.transfer_function_statistics([1.0], [1.0, 2.0]).sigma_rate)  # white-noise rate
+    assert math.isinf(turbulence_model.transfer_function_statistics([1.0], [1.0, 2.0]).sigma_rate)  # white-noise rate
 
 
 def test_rice_memo_130_example():
@@ -254,11 +266,11 @@ def test_rice_memo_130_example():
     """
     h = 10000.0 * FT
     v_true = atmosphere.tas_from_eas(200.0 * KT, h)
-    spec = tb.TurbulenceSpec.isotropic(1.0, 1000.0 * FT, SPAN_TIFS)  # per unit sigma_wg [m/s]
-    num, den = tb.dlf_gust_alleviation_rate_tf(5.22, v_true, 10.0, 0.7)
-    st = tb.gust_response_statistics(num, den, spec, v_true, "w")
+    spec = turbulence_model.TurbulenceSpec.isotropic(1.0, 1000.0 * FT, SPAN_TIFS)  # per unit sigma_wg [m/s]
+    num, den = turbulence_model.dlf_gust_alleviation_rate_tf(5.22, v_true, 10.0, 0.7)
+    st = turbulence_model.gust_response_statistics(num, den, spec, v_true, "w")
     ratio = st.sigma / DEG * FT  # deg/s per ft/s
-    sigma_rate = tb.RiceStatistics(st.sigma * 8.0 * FT, st.sigma_rate * 8.0 * FT)  # sigma_wg = 8 ft/s
+    sigma_rate = turbulence_model.RiceStatistics(st.sigma * 8.0 * FT, st.sigma_rate * 8.0 * FT)  # sigma_wg = 8 ft/s
     n60 = sigma_rate.exceedance_rate(60 * DEG)
     n40 = sigma_rate.exceedance_rate(40 * DEG)
     printed_formula = 2 * 1.65 * math.exp(-((60 / (math.sqrt(2) * 12.0)) ** 2))
@@ -266,10 +278,10 @@ def test_rice_memo_130_example():
     # quadrature of (4.29)/(4.30) with the PSD (4.31) built from (4.34) and (4.35), against the Lyapunov form
     def phi(w):
         s = 1j * w
-        return np.abs(np.polyval(num, s) / np.polyval(den, s)) ** 2 * tb.psd("w", w, spec, v_true)
+        return np.abs(np.polyval(num, s) / np.polyval(den, s)) ** 2 * turbulence_model.psd("w", w, spec, v_true)
 
-    var_q = tb.spectral_moment(phi, 0, scale=10.0)
-    m2_q = tb.spectral_moment(phi, 2, scale=10.0)
+    var_q = turbulence_model.spectral_moment(phi, 0, scale=10.0)
+    m2_q = turbulence_model.spectral_moment(phi, 2, scale=10.0)
     assert math.sqrt(var_q) == pytest.approx(st.sigma, rel=1e-6)
     assert math.sqrt(m2_q) / (2 * math.pi * math.sqrt(var_q)) == pytest.approx(st.n0, rel=1e-6)
 
@@ -293,8 +305,8 @@ def test_rice_memo_130_example():
 
 def test_gust_simulation_tf_4_37():
     """(4.37) is (4.34) with C_L_alpha_m and the wing-loading ratio (W/S)/(W/S)_m (from 4.36)."""
-    a = tb.dlf_gust_simulation_rate_tf(4.0, 56.5 / 179.0, 120.0, 10.0, 0.7)
-    b = tb.dlf_gust_alleviation_rate_tf(4.0 * 56.5 / 179.0, 120.0, 10.0, 0.7)
+    a = turbulence_model.dlf_gust_simulation_rate_tf(4.0, 56.5 / 179.0, 120.0, 10.0, 0.7)
+    b = turbulence_model.dlf_gust_alleviation_rate_tf(4.0 * 56.5 / 179.0, 120.0, 10.0, 0.7)
     np.testing.assert_allclose(a[0], b[0]) and np.testing.assert_allclose(a[1], b[1])
     assert a[0][0] == pytest.approx(100.0 * 4.0 * 56.5 / 179.0 / 120.0)
 
@@ -348,8 +360,8 @@ def test_first_order_lag_survives_a_bad_sample():
 
 
 def test_gust_record_angles_exact():
-    s = tb.GustSample(3.0, -4.0, 5.0, 0.01, 0.02, 0.03)
-    rec = tb.gust_record(s, 100.0, frame=7, stamp=0.07)
+    s = turbulence_model.GustSample(3.0, -4.0, 5.0, 0.01, 0.02, 0.03)
+    rec = turbulence_model.gust_record(s, 100.0, frame=7, stamp=0.07)
     assert isinstance(rec, signals.GustEstimate) and rec.source == signals.GustEstimate.SOURCE_CANNED
     vt = np.array([97.0, 4.0, -5.0])
     assert rec.alpha_g == pytest.approx(math.atan2(-5.0, 97.0))
@@ -360,10 +372,10 @@ def test_gust_record_angles_exact():
 
 def test_wind_at_is_the_linear_field_of_the_rate_gusts():
     """W(r) = W_cg - omega_g x r: q_g = dw/dx, r_g = -dv/dx, p_g = -dw/dy (total = inertial + gust rates)."""
-    s = tb.GustSample(0.0, 0.0, 0.0, 0.1, 0.2, 0.3)
-    assert tb.wind_at(s, (10.0, 0, 0))[2] == pytest.approx(0.2 * 10.0)
-    assert tb.wind_at(s, (10.0, 0, 0))[1] == pytest.approx(-0.3 * 10.0)
-    assert tb.wind_at(s, (0, 5.0, 0))[2] == pytest.approx(-0.1 * 5.0)
+    s = turbulence_model.GustSample(0.0, 0.0, 0.0, 0.1, 0.2, 0.3)
+    assert turbulence_model.wind_at(s, (10.0, 0, 0))[2] == pytest.approx(0.2 * 10.0)
+    assert turbulence_model.wind_at(s, (10.0, 0, 0))[1] == pytest.approx(-0.3 * 10.0)
+    assert turbulence_model.wind_at(s, (0, 5.0, 0))[2] == pytest.approx(-0.1 * 5.0)
 
 
 # -- the streaming generator -------------------------------------------------------------------------------
@@ -402,7 +414,7 @@ def test_retuning_keeps_the_outputs_continuous():
 
 
 def test_mil_generator_follows_altitude():
-    g = tb.TurbulenceGenerator(tb.MilF8785C("moderate"), seed=1, ensemble=400)
+    g = tb.TurbulenceGenerator(turbulence_model.MilF8785C("moderate"), seed=1, ensemble=400)
     y = np.array([g.step(0.05, V, 10000 * FT).as_array() for _ in range(100)])
     assert y[:, :, 2].std() == pytest.approx(9.4 * FT, rel=0.1)  # stationary start, 400 members
 

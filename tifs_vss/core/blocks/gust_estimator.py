@@ -20,8 +20,9 @@ import numpy as np
 
 from ..contract import signals, units
 from ..contract.config import Section
+from ..physics.turbulence_model import COMPONENTS, air_angles
 from .sensors import SensorSettings, Vane, cross, load_sensor_settings
-from .turbulence import COMPONENTS, FirstOrderLag, air_angles
+from .turbulence import FirstOrderLag
 
 MODES = ("alleviate_only", "alleviate_measured_to_model", "alleviate_canned_to_model", "smooth_air")
 MODEL_GUST_SOURCE = {

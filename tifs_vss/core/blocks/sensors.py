@@ -44,9 +44,9 @@ from scipy import linalg
 from ..contract import signals
 from ..contract.config import Section
 from ..physics import atmosphere
+from ..physics.turbulence_model import body_velocity
 from . import streams
 from .streams import MemberSeeds
-from .turbulence import body_velocity
 
 BLOCK_ID_AIR_DATA = 43  # random-stream id, numpy.random.default_rng([scenario_seed, block_id])
 CHANNELS = ("alpha_vane", "beta_vane", "static_pressure", "total_pressure")

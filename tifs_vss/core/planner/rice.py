@@ -9,9 +9,9 @@ from typing import Any
 
 import numpy as np
 
-from ..blocks import model_following, turbulence
+from ..blocks import model_following
 from ..contract.units import DEG, FT
-from ..physics import atmosphere
+from ..physics import atmosphere, turbulence_model
 from .aero import coefficients, pitch_trim
 from .inputs import PlanInputs
 from .operating_points import OperatingPoint
@@ -28,15 +28,15 @@ class RiceCase:
     component: str  # "w" or "v"
     num: np.ndarray
     den: np.ndarray
-    spec: turbulence.TurbulenceSpec
+    spec: turbulence_model.TurbulenceSpec
     airspeed: float  # true [m/s]
-    quadrature: turbulence.RiceStatistics
-    lyapunov: turbulence.RiceStatistics
+    quadrature: turbulence_model.RiceStatistics
+    lyapunov: turbulence_model.RiceStatistics
 
     def rate_psd(self, omega) -> np.ndarray:
         """(4.31): Phi_delta-dot = |delta-dot/gust|^2 Phi_gust, two-sided [rad^2/s^2 per rad/s]."""
         s = 1j * np.asarray(omega, dtype=float)
-        return np.abs(np.polyval(self.num, s) / np.polyval(self.den, s)) ** 2 * turbulence.psd(
+        return np.abs(np.polyval(self.num, s) / np.polyval(self.den, s)) ** 2 * turbulence_model.psd(
             self.component, omega, self.spec, self.airspeed
         )
 
@@ -45,13 +45,13 @@ def rice_case(name: str, surface: str, component: str, num, den, spec, airspeed:
     """Evaluate (4.29), (4.30) by integrating the spectrum (4.31) numerically, and check it against the exact
     Lyapunov solution of :mod:`..turbulence` (the "Appendix E of Reference 17" tables)."""
     num, den = np.asarray(num, dtype=float), np.asarray(den, dtype=float)
-    lyap = turbulence.gust_response_statistics(num, den, spec, airspeed, component)
+    lyap = turbulence_model.gust_response_statistics(num, den, spec, airspeed, component)
     L = float(getattr(spec, f"L_{component}"))
     scale = airspeed / L
     case = RiceCase(name, surface, component, num, den, spec, airspeed, lyap, lyap)
-    var = turbulence.spectral_moment(case.rate_psd, 0, scale=scale)
-    m2 = turbulence.spectral_moment(case.rate_psd, 2, scale=scale)
-    quad = turbulence.RiceStatistics(math.sqrt(var), math.sqrt(m2))
+    var = turbulence_model.spectral_moment(case.rate_psd, 0, scale=scale)
+    m2 = turbulence_model.spectral_moment(case.rate_psd, 2, scale=scale)
+    quad = turbulence_model.RiceStatistics(math.sqrt(var), math.sqrt(m2))
     return RiceCase(name, surface, component, num, den, spec, airspeed, quad, lyap)
 
 
@@ -79,17 +79,19 @@ def rice_cases(inputs: PlanInputs, op: OperatingPoint) -> list[RiceCase]:
         op.coefficients(t, side_force_surface=op.controls["side_force_surface"] + h)["C_Y"]
         - op.coefficients(t, side_force_surface=op.controls["side_force_surface"] - h)["C_Y"]
     ) / (2 * h)
-    spec = turbulence.TurbulenceSpec.isotropic(st.gust_sigma, st.gust_scale_length, t.span)
+    spec = turbulence_model.TurbulenceSpec.isotropic(st.gust_sigma, st.gust_scale_length, t.span)
     out = []
     for surface, comp, c_m, c_t in (("direct_lift_flap", "w", cla_m, cld), ("side_force_surface", "v", cyb_m, cyd)):
         p = inputs.servos.hydraulic[surface]
-        num, den = turbulence.dlf_gust_simulation_rate_tf(
+        num, den = turbulence_model.dlf_gust_simulation_rate_tf(
             abs(c_m / c_t), ratio, op.tas, float(p.omega_n), float(p.damping_ratio)
         )
         out.append(rice_case(f"gust simulation, {surface}", surface, comp, num, den, spec, op.tas))
     rc = st.reference_case
     v_ref = float(atmosphere.tas_from_eas(rc["equivalent_airspeed"], rc["altitude"]))
-    num, den = turbulence.dlf_gust_alleviation_rate_tf(rc["lift_ratio"], v_ref, rc["omega_n"], rc["damping_ratio"])
+    num, den = turbulence_model.dlf_gust_alleviation_rate_tf(
+        rc["lift_ratio"], v_ref, rc["omega_n"], rc["damping_ratio"]
+    )
     out.append(rice_case("TIFS Memo 130 reference (gust alleviation)", "direct_lift_flap", "w", num, den, spec, v_ref))
     return out
 
@@ -181,8 +183,8 @@ def shaped_flap_rate(inputs: PlanInputs, case: dict, trim_position: float, level
     if num[-1] != 0.0:
         raise ValueError("a rate transfer function k s / den is needed for the position statistics")
     st = inputs.settings
-    spec = turbulence.TurbulenceSpec.isotropic(st.gust_sigma, st.gust_scale_length, inputs.tifs.span)
-    pos = turbulence.gust_response_statistics(num[:-1], case["den"], spec, case["airspeed"], case["component"])
+    spec = turbulence_model.TurbulenceSpec.isotropic(st.gust_sigma, st.gust_scale_length, inputs.tifs.span)
+    pos = turbulence_model.gust_response_statistics(num[:-1], case["den"], spec, case["airspeed"], case["component"])
     lam0, lam2, lam4 = pos.sigma**2, case["sigma"] ** 2, case["sigma_rate"] ** 2
     shape = model_following.control_shapes(inputs.tifs)[case["surface"]]
     x = np.linspace(-8.0, 8.0, 3201) * pos.sigma
