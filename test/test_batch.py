@@ -51,7 +51,7 @@ import math
 import numpy as np
 import pytest
 
-from tifs_vss.core.blocks import safety, servo
+from tifs_vss.core.blocks import safety_config, servo
 from tifs_vss.core.contract import signals
 from tifs_vss.core.contract.config import ConfigError, config_dir
 from tifs_vss.core.contract.units import DEG, FT, KT
@@ -63,7 +63,7 @@ QUANTITIES = ("q", "theta", "alpha", "n_z", "p", "phi", "beta", "r")
 SCENARIOS = scenario.names()
 TURBULENT = [n for n in SCENARIOS if scenario.load(n).gust.natural_turbulence]
 SMOOTH = [n for n in SCENARIOS if n not in TURBULENT]
-TRIP_LIMITS = safety.load_config("safety.yaml").following_error["limits"]  # SI
+TRIP_LIMITS = safety_config.load_config("safety.yaml").following_error["limits"]  # SI
 DISPLAY = {q: (u, f) for _e, q, u, f in batch.SUMMARY_QUANTITIES}
 SERVOS = servo.load_config("servos.yaml")
 LONGITUDINAL_CHANNELS = {"auto.elevator", "auto.throttle", "pilot.column_force", "pilot.throttle"}

@@ -78,9 +78,9 @@ def test_table_with_flap_axis_replaces_the_derivation():
 
 
 def test_shipped_safety_config_uses_the_derivation():
-    from tifs_vss.core.blocks import safety
+    from tifs_vss.core.blocks import safety_config
 
-    env = safety.load_config().envelope
+    env = safety_config.load_config().envelope
     np.testing.assert_allclose(env.n_max, ENV.n_max)
     np.testing.assert_allclose(env.n_min, ENV.n_min)
     assert "derived" in env.source

@@ -13,7 +13,7 @@ import math
 import pytest
 from node_harness import NodeUnderTest
 
-from tifs_vss.core.blocks import safety
+from tifs_vss.core.blocks import safety, safety_config
 from tifs_vss.core.contract import signals
 from tifs_vss.nodes.base import LOCKSTEP, FrameSync, Input
 
@@ -81,7 +81,7 @@ def _nominal(k: int, cmd_age: int = 0):
 
 
 def test_the_safety_trip_trips_on_an_input_of_another_node_as_old_as_its_own_stale_limit():
-    limit = safety.load_config("safety.yaml").upstream_stale_after_frames
+    limit = safety_config.load_config("safety.yaml").upstream_stale_after_frames
     block = _engaged_block()
     status, enable = block.step(4, 0.04, **_nominal(4, cmd_age=limit - 1))
     assert status.state == signals.VssStatus.STATE_ENGAGED, status.message

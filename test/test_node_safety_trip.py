@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 from node_harness import NodeUnderTest, same, trimmed_frame
 
-from tifs_vss.core.blocks import safety
+from tifs_vss.core.blocks import safety, safety_config
 from tifs_vss.core.contract import signals
 
 pytestmark = pytest.mark.ros
@@ -107,7 +107,7 @@ def test_a_node_whose_data_stops_trips_within_the_stale_limit(ros_env):
         tripped = [v for v in vss if v.state == signals.VssStatus.STATE_TRIPPED]
         assert tripped, [v.message for v in vss[30:]]
         first = tripped[0]
-        limit = safety.load_config("safety.yaml").inputs["tifs"].stale_after_frames
+        limit = safety_config.load_config("safety.yaml").inputs["tifs"].stale_after_frames
         assert first.frame - 29 <= limit + 1, "tripped within the stale limit of the last gust frame"
         assert first.cause in (signals.VssStatus.CAUSE_NODE_LOST, signals.VssStatus.CAUSE_STALE), first.message
         assert not node.received["enable"][-1].engage

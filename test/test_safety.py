@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import yaml
 
-from tifs_vss.core.blocks import safety, servo
+from tifs_vss.core.blocks import safety, safety_checks, safety_config, servo
 from tifs_vss.core.blocks.safety import State
 from tifs_vss.core.contract import signals
 from tifs_vss.core.contract.config import ConfigError
@@ -21,7 +21,7 @@ from tifs_vss.core.physics import atmosphere
 DT = 0.01
 Q = float(atmosphere.dynamic_pressure(190.0 * KT, 0.0))  # Section 3.3 example: 190 kt at sea level
 ALPHA = 0.68 * DEG
-CFG = safety.load_config()
+CFG = safety_config.load_config()
 SERVO_CFG = servo.load_config()
 
 
@@ -140,7 +140,7 @@ def test_power_up_is_disengaged_with_a_heartbeat_every_frame():
     s1, e1, _ = rig.frame()
     assert s1.ready_to_engage and s1.message == "disengaged, ready to engage"
     assert (e0.sequence, e1.sequence) == (1, 2) and e1.frame == 1 and e1.stamp == pytest.approx(DT)
-    assert not s1.engage_light and not s1.trip_latched and s1.cause == safety.CAUSE_NONE
+    assert not s1.engage_light and not s1.trip_latched and s1.cause == safety_checks.CAUSE_NONE
 
 
 def test_engage_at_the_requested_frame_and_not_before():
@@ -201,12 +201,12 @@ def test_injected_limit_exceedance_trips_within_the_frame_and_the_heartbeat_drop
     s, e, sv = rig.frame(cmd__elevator=14.0 * DEG)
     assert s.state == State.TRIPPED and s.trip_latched and s.disengage_warning and not s.engage_light
     assert not e.engage and not sv.vss_engaged and sv.elevator.command == 0.0
-    assert s.cause == safety.CAUSE_LIMIT and s.signal == "cmd.elevator"
+    assert s.cause == safety_checks.CAUSE_LIMIT and s.signal == "cmd.elevator"
     assert s.value == pytest.approx(14.0 * DEG) and s.limit == pytest.approx(12.0 * DEG)
     assert s.trip_frame == k and s.trip_stamp == pytest.approx(k * DT)
     assert s.message.startswith(f"TRIP frame {k}: cmd.elevator = 0.2443 rad (14 deg) beyond 0.2094 rad (12 deg)")
     rec = rig.trip.trip_log[-1]
-    assert (rec.cause, rec.signal, rec.frame, rec.stamp) == (safety.CAUSE_LIMIT, "cmd.elevator", k, k * DT)
+    assert (rec.cause, rec.signal, rec.frame, rec.stamp) == (safety_checks.CAUSE_LIMIT, "cmd.elevator", k, k * DT)
 
 
 def test_dump_from_any_station_trips_the_next_frame_and_latches():
@@ -217,7 +217,7 @@ def test_dump_from_any_station_trips_the_next_frame_and_latches():
         assert ok and rig.trip.state == State.TRIPPED
         k = rig.k
         s, e, sv = rig.frame()
-        assert s.state == State.TRIPPED and s.cause == safety.CAUSE_DUMP and s.trip_frame == k
+        assert s.state == State.TRIPPED and s.cause == safety_checks.CAUSE_DUMP and s.trip_frame == k
         assert not e.engage and not sv.vss_engaged and station in s.message
     rig = Rig()
     rig.run(2)
@@ -270,7 +270,7 @@ def test_stale_input_trips_after_exactly_the_configured_frames(prefix, mode):
         if k < k0 + n + lag:
             assert s.state == State.ENGAGED, (k, s.message)
         else:
-            assert s.state == State.TRIPPED and s.cause == safety.CAUSE_STALE and s.signal == prefix, k
+            assert s.state == State.TRIPPED and s.cause == safety_checks.CAUSE_STALE and s.signal == prefix, k
             assert s.trip_frame == k0 + n + lag and not e.engage
             break
 
@@ -282,7 +282,7 @@ def test_stale_input_from_node_ages():
     ages = {p: 0 for p in CFG.inputs}
     assert rig.frame(input_ages={**ages, "air": n - 1})[0].state == State.ENGAGED
     s = rig.frame(input_ages={**ages, "air": n})[0]
-    assert s.state == State.TRIPPED and s.cause == safety.CAUSE_STALE and s.signal == "air"
+    assert s.state == State.TRIPPED and s.cause == safety_checks.CAUSE_STALE and s.signal == "air"
 
 
 @pytest.mark.parametrize(
@@ -297,7 +297,7 @@ def test_stale_input_from_node_ages():
 def test_nan_or_inf_trips(key, value):
     rig = Rig().engage()
     s = rig.frame(**{key: value})[0]
-    assert s.state == State.TRIPPED and s.cause == safety.CAUSE_NON_FINITE
+    assert s.state == State.TRIPPED and s.cause == safety_checks.CAUSE_NON_FINITE
     assert s.signal == key.replace("__", ".")
 
 
@@ -315,15 +315,15 @@ def test_nan_while_disengaged_blocks_engagement_without_latching():
 
 
 BUILTIN_CASES = [
-    ("cmd__aileron", 20.0 * DEG, safety.CAUSE_LIMIT, "cmd.aileron"),  # hinge moment: 17.4 deg at 190 kt
-    ("cmd__direct_lift_flap", 37.0 * DEG, safety.CAUSE_LIMIT, "cmd.direct_lift_flap"),  # (3.14)
-    ("tifs__alpha", 10.0 * DEG, safety.CAUSE_COMBINATION, "limits.stall"),  # (3.15): 9.35 deg at 9 deg DLF
-    ("tifs__alpha", -7.5 * DEG, safety.CAUSE_COMBINATION, "limits.buffet"),  # (3.16): -6.85 deg
-    ("tifs__n_z", -0.45, safety.CAUSE_COMBINATION, "limits.aft_fuselage"),  # (3.17): C_L .21 < .261
-    ("air__equivalent_airspeed", 296.0 * KT, safety.CAUSE_LIMIT, "air.equivalent_airspeed"),  # (3.18)
-    ("tifs__beta", 9.0 * DEG, safety.CAUSE_COMBINATION, "limits.vertical_tail"),  # (4.20): 1010/122.2 = 8.3 deg
-    ("tifs__n_z", -2.2, safety.CAUSE_COMBINATION, "limits.load_factor"),  # 2.125 g at 75 %
-    ("cmd__side_force_surface", 22.0 * DEG, safety.CAUSE_COMBINATION, "limits.side_force_surface_stall"),
+    ("cmd__aileron", 20.0 * DEG, safety_checks.CAUSE_LIMIT, "cmd.aileron"),  # hinge moment: 17.4 deg at 190 kt
+    ("cmd__direct_lift_flap", 37.0 * DEG, safety_checks.CAUSE_LIMIT, "cmd.direct_lift_flap"),  # (3.14)
+    ("tifs__alpha", 10.0 * DEG, safety_checks.CAUSE_COMBINATION, "limits.stall"),  # (3.15): 9.35 deg at 9 deg DLF
+    ("tifs__alpha", -7.5 * DEG, safety_checks.CAUSE_COMBINATION, "limits.buffet"),  # (3.16): -6.85 deg
+    ("tifs__n_z", -0.45, safety_checks.CAUSE_COMBINATION, "limits.aft_fuselage"),  # (3.17): C_L .21 < .261
+    ("air__equivalent_airspeed", 296.0 * KT, safety_checks.CAUSE_LIMIT, "air.equivalent_airspeed"),  # (3.18)
+    ("tifs__beta", 9.0 * DEG, safety_checks.CAUSE_COMBINATION, "limits.vertical_tail"),  # (4.20): 1010/122.2 = 8.3 deg
+    ("tifs__n_z", -2.2, safety_checks.CAUSE_COMBINATION, "limits.load_factor"),  # 2.125 g at 75 %
+    ("cmd__side_force_surface", 22.0 * DEG, safety_checks.CAUSE_COMBINATION, "limits.side_force_surface_stall"),
 ]
 
 
@@ -367,7 +367,7 @@ def test_servo_failure_and_servo_link_trip():
     sv = copy.deepcopy(rig.servo_prev)
     sv.vss_engaged = False
     s = rig.frame(servo_record=sv)[0]
-    assert s.state == State.TRIPPED and s.cause == safety.CAUSE_LINK_LOST
+    assert s.state == State.TRIPPED and s.cause == safety_checks.CAUSE_LINK_LOST
 
 
 def test_node_supervision():
@@ -378,7 +378,7 @@ def test_node_supervision():
     assert not s.ready_to_engage and "node not active: airframe" in s.message
     rig = Rig().engage()
     s = rig.frame(nodes_active={**nodes, "model_following": False})[0]
-    assert s.state == State.TRIPPED and s.cause == safety.CAUSE_NODE_LOST
+    assert s.state == State.TRIPPED and s.cause == safety_checks.CAUSE_NODE_LOST
 
 
 def test_following_error_is_armed_after_the_delay_and_needs_persistence():
@@ -390,7 +390,7 @@ def test_following_error_is_armed_after_the_delay_and_needs_persistence():
     rig.run(5)
     states = [rig.frame(err__e_q=big)[0] for _ in range(fe["persistence"])]
     assert all(s.state == State.ENGAGED for s in states[:-1])
-    assert states[-1].state == State.TRIPPED and states[-1].cause == safety.CAUSE_FOLLOWING_ERROR
+    assert states[-1].state == State.TRIPPED and states[-1].cause == safety_checks.CAUSE_FOLLOWING_ERROR
     assert states[-1].signal == "err.e_q"
 
 
@@ -402,7 +402,7 @@ def test_rate_monitor():
         rig.frame(cmd__direct_lift_flap=d * DEG)
     rig.frame(cmd__direct_lift_flap=9.0 * DEG)
     s = rig.frame(cmd__direct_lift_flap=13.0 * DEG)[0]  # 400 deg/s > 300 deg/s
-    assert s.state == State.TRIPPED and s.cause == safety.CAUSE_RATE_LIMIT and s.signal == "cmd.direct_lift_flap"
+    assert s.state == State.TRIPPED and s.cause == safety_checks.CAUSE_RATE_LIMIT and s.signal == "cmd.direct_lift_flap"
     assert s.value == pytest.approx(4.0 * DEG / DT)
 
 
@@ -424,7 +424,7 @@ def test_configured_monitor_and_preselected_combination(tmp_path):
             }
         ]
 
-    cfg = safety.load_config(_config_file(tmp_path, edit))
+    cfg = safety_config.load_config(_config_file(tmp_path, edit))
     rig = Rig(cfg).engage()
     assert rig.frame(cmd__side_force_surface=10.0 * DEG)[0].state == State.ENGAGED  # rss(.3, .5) < 1
     rig.frame(cmd__side_force_surface=18.0 * DEG)
@@ -472,7 +472,7 @@ def test_ensemble_members_trip_independently():
     rig.trip.dump("rig", members=2)
     s = rig.frame()[0]
     assert s.state.tolist() == [State.ENGAGED, State.TRIPPED, State.TRIPPED]
-    assert s.cause.tolist() == [0, safety.CAUSE_LIMIT, safety.CAUSE_DUMP]
+    assert s.cause.tolist() == [0, safety_checks.CAUSE_LIMIT, safety_checks.CAUSE_DUMP]
 
 
 def test_initialize_is_power_up():

@@ -43,7 +43,7 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from .core.blocks import feel, gust_estimator, safety, sensors, servo, turbulence
+from .core.blocks import feel, gust_estimator, safety_config, sensors, servo, turbulence
 from .core.contract import patch_panel as pp
 from .core.contract import signals
 from .core.contract.config import ConfigError, load_yaml
@@ -168,7 +168,7 @@ def config_files(params: Mapping[str, Mapping[str, Any]], scenario: Any) -> list
         ("flight condition", str(scenario.condition_file), trim.load_condition),
         ("servos", p("servo_emulator", "servo_config", "servos.yaml"), servo.load_config),
         ("feel system", p("feel_system", "feel_config", "feel.yaml"), feel.load_config),
-        ("safety trip", p("safety_trip", "safety_config", "safety.yaml"), safety.load_config),
+        ("safety trip", p("safety_trip", "safety_config", "safety.yaml"), safety_config.load_config),
         ("air-data sensors", p("airframe", "sensors_config", "sensors.yaml"), sensors.load_sensor_settings),
         (
             "gust estimator",
@@ -209,7 +209,7 @@ def check_configs(params: Mapping[str, Mapping[str, Any]], scenario: Any) -> lis
 def check_safety_coverage(safety_file: str, desc: Any) -> list[Finding]:
     """The safety-trip configuration covers every servo, every structural limit, every input and every node."""
     try:
-        cfg = safety.load_config(safety_file)
+        cfg = safety_config.load_config(safety_file)
     except ConfigError as exc:
         return [Finding("safety coverage", FAIL, str(exc), f"correct {exc.key} in {exc.file}")]
     out: list[Finding] = []

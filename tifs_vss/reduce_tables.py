@@ -8,7 +8,7 @@ import functools
 import numpy as np
 from scipy import signal as sps
 
-from .core.blocks import safety as safety_mod
+from .core.blocks import safety_config
 from .core.blocks import servo as servo_mod
 from .core.data import analysis, reduction
 from .core.data import fdr as fdr_mod
@@ -148,7 +148,7 @@ def fdr_resolution(name: str) -> float:
 
 def following_limits() -> dict[str, float]:
     """The following-error trip limits of config/safety.yaml [SI]."""
-    return dict(safety_mod.load_config().following_error.get("limits", {}))
+    return dict(safety_config.load_config().following_error.get("limits", {}))
 
 
 def surface_table(data: BagData, servos: servo_mod.ServoConfig, axis: str) -> list[dict]:

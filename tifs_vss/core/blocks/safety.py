@@ -9,7 +9,8 @@ ENGAGED. Each ``step`` (docs/architecture.md step 6) returns VssStatus and the E
 dump or a limit exceedance disengages the servos within one frame.
 
 Arrays over ``batch_shape`` (an ensemble, each member with its own state and trip record); signals and limits
-in SI. Design notes (transitions, engage conditions, order of effects): docs/servo_feel_safety.md.
+in SI. The conditions it checks: :mod:`.safety_checks`; its configuration: :mod:`.safety_config`. Design
+notes (transitions, engage conditions, order of effects): docs/servo_feel_safety.md.
 """
 
 from __future__ import annotations
@@ -17,36 +18,32 @@ from __future__ import annotations
 import copy
 import enum
 import math
-import operator
-from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ..contract import patch_panel, signals, units
-from ..contract.config import ConfigError, Section
+from ..contract import patch_panel, signals
+from ..contract.config import ConfigError
 from ..contract.signals import EngageEnable, VssStatus
-from ..physics import envelopes, hinge_moments, limits
 from ..physics.aircraft import load_aircraft
+from .safety_checks import (
+    CAUSE_DUMP,
+    CAUSE_LINK_LOST,
+    CAUSE_NODE_LOST,
+    CAUSE_NON_FINITE,
+    CAUSE_NONE,
+    CAUSE_STALE,
+    NAN_ALLOWED,
+    VSS_CHANNELS,
+    Frame,
+    build_checks,
+)
+from .safety_config import SafetyConfig, load_config
 from .servo import HYDRAULIC_CHANNELS, ServoConfig
 from .servo import load_config as load_servo_config
-
-VSS_CHANNELS = ("elevator", "aileron", "rudder", "throttle", "side_force_surface", "direct_lift_flap")
-NAN_ALLOWED = ("cmd.fowler_flap", "cmd.gear")  # NaN there means "no command on this channel"
-STATIONS = ("evaluation_pilot", "safety_pilot", "test_engineer", "rig")
-
-CAUSE_NONE = VssStatus.CAUSE_NONE
-CAUSE_LIMIT = VssStatus.CAUSE_LIMIT
-CAUSE_RATE_LIMIT = VssStatus.CAUSE_RATE_LIMIT
-CAUSE_COMBINATION = VssStatus.CAUSE_COMBINATION
-CAUSE_STALE = VssStatus.CAUSE_STALE
-CAUSE_NON_FINITE = VssStatus.CAUSE_NON_FINITE
-CAUSE_DUMP = VssStatus.CAUSE_DUMP
-CAUSE_NODE_LOST = VssStatus.CAUSE_NODE_LOST
-CAUSE_FOLLOWING_ERROR = VssStatus.CAUSE_FOLLOWING_ERROR
-CAUSE_LINK_LOST = VssStatus.CAUSE_LINK_LOST
 
 
 class State(enum.IntEnum):
@@ -61,55 +58,6 @@ class State(enum.IntEnum):
 _DISENGAGED, _ENGAGED, _TRIPPED, _PENDING = (int(s) for s in State)  # plain ints: enum lookups are slow per frame
 
 
-# ---------------------------------------------------------------------------------------------------------
-# Checks
-# ---------------------------------------------------------------------------------------------------------
-class Frame:
-    """This frame's records by patch-panel prefix, read by signal name as float arrays (NaN if missing)."""
-
-    _getters: dict[str, tuple[str, Callable]] = {}
-
-    def __init__(self, records: Mapping[str, Any], shape: tuple[int, ...]):
-        self.records, self.shape = records, shape
-        self._cache: dict[str, Any] = {}
-
-    @classmethod
-    def _getter(cls, name: str) -> tuple[str, Callable]:
-        g = cls._getters.get(name)
-        if g is None:
-            prefix, _, path = name.partition(".")
-            g = cls._getters[name] = (prefix, operator.attrgetter(path))
-        return g
-
-    def get(self, name: str):
-        v = self._cache.get(name)
-        if v is None:
-            prefix, getter = self._getter(name)
-            rec = self.records.get(prefix)
-            if rec is None:
-                v = np.full(self.shape, np.nan)
-            elif not self.shape:
-                v = np.float64(getter(rec))
-            else:
-                v = np.asarray(getter(rec), dtype=float)  # broadcasts against the ensemble where used
-            self._cache[name] = v
-        return v
-
-
-@dataclass
-class Check:
-    """One trip condition: ``evaluate(frame) -> (value, lower, upper)``; violated outside [lower, upper]."""
-
-    name: str  # patch-panel signal, or a combination's name, reported as VssStatus.signal
-    cause: int
-    unit: str  # SI unit of value and limits (for the crew message)
-    evaluate: Callable[[Frame], tuple[Any, Any, Any]]
-    uses: tuple[str, ...]  # signals it reads (checked for NaN/Inf first)
-    persistence: int = 1
-    description: str = ""
-    when_engaged_only: bool = False  # not an engage condition (following errors)
-
-
 @dataclass
 class TripRecord:
     """A latched trip, as VssStatus reports it."""
@@ -121,214 +69,6 @@ class TripRecord:
     frame: int
     stamp: float
     message: str
-
-
-@dataclass(frozen=True)
-class InputSpec:
-    stale_after_frames: int
-    lag_frames: int
-
-
-@dataclass(frozen=True)
-class SafetyConfig:
-    engage_stations: tuple[str, ...]
-    reset_stations: tuple[str, ...]
-    inputs: dict[str, InputSpec]
-    upstream_stale_after_frames: int  # an input of any node this old (a record's input_age) is stale
-    required_nodes: tuple[str, ...]
-    engage_timeout_frames: int
-    hinge_moment_fraction: float
-    command_mismatch: float  # [rad]
-    throttle_mismatch: float  # [rad]
-    builtin: dict[str, dict[str, Any]]
-    envelope: envelopes.LoadFactorEnvelope
-    following_error: dict[str, Any]
-    monitors: list[dict[str, Any]] = field(default_factory=list)
-    combinations: list[dict[str, Any]] = field(default_factory=list)
-    file: str = "<config>"
-
-
-_RATE_DIMENSION = {
-    "angle": "angular_rate",
-    "angular_rate": "angular_acceleration",
-    "length": "speed",
-    "speed": "acceleration",
-    "dimensionless": "inverse_time",
-    "force": "rate_of_force",
-}
-_BUILTINS = (
-    "command_travel",
-    "command_hinge_moment",
-    "dlf_operational",
-    "stall",
-    "buffet",
-    "aft_fuselage",
-    "max_speed",
-    "fowler_flap",
-    "vertical_tail",
-    "load_factor",
-    "side_force_surface_stall",
-    "servo_failure",
-    "servo_link",
-)
-_FOLLOWING_ERRORS = {
-    "e_q": "angular_rate",
-    "e_theta": "angle",
-    "e_alpha": "angle",
-    "e_n_z": "dimensionless",
-    "e_p": "angular_rate",
-    "e_phi": "angle",
-    "e_beta": "angle",
-    "e_r": "angular_rate",
-    "e_airspeed": "speed",
-    "e_gamma": "dimensionless",
-    "e_psi": "angle",
-    "e_n_y": "dimensionless",
-}
-
-
-def _signal_dimension(sec: Section, key: str, panel: patch_panel.PatchPanel, name: str) -> tuple[str, str]:
-    try:
-        sig = panel.signal(name)
-    except KeyError:
-        raise sec.error(key, name, "a patch-panel signal name (`tifs patch-panel` lists them)") from None
-    try:
-        return sig.unit, units.dimension(sig.unit)
-    except KeyError:
-        raise sec.error(key, name, f"a signal with a known unit (its unit is {sig.unit!r})") from None
-
-
-def _persistence(sec: Section) -> int:
-    return sec.integer("persistence_frames", required=False, default=1, bounds=(1, 100000))
-
-
-def load_config(path: str | Path = "safety.yaml", *, panel: patch_panel.PatchPanel | None = None) -> SafetyConfig:
-    """Read and check ``config/safety.yaml`` (one-line ConfigError on any problem)."""
-    panel = panel or patch_panel.default()
-    sec = Section.open(path)
-    st = sec.section("stations")
-    stations = {}
-    for k in ("engage", "reset"):
-        raw = st.raw(k)
-        if not isinstance(raw, list) or not all(s in STATIONS for s in raw):
-            raise st.error(k, raw, f"a list of stations from {list(STATIONS)}")
-        stations[k] = tuple(raw)
-    isec = sec.section("inputs")
-    inputs = {}
-    for prefix in isec.keys():
-        if prefix not in panel.topics:
-            raise isec.error(prefix, prefix, f"a patch-panel prefix ({sorted(panel.topics)})")
-        s = isec.section(prefix)
-        inputs[prefix] = InputSpec(
-            s.integer("stale_after_frames", bounds=(1, None)), s.integer("lag_frames", default=0, bounds=(0, 100))
-        )
-    nodes = sec.raw("required_nodes")
-    if not isinstance(nodes, list) or not all(isinstance(n, str) for n in nodes):
-        raise sec.error("required_nodes", nodes, "a list of node names")
-    e = sec.section("engage")
-    b = sec.section("builtin")
-    builtin: dict[str, dict[str, Any]] = {}
-    for name in b.keys():
-        if name not in _BUILTINS:
-            raise b.error(name, "...", f"one of {list(_BUILTINS)}")
-        s = b.section(name)
-        d: dict[str, Any] = {"enabled": s.flag("enabled"), "persistence": _persistence(s)}
-        if name == "command_hinge_moment":
-            d["margin"] = s.si("margin", "dimensionless", bounds=(0.0, None))
-        if name == "side_force_surface_stall":
-            d["limit"] = s.si("limit", "angle")
-            d["sideslip_factor"] = s.si("sideslip_factor", "dimensionless")
-        builtin[name] = d
-    envelope = envelopes.from_config(sec.section("load_factor_envelope"))
-    f = sec.section("following_error")
-    lsec = f.section("limits")
-    fe_limits = {}
-    for name in lsec.keys():
-        if name not in _FOLLOWING_ERRORS:
-            raise lsec.error(name, "...", f"a FollowingErrors field ({sorted(_FOLLOWING_ERRORS)})")
-        fe_limits[name] = lsec.si(name, _FOLLOWING_ERRORS[name], bounds=(0.0, None))
-    following = {
-        "enabled": f.flag("enabled"),
-        "arm_delay_frames": f.integer("arm_delay_frames", bounds=(0, None)),
-        "persistence": f.integer("persistence_frames", bounds=(1, None)),
-        "limits": fe_limits,
-    }
-    monitors = []
-    raw_monitors = sec.raw("monitors", required=False, default=[]) or []
-    if not isinstance(raw_monitors, list):
-        raise sec.error("monitors", raw_monitors, "a list of {signal, min, max, rate_max}")
-    for i, raw in enumerate(raw_monitors):
-        m = Section(raw, sec.file, f"monitors[{i}]")
-        name = m.text("signal")
-        unit, dim = _signal_dimension(m, "signal", panel, name)
-        mon = {"signal": name, "unit": unit, "persistence": _persistence(m)}
-        for k in ("min", "max"):
-            mon[k] = m.si(k, dim) if m.has(k) else None
-        if m.has("rate_max"):
-            if dim not in _RATE_DIMENSION:
-                raise m.error("rate_max", name, f"a signal whose rate has a unit (dimension {dim} has none)")
-            mon["rate_max"] = m.si("rate_max", _RATE_DIMENSION[dim], bounds=(0.0, None))
-        else:
-            mon["rate_max"] = None
-        if mon["min"] is None and mon["max"] is None and mon["rate_max"] is None:
-            raise m.error("signal", name, "at least one of min, max, rate_max")
-        if mon["min"] is not None and mon["max"] is not None and mon["min"] >= mon["max"]:
-            raise m.error("min", mon["min"], "min < max")
-        m.finish()
-        monitors.append(mon)
-    combos = []
-    raw_combos = sec.raw("combinations", required=False, default=[]) or []
-    if not isinstance(raw_combos, list):
-        raise sec.error("combinations", raw_combos, "a list of {name, norm, max, terms}")
-    for i, raw in enumerate(raw_combos):
-        c = Section(raw, sec.file, f"combinations[{i}]")
-        terms = []
-        raw_terms = c.raw("terms")
-        if not isinstance(raw_terms, list) or not raw_terms:
-            raise c.error("terms", raw_terms, "a non-empty list of {signal, scale}")
-        for j, rt in enumerate(raw_terms):
-            t = Section(rt, sec.file, f"combinations[{i}].terms[{j}]")
-            name = t.text("signal")
-            _, dim = _signal_dimension(t, "signal", panel, name)
-            scale = t.si("scale", dim)
-            if scale == 0.0:
-                raise t.error("scale", scale, "a non-zero scale")
-            t.finish()
-            terms.append((name, scale))
-        combos.append(
-            {
-                "name": c.text("name"),
-                "norm": c.choice("norm", ("sum", "rss", "max")),
-                "max": c.number("max"),
-                "terms": terms,
-                "persistence": _persistence(c),
-            }
-        )
-        c.finish()
-    cfg = SafetyConfig(
-        engage_stations=stations["engage"],
-        reset_stations=stations["reset"],
-        inputs=inputs,
-        upstream_stale_after_frames=sec.integer("upstream_stale_after_frames", bounds=(1, None)),
-        required_nodes=tuple(nodes),
-        engage_timeout_frames=e.integer("timeout_frames", bounds=(1, None)),
-        hinge_moment_fraction=e.si("hinge_moment_fraction", "dimensionless", bounds=(0.0, 1.0)),
-        command_mismatch=e.si("command_mismatch", "angle", bounds=(0.0, None)),
-        throttle_mismatch=e.si("throttle_mismatch", "angle", bounds=(0.0, None)),
-        builtin=builtin,
-        envelope=envelope,
-        following_error=following,
-        monitors=monitors,
-        combinations=combos,
-        file=sec.file,
-    )
-    sec.finish()
-    for name in _BUILTINS:
-        if name not in builtin:
-            raise ConfigError(
-                sec.file, f"builtin.{name}", "<missing>", "this built-in monitor (enabled: false to switch it off)"
-            )
-    return cfg
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -370,7 +110,9 @@ class SafetyTrip:
         )
         self.batch_shape = tuple(batch_shape)
         self._aircraft = aircraft
-        self.checks = self._build_checks()
+        self.checks = build_checks(
+            self.config, self.servo_config, panel=self.panel, weight_and_area=self._weight_and_area, rate=self._rate
+        )
         for c in self.checks:
             for sig in c.uses:
                 prefix = sig.split(".", 1)[0]
@@ -401,247 +143,6 @@ class SafetyTrip:
         if ac is None:
             ac = self._aircraft = load_aircraft("tifs.yaml")
         return float(ac.weight), float(ac.wing_area)
-
-    def _build_checks(self) -> list[Check]:
-        cfg, sc, b = self.config, self.servo_config, self.config.builtin
-        out: list[Check] = []
-
-        def add(name, cause, unit, fn, uses, builtin=None, persistence=None, description="", engaged_only=False):
-            if builtin is not None:
-                if not b[builtin]["enabled"]:
-                    return
-                persistence = b[builtin]["persistence"]
-            out.append(Check(name, cause, unit, fn, tuple(uses), persistence or 1, description, engaged_only))
-
-        for ch in signals.SERVO_CHANNELS:
-            sig = f"servo.{ch}.failure"
-            add(
-                sig,
-                CAUSE_LIMIT,
-                "1",
-                lambda f, s=sig: (f.get(s), 0.0, 0.0),
-                [sig],
-                "servo_failure",
-                description="servo failure",
-            )
-        for ch in VSS_CHANNELS:
-            lo, hi = sc.travel(ch)
-            sig = f"cmd.{ch}"
-            add(
-                sig,
-                CAUSE_LIMIT,
-                "rad",
-                lambda f, s=sig, lo=lo, hi=hi: (f.get(s), lo, hi),
-                [sig],
-                "command_travel",
-                description="Table 4.1 travel",
-            )
-        dlf_lo, dlf_hi = limits.direct_lift_flap_limits()
-        add(
-            "cmd.direct_lift_flap",
-            CAUSE_LIMIT,
-            "rad",
-            lambda f, lo=dlf_lo, hi=dlf_hi: (f.get("cmd.direct_lift_flap"), lo, hi),
-            ["cmd.direct_lift_flap"],
-            "dlf_operational",
-            description="(3.14) operational limit",
-        )
-        margin = b["command_hinge_moment"].get("margin", 1.0)
-        for ch in HYDRAULIC_CHANNELS:
-            model = hinge_moments.model(ch)
-            hm_limit = sc.hydraulic[ch].hinge_moment_limit * margin
-
-            def hm_needed(f, ch=ch, model=model, hm_limit=hm_limit):
-                # the hinge moment at the commanded position: the measured moment (frame k-1) minus the
-                # stiffness times the distance still to go -- the trim tab needs no separate knowledge
-                k = model.stiffness(f.get("tifs.dynamic_pressure"), f.get("tifs.alpha"))
-                hm = f.get(f"servo.{ch}.hinge_moment") - k * (f.get(f"cmd.{ch}") - f.get(f"servo.{ch}.position"))
-                return hm, -hm_limit, hm_limit
-
-            add(
-                f"cmd.{ch}",
-                CAUSE_LIMIT,
-                "N m",
-                hm_needed,
-                [
-                    "tifs.dynamic_pressure",
-                    "tifs.alpha",
-                    f"servo.{ch}.hinge_moment",
-                    f"cmd.{ch}",
-                    f"servo.{ch}.position",
-                ],
-                "command_hinge_moment",
-                description="hinge moment needed, Table 4.1 limit",
-            )
-        vmax = limits.max_equivalent_airspeed()
-        add(
-            "air.equivalent_airspeed",
-            CAUSE_LIMIT,
-            "m/s",
-            lambda f, vmax=vmax: (f.get("air.equivalent_airspeed"), -np.inf, vmax),
-            ["air.equivalent_airspeed"],
-            "max_speed",
-            description="(3.18) 295 KEAS",
-        )
-        add(
-            "servo.fowler_flap.position",
-            CAUSE_COMBINATION,
-            "rad",
-            lambda f: (
-                f.get("servo.fowler_flap.position"),
-                -np.inf,
-                limits.fowler_flap_max_deflection(f.get("air.equivalent_airspeed")),
-            ),
-            ["servo.fowler_flap.position", "air.equivalent_airspeed"],
-            "fowler_flap",
-            description="(3.19) Fowler flap vs V_e",
-        )
-        add(
-            "limits.stall",
-            CAUSE_COMBINATION,
-            "rad",
-            lambda f: (f.get("tifs.alpha"), -np.inf, limits.stall_angle_of_attack(f.get("cmd.direct_lift_flap"))),
-            ["tifs.alpha", "cmd.direct_lift_flap"],
-            "stall",
-            description="(3.15) stall alpha vs DLF",
-        )
-        add(
-            "limits.buffet",
-            CAUSE_COMBINATION,
-            "rad",
-            lambda f: (f.get("tifs.alpha"), limits.buffet_angle_of_attack(f.get("cmd.direct_lift_flap")), np.inf),
-            ["tifs.alpha", "cmd.direct_lift_flap"],
-            "buffet",
-            description="(3.16) buffet alpha vs DLF",
-        )
-        if b["aft_fuselage"]["enabled"]:
-            weight, area = self._weight_and_area()
-
-            def lift(f):
-                # C_L from the accelerometers (wind-axis lift of aerodynamics plus thrust, less the thrust)
-                a = f.get("tifs.alpha")
-                thrust = np.nan_to_num(f.get("servo.thrust"), nan=0.0)
-                total = weight * (f.get("tifs.n_x") * np.sin(a) - f.get("tifs.n_z") * np.cos(a))
-                cl = (total - thrust * np.sin(a)) / (f.get("tifs.dynamic_pressure") * area)
-                return cl, limits.aft_fuselage_min_lift_coefficient(f.get("cmd.direct_lift_flap")), np.inf
-
-            add(
-                "limits.aft_fuselage",
-                CAUSE_COMBINATION,
-                "1",
-                lift,
-                ["tifs.alpha", "tifs.n_x", "tifs.n_z", "tifs.dynamic_pressure", "cmd.direct_lift_flap"],
-                "aft_fuselage",
-                description="(3.17) C_L vs DLF",
-            )
-
-        def tail(f):
-            r = limits.vertical_tail_load_ratio(
-                f.get("tifs.beta"),
-                f.get("cmd.rudder"),
-                f.get("tifs.p"),
-                f.get("tifs.r"),
-                f.get("tifs.airspeed"),
-                f.get("tifs.dynamic_pressure"),
-            )
-            return r, -np.inf, 1.0
-
-        add(
-            "limits.vertical_tail",
-            CAUSE_COMBINATION,
-            "1",
-            tail,
-            ["tifs.beta", "cmd.rudder", "tifs.p", "tifs.r", "tifs.airspeed", "tifs.dynamic_pressure"],
-            "vertical_tail",
-            description="(4.19) vertical-tail load ellipse",
-        )
-        sfs = b["side_force_surface_stall"]
-        lim, kb = sfs.get("limit", np.inf), sfs.get("sideslip_factor", 0.0)
-        add(
-            "limits.side_force_surface_stall",
-            CAUSE_COMBINATION,
-            "rad",
-            lambda f, lim=lim, kb=kb: (f.get("cmd.side_force_surface") - kb * f.get("tifs.beta"), -lim, lim),
-            ["cmd.side_force_surface", "tifs.beta"],
-            "side_force_surface_stall",
-            description="(3.22) SFS stall",
-        )
-        env = cfg.envelope
-
-        def load(f):
-            lo, hi = env.limits(f.get("air.equivalent_airspeed"), f.get("cmd.direct_lift_flap"))
-            return -f.get("tifs.n_z"), lo, hi
-
-        add(
-            "limits.load_factor",
-            CAUSE_COMBINATION,
-            "1",
-            load,
-            ["tifs.n_z", "air.equivalent_airspeed", "cmd.direct_lift_flap"],
-            "load_factor",
-            description="75 % load-factor envelope, n = -n_z",
-        )
-        for m in cfg.monitors:
-            sig = m["signal"]
-            if m["min"] is not None or m["max"] is not None:
-                lo = -np.inf if m["min"] is None else m["min"]
-                hi = np.inf if m["max"] is None else m["max"]
-                add(
-                    sig,
-                    CAUSE_LIMIT,
-                    m["unit"],
-                    lambda f, s=sig, lo=lo, hi=hi: (f.get(s), lo, hi),
-                    [sig],
-                    persistence=m["persistence"],
-                    description="monitor",
-                )
-            if m["rate_max"] is not None:
-                r = m["rate_max"]
-                add(
-                    sig,
-                    CAUSE_RATE_LIMIT,
-                    m["unit"] + "/s",
-                    lambda f, s=sig, r=r: (self._rate(s, f), -r, r),
-                    [sig],
-                    persistence=m["persistence"],
-                    description="rate monitor",
-                )
-        for c in cfg.combinations:
-
-            def combo(f, terms=c["terms"], norm=c["norm"], top=c["max"]):
-                parts = [f.get(s) / scale for s, scale in terms]
-                if norm == "sum":
-                    v = sum(parts)
-                elif norm == "rss":
-                    v = np.sqrt(sum(p**2 for p in parts))
-                else:
-                    v = np.max(np.abs(np.stack(np.broadcast_arrays(*parts))), axis=0)
-                return v, -np.inf, top
-
-            add(
-                f"combination.{c['name']}",
-                CAUSE_COMBINATION,
-                "1",
-                combo,
-                [s for s, _ in c["terms"]],
-                persistence=c["persistence"],
-                description="preselected combination",
-            )
-        fe = cfg.following_error
-        if fe["enabled"]:
-            for name, lim in fe["limits"].items():
-                sig = f"err.{name}"
-                add(
-                    sig,
-                    CAUSE_FOLLOWING_ERROR,
-                    self.panel.signal(sig).unit,
-                    lambda f, s=sig, lim=lim: (f.get(s), -lim, lim),
-                    [sig],
-                    persistence=fe["persistence"],
-                    description="model-following error",
-                    engaged_only=True,
-                )
-        return out
 
     def _rate(self, name: str, f: Frame):
         """Backward difference of a signal over the time since its last sample (a gap widens the interval)."""
@@ -769,8 +270,27 @@ class SafetyTrip:
         # per member: the first failing condition of this frame (name index, cause, value, limit, text)
         fail = _Failures(shape)
         engaged = self.state == _ENGAGED
+        not_fresh = self._check_input_ages(records, input_ages, fail)  # 2. input ages
+        not_fresh = self._check_upstream_ages(records, fail, not_fresh)  # 2b. carried in the records
+        self._check_nodes(nodes_active, fail)
+        present = self._check_finite(f, records, fail)  # 3a.
+        self._check_servo_link(servo, engaged, fail)
+        self._evaluate_checks(f, present, engaged, fail)  # 3b.
+        self._previous.update(self._next_previous)
+        self.violation_present = fail.index > 0
+        self.violation_reason = fail.text.copy()
+        reason = self._not_ready_reason(f, records, fail, not_fresh)
+        state, ready, waiting, timeout = self._advance(fail, reason)  # 4. state machine
+        # 5. outputs
+        self.sequence += 1
+        status = self._status(state, ready, reason, waiting, timeout)
+        enable = EngageEnable(frame=self.frame, stamp=self.t, engage=_out(state == _ENGAGED), sequence=self.sequence)
+        self.status = status
+        return status, enable
 
-        # 2. input ages
+    def _check_input_ages(self, records: Mapping[str, Any], input_ages: Mapping[str, int] | None, fail) -> str:
+        """Each monitored input's age in frames, from the node or from the records' frame counters: stale at
+        its ``stale_after_frames``. Returns the first not-fresh input's text ("" if every input is fresh)."""
         not_fresh = ""
         for prefix, spec in self.config.inputs.items():
             rec = records.get(prefix)
@@ -789,7 +309,10 @@ class SafetyTrip:
                 self.violations.append((prefix, CAUSE_STALE))
             elif age > 0 and not not_fresh:
                 not_fresh = f"{prefix} not fresh ({age} frames old)"
-        # 2b. the ages of every other node's inputs, carried in the records (input_age)
+        return not_fresh
+
+    def _check_upstream_ages(self, records: Mapping[str, Any], fail, not_fresh: str) -> str:
+        """The ages of every other node's inputs, carried in the records (``input_age``)."""
         limit = self.config.upstream_stale_after_frames
         for prefix, rec in records.items():
             upstream = None if rec is None else getattr(rec, "input_age", None)
@@ -803,13 +326,18 @@ class SafetyTrip:
                 self.violations.append((f"{prefix}.input_age", CAUSE_STALE))
             elif np.any(np.asarray(upstream) > 0) and not not_fresh:
                 not_fresh = f"{prefix} computed from an input {int(np.max(upstream))} frames old"
+        return not_fresh
+
+    def _check_nodes(self, nodes_active: Mapping[str, bool] | None, fail) -> None:
         if nodes_active is not None:
             lost = [n for n in self.config.required_nodes if not nodes_active.get(n, False)]
             if lost:
                 text = f"node not active: {', '.join(lost)}"
                 fail.add(True, self._name("nodes"), CAUSE_NODE_LOST, np.nan, np.nan, text)
                 self.violations.append(("nodes", CAUSE_NODE_LOST))
-        # 3a. non-finite values of every signal a check reads
+
+    def _check_finite(self, f: Frame, records: Mapping[str, Any], fail) -> np.ndarray:
+        """Non-finite values of every signal a check reads. Returns, per check, whether all its records are here."""
         key = tuple(records.get(p) is not None for p in self._prefixes)
         cached = self._present_cache.get(key)
         if cached is None:
@@ -820,14 +348,17 @@ class SafetyTrip:
             )
         present_used, present = cached
         if present_used:
-            vals = _stack([f.get(s) for s in present_used], shape)
+            vals = _stack([f.get(s) for s in present_used], self.batch_shape)
             bad = ~np.isfinite(vals)
             if bad.any():
                 for j in np.flatnonzero(bad.reshape(len(present_used), -1).any(axis=1)):
                     s = present_used[j]
                     fail.add(bad[j], self._name(s), CAUSE_NON_FINITE, vals[j], np.nan, f"{s} is not finite")
                     self.violations.append((s, CAUSE_NON_FINITE))
-        # servo link: the servos must obey the heartbeat from the frame of engagement on
+        return present
+
+    def _check_servo_link(self, servo, engaged: np.ndarray, fail) -> None:
+        """The servos must obey the heartbeat from the frame of engagement on."""
         if servo is not None and self.config.builtin["servo_link"]["enabled"]:
             sf = int(np.max(np.asarray(servo.frame)))
             lost = engaged & (sf >= self.engaged_frame) & ~np.asarray(servo.vss_engaged, dtype=bool)
@@ -835,37 +366,40 @@ class SafetyTrip:
                 text = "servos not engaged while the VSS is engaged (heartbeat lost)"
                 fail.add(lost, self._name("servo.vss_engaged"), CAUSE_LINK_LOST, 0.0, 1.0, text)
                 self.violations.append(("servo.vss_engaged", CAUSE_LINK_LOST))
-        # 3b. the checks, vectorized
-        n = len(self.checks)
-        if n:
-            nan3 = (np.nan, -np.inf, np.inf)
-            with np.errstate(invalid="ignore", divide="ignore"):
-                res = [c.evaluate(f) if ok else nan3 for c, ok in zip(self.checks, present, strict=True)]
-                value = _stack([r[0] for r in res], shape)
-                lo = _stack([r[1] for r in res], shape)
-                hi = _stack([r[2] for r in res], shape)
-                tol = 1e-9 * np.maximum(1.0, np.abs(np.where(np.isfinite(hi), hi, 0.0)))
-                below, above = value < lo - tol, value > hi + tol
-            armed = engaged & (self.frame - self.engaged_frame >= self.config.following_error["arm_delay_frames"])
-            viol = (below | above) & np.isfinite(value)
-            viol &= np.where(_expand(self._engaged_only, value.ndim), armed, True)
-            self._counters = np.where(viol, self._counters + 1, 0)
-            hit = self._counters >= _expand(self._persistence, value.ndim)
-            if hit.any():
-                limit = np.where(below, lo, hi)
-                for i in np.flatnonzero(hit.reshape(n, -1).any(axis=1)):
-                    c = self.checks[i]
-                    sel = hit[i]
-                    v0 = float(np.asarray(value[i])[np.asarray(sel)].ravel()[0])
-                    l0 = float(np.asarray(limit[i])[np.asarray(sel)].ravel()[0])
-                    text = f"{c.name} = {_fmt(v0, c.unit)} beyond {_fmt(l0, c.unit)} [{c.description}]"
-                    fail.add(sel, self._name(c.name), c.cause, value[i], limit[i], text)
-                    self.violations.append((c.name, c.cause))
-        self._previous.update(self._next_previous)
-        self.violation_present = fail.index > 0
-        self.violation_reason = fail.text.copy()
 
-        # readiness: no violation, every input fresh, the engage conditions
+    def _evaluate_checks(self, f: Frame, present: np.ndarray, engaged: np.ndarray, fail) -> None:
+        """The checks, vectorized: a violation held for its persistence fails the member."""
+        n = len(self.checks)
+        if not n:
+            return
+        shape = self.batch_shape
+        nan3 = (np.nan, -np.inf, np.inf)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            res = [c.evaluate(f) if ok else nan3 for c, ok in zip(self.checks, present, strict=True)]
+            value = _stack([r[0] for r in res], shape)
+            lo = _stack([r[1] for r in res], shape)
+            hi = _stack([r[2] for r in res], shape)
+            tol = 1e-9 * np.maximum(1.0, np.abs(np.where(np.isfinite(hi), hi, 0.0)))
+            below, above = value < lo - tol, value > hi + tol
+        armed = engaged & (self.frame - self.engaged_frame >= self.config.following_error["arm_delay_frames"])
+        viol = (below | above) & np.isfinite(value)
+        viol &= np.where(_expand(self._engaged_only, value.ndim), armed, True)
+        self._counters = np.where(viol, self._counters + 1, 0)
+        hit = self._counters >= _expand(self._persistence, value.ndim)
+        if hit.any():
+            limit = np.where(below, lo, hi)
+            for i in np.flatnonzero(hit.reshape(n, -1).any(axis=1)):
+                c = self.checks[i]
+                sel = hit[i]
+                v0 = float(np.asarray(value[i])[np.asarray(sel)].ravel()[0])
+                l0 = float(np.asarray(limit[i])[np.asarray(sel)].ravel()[0])
+                text = f"{c.name} = {_fmt(v0, c.unit)} beyond {_fmt(l0, c.unit)} [{c.description}]"
+                fail.add(sel, self._name(c.name), c.cause, value[i], limit[i], text)
+                self.violations.append((c.name, c.cause))
+
+    def _not_ready_reason(self, f: Frame, records: Mapping[str, Any], fail, not_fresh: str) -> np.ndarray:
+        """Readiness: no violation, every input fresh, the engage conditions. "" where ready."""
+        shape = self.batch_shape
         reason = fail.text.copy()
         if not_fresh:
             reason[reason == ""] = not_fresh
@@ -877,8 +411,11 @@ class SafetyTrip:
                         break
                 else:
                     reason[np.broadcast_to(mask, shape) & (reason == "")] = text
+        return reason
 
-        # 4. state machine
+    def _advance(self, fail, reason: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The state machine: a dump or a failure while engaged trips and latches; a pending engage goes
+        ENGAGED when ready, or back to DISENGAGED at its timeout. Returns (state, ready, still pending, timeout)."""
         state = self.state.copy()
         dump = self._dump_pending
         if np.any(dump):
@@ -887,7 +424,7 @@ class SafetyTrip:
         if np.any(trip):
             self._latch(trip, fail)
         state = np.where(trip, _TRIPPED, state)
-        self._dump_pending = np.zeros(shape, dtype=bool)
+        self._dump_pending = np.zeros(self.batch_shape, dtype=bool)
         ready = (state != _TRIPPED) & (reason == "")
         pending = state == _PENDING
         go = pending & (self.frame >= self.pending_at) & ready
@@ -897,13 +434,7 @@ class SafetyTrip:
         timeout = pending & ~go & (self.frame > self.pending_at + self.config.engage_timeout_frames)
         state = np.where(timeout, _DISENGAGED, state)
         self.state, self.ready, self.not_ready_reason = state, ready, reason
-
-        # 5. outputs
-        self.sequence += 1
-        status = self._status(state, ready, reason, pending & ~go & ~timeout, timeout)
-        enable = EngageEnable(frame=self.frame, stamp=self.t, engage=_out(state == _ENGAGED), sequence=self.sequence)
-        self.status = status
-        return status, enable
+        return state, ready, pending & ~go & ~timeout, timeout
 
     def disengaged_outputs(self, cause: int, signal: str, message: str) -> tuple[Any, Any]:
         """``(VssStatus, EngageEnable)`` for when no frame will come (the frame master stopped, the node leaves).
