@@ -14,8 +14,10 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
+from tifs_vss.core.blocks import gain_set
 from tifs_vss.core.contract.config import ConfigError, config_dir
 from tifs_vss.core.contract.units import DEG, FT, G0
+from tifs_vss.core.design import feedback, feedforward
 from tifs_vss.core.design import gain_synthesis as gs
 from tifs_vss.core.physics import atmosphere
 from tifs_vss.core.physics.aircraft import load_aircraft
@@ -29,29 +31,29 @@ LA = "conditions/landing_approach_island.yaml"
 def la():
     """The synthesis at the landing-approach island: h 5,000 ft, V_t 273 ft/s, alpha_t 4.16 deg (Section 6.2),
     every control with a gust gain (Table 5.3's island column has the throttle's)."""
-    return gs.synthesize(load_condition(LA), gust_controls=gs.CONTROLS)
+    return gs.synthesize(load_condition(LA), gust_controls=gain_set.CONTROLS)
 
 
 @pytest.fixture(scope="module")
 def published():
-    return gs.load_gain_set("gains/landing_approach_island.yaml")
+    return gain_set.load_gain_set("gains/landing_approach_island.yaml")
 
 
 # -- units and gain files ------------------------------------------------------------------------------------
 
 
 def test_ratio_units():
-    f, n, d = gs.ratio_unit("deg/(deg/s^2)")
+    f, n, d = gain_set.ratio_unit("deg/(deg/s^2)")
     assert f == pytest.approx(1.0) and n == ("angle",) and d == ("angular_acceleration",)
-    assert gs.ratio_unit("deg/g")[0] == pytest.approx(DEG)
-    assert gs.ratio_unit("deg/(ft/s^2)")[0] == pytest.approx(DEG / FT)
-    f, _, d = gs.ratio_unit("deg/(deg*s)")
+    assert gain_set.ratio_unit("deg/g")[0] == pytest.approx(DEG)
+    assert gain_set.ratio_unit("deg/(ft/s^2)")[0] == pytest.approx(DEG / FT)
+    f, _, d = gain_set.ratio_unit("deg/(deg*s)")
     assert f == pytest.approx(1.0) and d == ("angle", "time")
-    assert gs.dimensions_match(d, "angle*time") and gs.dimensions_match(("speed", "time"), "length")
-    assert gs.ratio_unit("(rad/s^2)/(m/s)")[0] == 1.0
+    assert gain_set.dimensions_match(d, "angle*time") and gain_set.dimensions_match(("speed", "time"), "length")
+    assert gain_set.ratio_unit("(rad/s^2)/(m/s)")[0] == 1.0
     for bad in ("deg", "deg/deg/s", "deg/(furlong)", "deg/(deg/s"):
         with pytest.raises(ValueError):
-            gs.ratio_unit(bad)
+            gain_set.ratio_unit(bad)
 
 
 def test_published_gain_files_convert_to_si(published):
@@ -64,23 +66,23 @@ def test_published_gain_files_convert_to_si(published):
     assert published.feedback["throttle"]["int_airspeed"].value == pytest.approx(4.0 * DEG / FT)
     assert published.design.airspeed == pytest.approx(273 * FT)
     for name in ("phase_i", "phase_ii", "up_and_away_island"):
-        g = gs.load_gain_set(f"gains/{name}.yaml")
+        g = gain_set.load_gain_set(f"gains/{name}.yaml")
         assert g.feedforward["rudder"]["r"].source == "Table 5.1"
-    p2 = gs.load_gain_set("gains/phase_ii.yaml")
+    p2 = gain_set.load_gain_set("gains/phase_ii.yaml")
     # Section 5.1: the lateral gains of Refs. 8 and 9 are Ref. 4's landing-approach island gains, taken by `from:`
     assert p2.feedforward["rudder"] == published.feedforward["rudder"]
     assert p2.gust["side_force_surface"] == published.gust["side_force_surface"]
-    assert p2.feedback == gs.load_gain_set("gains/phase_i.yaml").feedback
+    assert p2.feedback == gain_set.load_gain_set("gains/phase_i.yaml").feedback
     assert p2.open_loops == ("side_force_surface",)  # Section 6.3
     # Table 5.3: delta_T/Delta sin(gamma) = g x delta_T/V-dot, in ft/s^2
     for name in ("phase_i", "phase_ii"):
-        t = gs.load_gain_set(f"gains/{name}.yaml").feedforward["throttle"]
+        t = gain_set.load_gain_set(f"gains/{name}.yaml").feedforward["throttle"]
         assert t["sin_gamma"].raw == pytest.approx(32.2 * t["V_dot"].raw, rel=1e-4)
 
 
 def test_the_control_symbols_are_those_of_the_tifs_file():
     tifs = load_aircraft("tifs.yaml")
-    assert {c: tifs.symbol(c) for c in gs.CONTROLS} == gs.CONTROL_SYMBOLS
+    assert {c: tifs.symbol(c) for c in gain_set.CONTROLS} == gain_set.CONTROL_SYMBOLS
 
 
 @pytest.mark.parametrize(
@@ -97,7 +99,7 @@ def test_bad_gain_files_stop_with_one_line(tmp_path, text, key):
     f = tmp_path / "bad.yaml"
     f.write_text(f"name: bad\nfeedforward:\n  lateral:\n    form: lumped\n    gains:\n      {text}\n")
     with pytest.raises(ConfigError) as exc:
-        gs.load_gain_set(f)
+        gain_set.load_gain_set(f)
     msg = str(exc.value)
     assert "\n" not in msg and str(f) in msg and key in msg
 
@@ -106,12 +108,12 @@ def test_circular_from_is_an_error(tmp_path):
     (tmp_path / "a.yaml").write_text("name: a\nfeedback: {from: b.yaml}\n")
     (tmp_path / "b.yaml").write_text("name: b\nfeedback: {from: a.yaml}\n")
     with pytest.raises(ConfigError, match="circular"):
-        gs.load_gain_set(tmp_path / "a.yaml")
+        gain_set.load_gain_set(tmp_path / "a.yaml")
 
 
 def test_written_gain_file_reads_back_the_same_si_values(la, tmp_path):
-    p = gs.write_gain_set(la.gains, tmp_path / "s.yaml", header="test")
-    back = gs.load_gain_set(p)
+    p = gain_set.write_gain_set(la.gains, tmp_path / "s.yaml", header="test")
+    back = gain_set.load_gain_set(p)
     for part in ("feedforward", "gust", "feedback"):
         a, b = la.gains.values(part), back.values(part)
         assert a.keys() == b.keys()
@@ -178,7 +180,9 @@ def _synthesis_with(tmp_path, replace: tuple[str, str], condition=None):
     assert text.count(replace[0]) == 1, replace[0]
     f = tmp_path / "tifs_variant.yaml"
     f.write_text(text.replace(*replace))
-    return gs.synthesize(condition or load_condition(LA), aircraft=str(f), feedback="lqr", gust_controls=gs.CONTROLS)
+    return gs.synthesize(
+        condition or load_condition(LA), aircraft=str(f), feedback="lqr", gust_controls=gain_set.CONTROLS
+    )
 
 
 def test_the_flap_gains_are_those_of_flaps_trimmed_near_5_deg(la, published):
@@ -205,7 +209,7 @@ def test_the_flap_gains_are_those_of_flaps_trimmed_near_5_deg(la, published):
     assert la.plant_trim.controls["direct_lift_flap"] == pytest.approx(0.6 * DEG, abs=0.05 * DEG)
     cond = load_condition(LA)
     at_5 = cond.replace(alpha=None, fixed={**cond.fixed, "direct_lift_flap": 5.15 * DEG})
-    syn = gs.synthesize(at_5, feedback="lqr", gust_controls=gs.CONTROLS)
+    syn = gs.synthesize(at_5, feedback="lqr", gust_controls=gain_set.CONTROLS)
     assert syn.plant_trim.outputs["alpha"] == pytest.approx(3.38 * DEG, abs=0.05 * DEG)
     ff, g = syn.gains.values("feedforward")["direct_lift_flap"], syn.gains.values("gust")["direct_lift_flap"]
     for s in ("alpha_dot", "alpha", "q"):
@@ -292,7 +296,7 @@ def test_throttle_gust_gain_with_the_reports_simplifications():
     tr = trim(load_aircraft("tifs.yaml"), load_condition(LA), equations="small_angle")
     lin = linearize(tr)
     lin.G[STATES.index("V"), lin.controls.index("direct_lift_flap")] = 0.0
-    k = gs.gust_compensation(lin, gs.CONTROLS, ("alpha_g",))
+    k = feedforward.gust_compensation(lin, gain_set.CONTROLS, ("alpha_g",))
     assert k["throttle"]["alpha_g"] == pytest.approx(2.037, rel=0.05)
     assert k["direct_lift_flap"]["alpha_g"] < 0  # the flaps still cancel the gust lift
 
@@ -327,7 +331,7 @@ def _model_like(lin: LinearModel, rng) -> tuple[np.ndarray, np.ndarray]:
     """A random model: the plant's kinematic rows (rigid-body kinematics are the same for any airplane) and
     random force and moment rows and control matrix (4 model controls)."""
     Fm = lin.F.copy()
-    ri = lin.index(gs.DYNAMIC_ROWS)
+    ri = lin.index(gain_set.DYNAMIC_ROWS)
     Fm[ri, :] = lin.F[ri, :] * (1.0 + 0.5 * rng.standard_normal((len(ri), lin.F.shape[1])))
     Fm[ri, :] += 0.05 * rng.standard_normal((len(ri), lin.F.shape[1])) * (np.abs(lin.F[ri, :]) > 0)
     Gm = np.zeros((len(STATES), 4))
@@ -346,12 +350,12 @@ def test_feedforward_only_the_plant_follows_any_model_exactly(la, seed):
     rng = np.random.default_rng(seed)
     Fm, Gm = _model_like(lin, rng)
     sol = la.feedforward
-    smap = gs.signal_map(lin)
-    K = gs.lumped_gains(sol.P, sol.controls, smap)
-    rows = np.array([[K[c].get(s, 0.0) for s in gs.SIGNALS] for c in sol.controls])
-    S = np.array([smap[s] for s in gs.SIGNALS])
+    smap = feedforward.signal_map(lin)
+    K = feedforward.lumped_gains(sol.P, sol.controls, smap)
+    rows = np.array([[K[c].get(s, 0.0) for s in gain_set.SIGNALS] for c in sol.controls])
+    S = np.array([smap[s] for s in gain_set.SIGNALS])
     Gp = lin.G[:, lin.index(sol.controls, "controls")]
-    ri = lin.index(gs.DYNAMIC_ROWS)
+    ri = lin.index(gain_set.DYNAMIC_ROWS)
     freqs = rng.uniform(0.2, 3.0, (4, 3))
     amps = rng.uniform(0.2, 1.0, (4, 3)) * DEG
 
@@ -376,28 +380,34 @@ def test_feedforward_only_the_plant_follows_any_model_exactly(la, seed):
 def test_lumped_gains_reproduce_the_solution_in_any_basis(la):
     """K_c S_B = P_c exactly, whatever signals replace the motion variables (Tables 5.1 and 5.3 use n_y,
     sin(gamma); the n_z form replaces alpha-dot)."""
-    sol, smap = la.feedforward, gs.signal_map(la.linear)
+    sol, smap = la.feedforward, feedforward.signal_map(la.linear)
     rng = np.random.default_rng(7)
-    z = rng.standard_normal((20, len(gs.MOTION))) * 0.01
-    for subs in (gs.DEFAULT_SUBSTITUTIONS, {}, {c: {"alpha_dot": "n_z", "theta": "sin_gamma"} for c in gs.CONTROLS}):
-        K = gs.lumped_gains(sol.P, sol.controls, smap, subs, tol=0.0)
+    z = rng.standard_normal((20, len(gain_set.MOTION))) * 0.01
+    for subs in (
+        gain_set.DEFAULT_SUBSTITUTIONS,
+        {},
+        {c: {"alpha_dot": "n_z", "theta": "sin_gamma"} for c in gain_set.CONTROLS},
+    ):
+        K = feedforward.lumped_gains(sol.P, sol.controls, smap, subs, tol=0.0)
         for i, c in enumerate(sol.controls):
             u = sum(k * (z @ smap[s]) for s, k in K[c].items())
             np.testing.assert_allclose(u, z @ sol.P[i], rtol=1e-9, atol=1e-12)
-    with pytest.raises(gs.SynthesisError, match="independent"):
-        gs.lumped_gains(sol.P, sol.controls, smap, {"aileron": {"alpha_dot": "n_z", "V_dot": "n_x_wind", "V": "n_x"}})
+    with pytest.raises(gain_set.SynthesisError, match="independent"):
+        feedforward.lumped_gains(
+            sol.P, sol.controls, smap, {"aileron": {"alpha_dot": "n_z", "V_dot": "n_x_wind", "V": "n_x"}}
+        )
 
 
 def test_least_squares_where_the_control_matrix_is_not_square(la):
     """(2.34) with the side-force surfaces removed: 6 rows, 5 controls; the weighted least-squares solution
     minimizes the weighted residual, and the unmatched part is what the missing control would have produced."""
     lin = la.linear
-    controls = tuple(c for c in gs.CONTROLS if c != "side_force_surface")
-    sol = gs.feedforward_solution(lin, controls)
-    assert sol.rank == 5 and sol.P.shape == (5, len(gs.MOTION))
+    controls = tuple(c for c in gain_set.CONTROLS if c != "side_force_surface")
+    sol = feedforward.feedforward_solution(lin, controls)
+    assert sol.rank == 5 and sol.P.shape == (5, len(gain_set.MOTION))
     rng = np.random.default_rng(3)
-    z = rng.standard_normal(len(gs.MOTION))
-    ri = lin.index(gs.DYNAMIC_ROWS)
+    z = rng.standard_normal(len(gain_set.MOTION))
+    ri = lin.index(gain_set.DYNAMIC_ROWS)
     rhs = z[:6] - lin.F[ri, :] @ z[6:]
     w = sol.weights
     u_ref = np.linalg.lstsq(w[:, None] * sol.G, w * rhs, rcond=None)[0]
@@ -412,13 +422,13 @@ def test_equations_of_motion_form_equals_the_state_form(la):
     will also yield lumped parameter feedforward gains", Section 5.2). At a wings-level trim the only terms
     the form leaves out (omega x I omega) vanish; agreement to 1e-5 of the command (finite differences)."""
     lin = la.linear
-    eom = gs.equations_of_motion(lin)
+    eom = feedforward.equations_of_motion(lin)
     K = eom.lumped()
-    smap = gs.signal_map(lin)
+    smap = feedforward.signal_map(lin)
     rng = np.random.default_rng(11)
-    z = rng.standard_normal((30, len(gs.MOTION))) * np.array([0.1] * 6 + [1.0] * 10) * 0.01
+    z = rng.standard_normal((30, len(gain_set.MOTION))) * np.array([0.1] * 6 + [1.0] * 10) * 0.01
     u_state = la.feedforward.command(z)
-    for i, c in enumerate(gs.CONTROLS):
+    for i, c in enumerate(gain_set.CONTROLS):
         u_eom = sum(k * (z @ smap[s]) for s, k in K[c].items())
         scale = np.max(np.abs(u_state[:, i]))
         np.testing.assert_allclose(u_eom, u_state[:, i], atol=1e-5 * scale)
@@ -428,7 +438,7 @@ def test_equations_of_motion_gain_file_round_trip(tmp_path):
     """A longitudinal equations-of-motion channel written with its derivatives is compiled on load to the same
     lumped gains; the Phase I/II layout appears (elevator on q-dot, q, alpha-dot, alpha, V and n_z)."""
     syn = gs.synthesize(load_condition(LA), forms={"longitudinal": "equations_of_motion"}, feedback="lqr")
-    back = gs.load_gain_set(gs.write_gain_set(syn.gains, tmp_path / "eom.yaml"))
+    back = gain_set.load_gain_set(gain_set.write_gain_set(syn.gains, tmp_path / "eom.yaml"))
     assert back.forms["longitudinal"] == "equations_of_motion"
     assert back.equations_of_motion["longitudinal"].derivatives.keys() == (
         syn.gains.equations_of_motion["longitudinal"].derivatives.keys()
@@ -455,8 +465,8 @@ def test_gust_compensation_nulls_the_low_frequency_gust_response(la):
     low frequency -- below w tau at every frequency, 1e-3 of the open-loop response at 0.02 rad/s -- and not
     above the servo bandwidth."""
     lin = la.linear
-    controls, gusts = gs.CONTROLS, ("alpha_g", "beta_g")
-    K = gs.gust_compensation(lin, controls, gusts)
+    controls, gusts = gain_set.CONTROLS, ("alpha_g", "beta_g")
+    K = feedforward.gust_compensation(lin, controls, gusts)
     Kg = np.array([[K[c][g] for g in gusts] for c in controls])
     states = ("V", "alpha", "beta", "p", "q", "r", "phi", "theta")
     si = lin.index(states)
@@ -496,15 +506,15 @@ def _alpha_only_plant(z_alpha: float, z_dz: float, v_p: float) -> LinearModel:
     F = np.zeros((n, n))
     ia, iq, it = STATES.index("alpha"), STATES.index("q"), STATES.index("theta")
     F[ia, ia], F[ia, iq], F[it, iq] = z_alpha, 1.0, 1.0
-    G = np.zeros((n, len(gs.CONTROLS)))
+    G = np.zeros((n, len(gain_set.CONTROLS)))
     pairs = {"V": "throttle", "alpha": "direct_lift_flap", "q": "elevator", "beta": "side_force_surface"}
     pairs.update({"p": "aileron", "r": "rudder"})
     for row, c in pairs.items():
-        G[STATES.index(row), gs.CONTROLS.index(c)] = 1.0
-    G[ia, gs.CONTROLS.index("direct_lift_flap")] = z_dz
+        G[STATES.index(row), gain_set.CONTROLS.index(c)] = 1.0
+    G[ia, gain_set.CONTROLS.index("direct_lift_flap")] = z_dz
     x0 = dict.fromkeys(STATES, 0.0)
     x0["V"] = v_p
-    return LinearModel(F, G, np.zeros((n, len(GUSTS))), STATES, gs.CONTROLS, GUSTS, x0, {})
+    return LinearModel(F, G, np.zeros((n, len(GUSTS))), STATES, gain_set.CONTROLS, GUSTS, x0, {})
 
 
 @pytest.mark.parametrize("v_m", [60.0, 83.0, 120.0])
@@ -514,19 +524,19 @@ def test_pseudo_state_flap_command_is_2_54(v_m):
     (its docstring) against the general machinery; with V_m = V_p the pseudo state is the identity."""
     v_p, z_ap, z_am, z_dz, c_l = 83.0, -0.95, -0.62, -0.22, 0.74
     plant = _alpha_only_plant(z_ap, z_dz, v_p)
-    sol = gs.feedforward_solution(plant, weights=np.ones(6))
-    T = gs.pseudo_state_matrix(plant, v_m / v_p)
+    sol = feedforward.feedforward_solution(plant, weights=np.ones(6))
+    T = feedforward.pseudo_state_matrix(plant, v_m / v_p)
     if v_m == v_p:
-        np.testing.assert_array_equal(T, np.eye(len(gs.MOTION)))
+        np.testing.assert_array_equal(T, np.eye(len(gain_set.MOTION)))
     for alpha_m, theta_m in ((1.0 * DEG, 0.0), (0.5 * DEG, 2.0 * DEG)):
-        z = dict.fromkeys(gs.MOTION, 0.0)
+        z = dict.fromkeys(gain_set.MOTION, 0.0)
         z.update(alpha=alpha_m, theta=theta_m, q=0.0)
         z["alpha_dot"] = z["q"] + z_am * alpha_m  # the model's alpha-dot - theta-dot = Z_alpha,m alpha_m
-        zv = np.array([z[k] for k in gs.MOTION])
-        dz = (sol.P @ T @ zv)[gs.CONTROLS.index("direct_lift_flap")]
+        zv = np.array([z[k] for k in gain_set.MOTION])
+        dz = (sol.P @ T @ zv)[gain_set.CONTROLS.index("direct_lift_flap")]
         n_z = v_m / G0 * z_am * alpha_m
         c_z_dz = z_dz * c_l * v_p / G0
-        closed = gs.pseudo_state_dlf(
+        closed = feedforward.pseudo_state_dlf(
             n_z, theta_m - alpha_m, C_L_trim=c_l, C_z_delta_z=c_z_dz, Z_alpha_p=z_ap, Z_alpha_m=z_am, V_p=v_p, V_m=v_m
         )
         assert dz == pytest.approx(float(closed), rel=1e-9, abs=1e-15)
@@ -536,11 +546,11 @@ def test_pseudo_state_trades_alpha_for_load_factor():
     """Section 2.4: with the pseudo state the plant's Delta n_z, (V_p/g)(alpha-dot - theta-dot), equals the
     model's (V_m/g)(alpha-dot_m - theta-dot_m) although the speeds differ; Delta alpha is what is given up."""
     v_p, v_m = 80.0, 120.0
-    T = gs.pseudo_state_matrix(_alpha_only_plant(-1.0, -0.2, v_p), v_m / v_p)
-    z = np.zeros(len(gs.MOTION))
-    z[gs.MOTION.index("alpha_dot")], z[gs.MOTION.index("q")] = 0.03, 0.01
+    T = feedforward.pseudo_state_matrix(_alpha_only_plant(-1.0, -0.2, v_p), v_m / v_p)
+    z = np.zeros(len(gain_set.MOTION))
+    z[gain_set.MOTION.index("alpha_dot")], z[gain_set.MOTION.index("q")] = 0.03, 0.01
     zs = T @ z
-    ad, q = gs.MOTION.index("alpha_dot"), gs.MOTION.index("q")
+    ad, q = gain_set.MOTION.index("alpha_dot"), gain_set.MOTION.index("q")
     assert v_p * (zs[ad] - zs[q]) == pytest.approx(v_m * (z[ad] - z[q]))
 
 
@@ -551,8 +561,8 @@ def test_pseudo_state_trades_alpha_for_load_factor():
 def test_published_feedback_gains_are_stable_on_our_plant(la, name):
     """Tables 5.2 and 5.4 (present and previous) close a stable error loop on our linear TIFS at the landing
     island: a check of the sign readings (the OCR drops minus signs), with test_flipped_readings_destabilize."""
-    fb = gs.load_gain_set(f"gains/{name}.yaml").values("feedback")
-    cl = gs.closed_loop(la.linear, fb)
+    fb = gain_set.load_gain_set(f"gains/{name}.yaml").values("feedback")
+    cl = feedback.closed_loop(la.linear, fb)
     print(f"\n{name}: closed-loop error modes")
     for m in cl.modes():
         print(f"  {m['real']: .4f} {m['imag']:+.4f}j  omega_n {m['omega_n']:.3f}  zeta {m['zeta']:.3f}")
@@ -569,24 +579,24 @@ def test_flipped_readings_destabilize(la, published, control, error):
     error dynamics unstable at the landing island: the sign read is the only stable one."""
     fb = published.values("feedback")
     fb[control][error] = -fb[control][error]
-    assert not gs.closed_loop(la.linear, fb).stable
+    assert not feedback.closed_loop(la.linear, fb).stable
 
 
 def test_structured_design_keeps_the_reports_loops_and_lowers_the_cost(la):
     """design_structured_feedback (the default of synthesize): only the loops of Tables 5.2 and 5.4 (the present
     ones and the previous flap and throttle integrals), LQ cost through the servo lags below that of the start,
     stable and damped (zeta >= 0.5) through the lags at the landing island."""
-    lags = gs.actuator_lags()
-    start = gs.default_feedback_structure(la.linear)
+    lags = feedback.actuator_lags()
+    start = feedback.default_feedback_structure(la.linear)
     loops = {(c, e) for c, d in start.items() for e, v in d.items() if v != 0.0}
     assert {("direct_lift_flap", "int_alpha"), ("throttle", "int_airspeed")} <= loops
     designed = la.gains.values("feedback")
     assert {(c, e) for c, d in designed.items() for e in d} == loops
-    fb, rep = gs.design_structured_feedback(la.linear)
+    fb, rep = feedback.design_structured_feedback(la.linear)
     assert rep["cost"] < rep["initial_cost"]
-    assert gs.lq_cost(la.linear, fb, lags=lags) == pytest.approx(rep["cost"])
-    assert gs.lq_cost(la.linear, start, lags=lags) > rep["cost"]
-    cl = gs.closed_loop(la.linear, fb, lags=lags)
+    assert feedback.lq_cost(la.linear, fb, lags=lags) == pytest.approx(rep["cost"])
+    assert feedback.lq_cost(la.linear, start, lags=lags) > rep["cost"]
+    cl = feedback.closed_loop(la.linear, fb, lags=lags)
     assert cl.stable and min(m["zeta"] for m in cl.modes()) >= 0.5
     assert la.closed_loop.stable and la.closed_loop.A.shape == cl.A.shape
     print("\nstructured design at the landing island:", rep)
@@ -601,15 +611,17 @@ def test_structured_design_reaches_the_reports_signs_from_an_independent_start(l
     from the published gains -- cost within 1e-9, every gain within 1e-6 -- and there every gain has the sign
     of its Table 5.2/5.4 counterpart."""
     lin = la.linear
-    published = {c: {e: v for e, v in d.items() if v != 0.0} for c, d in gs.default_feedback_structure(lin).items()}
-    lqr = gs.design_feedback(lin, integrators=("int_theta", "int_beta", "int_airspeed", "int_alpha"))
+    published = {
+        c: {e: v for e, v in d.items() if v != 0.0} for c, d in feedback.default_feedback_structure(lin).items()
+    }
+    lqr = feedback.design_feedback(lin, integrators=("int_theta", "int_beta", "int_airspeed", "int_alpha"))
     start = {
         c: {e: lqr[c][e] if lqr[c].get(e, 0.0) != 0.0 else 1e-3 * np.sign(v) for e, v in d.items()}
         for c, d in published.items()
     }
     assert start != published
-    fb_pub, rep_pub = gs.design_structured_feedback(lin)
-    fb_lqr, rep_lqr = gs.design_structured_feedback(lin, structure=start)
+    fb_pub, rep_pub = feedback.design_structured_feedback(lin)
+    fb_lqr, rep_lqr = feedback.design_structured_feedback(lin, structure=start)
     assert rep_lqr["cost"] == pytest.approx(rep_pub["cost"], rel=1e-9)
     for c, d in published.items():
         for e, v in d.items():
@@ -621,11 +633,11 @@ def test_the_servo_lags_are_table_4_1(la):
     """The design's surface lags: 2 zeta / omega_n of Table 4.1's servos (elevator 2.0 Hz: 111 ms; DLF 4.1 Hz:
     54 ms) and the throttle's 1-s thrust lag (Section 5.3); without them the design's V-dot gain to the throttle
     is free to grow (the algebraic loop saturates its effect), with them it is bounded."""
-    lags = gs.actuator_lags()
+    lags = feedback.actuator_lags()
     assert lags["elevator"] == pytest.approx(1.4 / (2 * math.pi * 2.0))
     assert lags["direct_lift_flap"] == pytest.approx(1.4 / (2 * math.pi * 4.1))
     assert lags["throttle"] == pytest.approx(1.0)
-    assert set(lags) == set(gs.CONTROLS)
+    assert set(lags) == set(gain_set.CONTROLS)
     fb = la.gains.values("feedback")
     vdot = fb["throttle"]["airspeed_dot"] * FT / DEG  # deg/(ft/s^2)
     assert 0.0 < vdot < 2 * 5.0  # Table 5.4's previous 5.0, present 2.45 deg/(ft/s^2)
@@ -634,8 +646,8 @@ def test_the_servo_lags_are_table_4_1(la):
 def test_designed_feedback_is_lqr_and_stable(la):
     """design_feedback: LQR on the error dynamics, Bryson weights; closed_loop reproduces eig(A - B K) of the
     design exactly, all modes stable and damped (zeta >= 0.5)."""
-    fb = gs.design_feedback(la.linear)
-    cl = gs.closed_loop(la.linear, fb)
+    fb = feedback.design_feedback(la.linear)
+    cl = feedback.closed_loop(la.linear, fb)
     assert cl.stable and min(m["zeta"] for m in cl.modes()) >= 0.5
     assert la.closed_loop.stable
     states = ("V", "alpha", "beta", "p", "q", "r", "phi", "theta")
@@ -646,9 +658,9 @@ def test_designed_feedback_is_lqr_and_stable(la):
     A[:n, :n] = lin.F[np.ix_(si, si)]
     for j, s in enumerate(("theta", "beta", "V")):
         A[n + j, states.index(s)] = 1.0
-    B = np.vstack([-lin.G[np.ix_(si, lin.index(gs.CONTROLS, "controls"))], np.zeros((3, 6))])
+    B = np.vstack([-lin.G[np.ix_(si, lin.index(gain_set.CONTROLS, "controls"))], np.zeros((3, 6))])
     names = ["airspeed", "alpha", "beta", "p", "q", "r", "phi", "theta", "int_theta", "int_beta", "int_airspeed"]
-    K = -np.array([[fb[c][e] for e in names] for c in gs.CONTROLS])
+    K = -np.array([[fb[c][e] for e in names] for c in gain_set.CONTROLS])
     expected = np.sort_complex(np.linalg.eigvals(A - B @ K))
     np.testing.assert_allclose(np.sort_complex(cl.eigenvalues), expected, rtol=1e-8, atol=1e-10)
 
@@ -661,7 +673,7 @@ def test_synthesis_for_a_model_trims_the_tifs_as_the_airframe_does():
     syn = gs.synthesize(cond, model="models/bomber_table_3_1.yaml", feedback="lqr")
     assert syn.plant_trim.controls["direct_lift_flap"] == pytest.approx(9.0 * DEG)
     assert syn.model_trim.aircraft.name == "bomber_table_3_1" and syn.gains.design.model == "bomber_table_3_1"
-    assert "throttle" not in syn.gains.gust and set(syn.gains.gust) == set(gs.DEFAULT_GUST_CONTROLS)
+    assert "throttle" not in syn.gains.gust and set(syn.gains.gust) == set(gain_set.DEFAULT_GUST_CONTROLS)
     assert any("rows ['alpha', 'beta', 'p', 'q', 'r']" in n for n in syn.gains.notes)
 
 

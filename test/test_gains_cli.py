@@ -13,8 +13,8 @@ import sys
 import pytest
 
 from tifs_vss import gains_cli
+from tifs_vss.core.blocks import gain_set
 from tifs_vss.core.contract.units import DEG
-from tifs_vss.core.design import gain_synthesis as gs
 
 LA = "conditions/landing_approach_island.yaml"
 
@@ -48,7 +48,7 @@ def test_the_tifs_command_synthesizes_json_and_writes_a_gain_file(tmp_path, repo
     assert rows[("throttle", "V_dot", "feedforward")]["published"] == pytest.approx(8.311)
     assert rows[("throttle", "V_dot", "feedforward")]["sign_agrees"] is True
     assert d["written"] == str(out_file)
-    back = gs.load_gain_set(out_file)
+    back = gain_set.load_gain_set(out_file)
     assert back.feedforward["side_force_surface"]["n_y"].value == pytest.approx(ff["si"], rel=1e-6)
     assert out_file.read_text().startswith("# Synthesized by `tifs gains --synthesize`")
 

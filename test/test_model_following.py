@@ -11,6 +11,7 @@ import math
 import numpy as np
 import pytest
 
+from tifs_vss.core.blocks import gain_set
 from tifs_vss.core.blocks.airframe import Airframe
 from tifs_vss.core.blocks.model_computer import EnsembleModelComputer, ModelComputer
 from tifs_vss.core.blocks.model_following import ModelFollowing, ModelFollowingSettings, control_shapes
@@ -51,11 +52,11 @@ def rec(syn):
 
 @pytest.fixture(scope="module")
 def pilot(syn):
-    return signals.SurfaceCommands(source="safety_pilot", **{c: syn.plant_trim.controls[c] for c in gs.CONTROLS})
+    return signals.SurfaceCommands(source="safety_pilot", **{c: syn.plant_trim.controls[c] for c in gain_set.CONTROLS})
 
 
 def _u(cmd) -> np.ndarray:
-    return np.array([getattr(cmd, c) for c in gs.CONTROLS], dtype=float)
+    return np.array([getattr(cmd, c) for c in gain_set.CONTROLS], dtype=float)
 
 
 def _block(syn, **kw):
@@ -146,8 +147,8 @@ def test_each_feedback_loop_opens_on_its_own(syn, rec, pilot):
             mf = _block(syn, open_loops=(f"{c}.{e}",))
             assert not mf.loop_closed(c, "feedback", e) and mf.loop_closed(c, "feedback")
             u = _u(_three_frames(mf, rec, pilot)[0])
-            i = gs.CONTROLS.index(c)
-            others = [j for j in range(len(gs.CONTROLS)) if j != i]
+            i = gain_set.CONTROLS.index(c)
+            others = [j for j in range(len(gain_set.CONTROLS)) if j != i]
             np.testing.assert_allclose(u[others], base[others], rtol=0, atol=1e-14)
             if e in field:
                 assert base[i] - u[i] == pytest.approx(g.value * errors[field[e]], rel=1e-9, abs=1e-14), (c, e)
@@ -157,7 +158,7 @@ def test_each_feedback_loop_opens_on_its_own(syn, rec, pilot):
     assert n == sum(len(d) for d in syn.gains.feedback.values()) >= 10
     # a whole control's feedback at once
     u = _u(_three_frames(_block(syn, open_loops=("side_force_surface",)), rec, pilot)[0])
-    i = gs.CONTROLS.index("side_force_surface")
+    i = gain_set.CONTROLS.index("side_force_surface")
     assert u[i] != base[i] and np.allclose(np.delete(u, i), np.delete(base, i), atol=1e-14)
 
 
@@ -165,7 +166,7 @@ def test_feedforward_and_gust_switch_per_control(syn, rec, pilot):
     gust = signals.GustEstimate(source=1, alpha_g=1.0 * DEG, beta_g=0.5 * DEG, airspeed_g=0.0)
     base = _u(_three_frames(_block(syn), rec, pilot, gust)[0])
     for part, key in (("feedforward", "feedforward_off"), ("gust", "gust_off")):
-        for i, c in enumerate(gs.CONTROLS):
+        for i, c in enumerate(gain_set.CONTROLS):
             table = syn.gains.feedforward if part == "feedforward" else syn.gains.gust
             mf = _block(syn, **{key: (c,)})
             assert not mf.loop_closed(c, part)
@@ -225,7 +226,7 @@ def test_gust_compensation_acts_on_the_increment_from_engage(syn, rec, pilot):
     g = syn.gains.values("gust")
 
     def run(reference, alpha_g0, alpha_g1, source=1):
-        mf = _block(syn, gust_reference=reference, open_loops=tuple(gs.CONTROLS))
+        mf = _block(syn, gust_reference=reference, open_loops=tuple(gain_set.CONTROLS))
         mf.step(DT, tifs, tifs, signals.GustEstimate(source=source, alpha_g=alpha_g0, beta_g=0.0), ENGAGED, pilot)
         return _u(
             mf.step(DT, tifs, tifs, signals.GustEstimate(source=source, alpha_g=alpha_g1, beta_g=0.0), ENGAGED, pilot)[
@@ -233,7 +234,7 @@ def test_gust_compensation_acts_on_the_increment_from_engage(syn, rec, pilot):
             ]
         )
 
-    expected = np.array([g.get(c, {}).get("alpha_g", 0.0) for c in gs.CONTROLS]) * 1.0 * DEG
+    expected = np.array([g.get(c, {}).get("alpha_g", 0.0) for c in gain_set.CONTROLS]) * 1.0 * DEG
     np.testing.assert_allclose(run("engage", 4 * DEG, 5 * DEG) - _u(pilot), expected, atol=1e-12)
     np.testing.assert_allclose(run("zero", 4 * DEG, 5 * DEG) - _u(pilot), 5 * expected, atol=1e-12)
     np.testing.assert_allclose(run("zero", 4 * DEG, 5 * DEG, source=0), _u(pilot), atol=1e-15)
@@ -250,8 +251,8 @@ def test_unobservable_gust_components_are_ignored_and_a_failed_vane_reaches_the_
     assert np.all(np.isfinite(_u(cmd)))
     bad = dataclasses.replace(ok, alpha_g=math.nan)
     u = _u(mf.step(DT, tifs, tifs, bad, ENGAGED, pilot)[0])
-    has = [c for c in gs.CONTROLS if syn.gains.gust.get(c, {}).get("alpha_g")]
-    for i, c in enumerate(gs.CONTROLS):
+    has = [c for c in gain_set.CONTROLS if syn.gains.gust.get(c, {}).get("alpha_g")]
+    for i, c in enumerate(gain_set.CONTROLS):
         assert np.isnan(u[i]) == (c in has), c
 
 
@@ -321,12 +322,12 @@ def test_a_shaped_flap_command_makes_the_lift_the_linear_law_sized(syn, rec, pil
     for mf in (linear, shaped):
         mf.step(DT, tifs, tifs, None, ENGAGED, pilot)
         out.append(_u(mf.step(DT, model, tifs, None, ENGAGED, pilot)[0]))
-    i = gs.CONTROLS.index("direct_lift_flap")
+    i = gain_set.CONTROLS.index("direct_lift_flap")
     du = out[0][i] - pilot.direct_lift_flap
     assert abs(du) > 5 * DEG and abs(out[1][i] - out[0][i]) > 0.5 * DEG  # a large increment: the shape matters
     lift = shape.value(out[1][i]) - shape.value(pilot.direct_lift_flap)
     assert lift == pytest.approx(shape.derivative(pilot.direct_lift_flap) * du, rel=1e-9)
-    others = [j for j in range(len(gs.CONTROLS)) if j != i]
+    others = [j for j in range(len(gain_set.CONTROLS)) if j != i]
     np.testing.assert_array_equal(out[0][others], out[1][others])
 
 
@@ -358,12 +359,12 @@ def test_feedback_scheduled_with_dynamic_pressure(syn, rec, pilot):
     model = rec(theta=0.01, p=0.01)
     out = []
     for schedule in (False, True):
-        mf = _block(syn, schedule_feedback=schedule, feedforward_off=gs.CONTROLS)
+        mf = _block(syn, schedule_feedback=schedule, feedforward_off=gain_set.CONTROLS)
         mf.step(DT, low, low, None, ENGAGED, pilot)
         out.append(_u(mf.step(DT, model, low, None, ENGAGED, pilot)[0]) - _u(pilot))
     np.testing.assert_allclose(out[1], 2.0 * out[0], rtol=1e-9, atol=1e-15)
     with pytest.raises(ValueError, match="dynamic_pressure"):
-        ModelFollowing(gs.load_gain_set("gains/phase_i.yaml"), ModelFollowingSettings(schedule_feedback=True))
+        ModelFollowing(gain_set.load_gain_set("gains/phase_i.yaml"), ModelFollowingSettings(schedule_feedback=True))
 
 
 def test_bad_input_never_crashes_and_never_passes_silently(syn, rec, pilot):
@@ -415,12 +416,12 @@ def test_equations_of_motion_and_lumped_laws_command_the_same(rec, pilot):
                 w=0.2, q=0.002, theta=0.002, u=0.2)  # fmt: skip
     out = []
     for gains in (lumped.gains, eom.gains):
-        mf = ModelFollowing(gains, ModelFollowingSettings(open_loops=gs.CONTROLS))
+        mf = ModelFollowing(gains, ModelFollowingSettings(open_loops=gain_set.CONTROLS))
         mf.step(DT, tifs, tifs, None, ENGAGED, pilot)
         out.append(_u(mf.step(DT, model, tifs, None, ENGAGED, pilot)[0]) - _u(pilot))
     scale = max(abs(v) for v in du.values())
-    for c in gs.LONGITUDINAL_CONTROLS:
-        i = gs.CONTROLS.index(c)
+    for c in gain_set.LONGITUDINAL_CONTROLS:
+        i = gain_set.CONTROLS.index(c)
         assert out[0][i] == pytest.approx(du[c], abs=0.05 * scale), c
         assert out[1][i] == pytest.approx(out[0][i], abs=0.01 * scale), c
 
@@ -445,7 +446,7 @@ def _fly_identity(syn, amplitudes, open_loops, dt=0.02, duration=5.0):
     af.x = np.broadcast_to(af.x, shape + af.x.shape).copy()
     mc = EnsembleModelComputer(lambda: ModelComputer("models/tifs_identity.yaml", controls="incremental"), shape)
     mf = ModelFollowing(syn.gains, ModelFollowingSettings(open_loops=open_loops))
-    sp = signals.SurfaceCommands(**{c: tr.controls[c] for c in gs.CONTROLS})
+    sp = signals.SurfaceCommands(**{c: tr.controls[c] for c in gain_set.CONTROLS})
     vss_prev = signals.VssStatus(state=np.zeros(shape, dtype=int))
     fields = ("theta", "alpha", "beta", "phi", "p", "q", "r", "airspeed", "n_z", "n_y")
     peak = dict.fromkeys(fields, np.zeros(shape))
@@ -464,7 +465,7 @@ def _fly_identity(syn, amplitudes, open_loops, dt=0.02, duration=5.0):
         _, tcg = mc.step(dt, None, auto, None, frame=k, stamp=t, engaged=engaged, tifs_state=tifs,
                          tifs_controls=tr.controls)  # fmt: skip
         cmd, err = mf.step(dt, tcg, tifs, None, vss_prev, sp)
-        af.step(dt, {c: getattr(cmd, c) for c in gs.CONTROLS})
+        af.step(dt, {c: getattr(cmd, c) for c in gain_set.CONTROLS})
         vss_prev = signals.VssStatus(state=np.full(shape, 1 if k >= 4 else 0))
         if np.all(engaged):
             ref = ref or tcg
@@ -483,7 +484,7 @@ def test_the_tifs_follows_the_tifs_identity_model_with_the_feedforward_alone(syn
     per cent of a 1-2 deg motion and halving the inputs quarters them (within 30 %). The accelerometer errors
     n_y, n_z also carry the one-frame hold of the frame protocol (tifs[k] is evaluated with servo[k-1]): about
     dn/dt dt, i.e. pi dt / 0.6 s = 10 % of a 0.6 s pulse at 50 Hz, first order, so it halves with the input."""
-    peak, excursion = _fly_identity(syn, [1.0, 0.5], tuple(gs.CONTROLS))
+    peak, excursion = _fly_identity(syn, [1.0, 0.5], tuple(gain_set.CONTROLS))
     print("\nidentity, feedforward only: peak error / model excursion (full, half amplitude)")
     for f in peak:
         print(f"  {f:<9} {peak[f][0]:.3g} / {excursion[f][0]:.3g}   {peak[f][1]:.3g} / {excursion[f][1]:.3g}")
@@ -501,7 +502,7 @@ def test_the_tifs_follows_the_tifs_identity_model_with_the_feedforward_alone(syn
 def test_with_the_feedback_closed_the_identity_errors_shrink(syn):
     """The error loops (Section 2.3: feedback "reduces the sensitivity to errors in the feedforwards") take the
     nonlinear remainder down by a factor of at least 2 in every state error (10 in pitch attitude)."""
-    open_, _ = _fly_identity(syn, [1.0], tuple(gs.CONTROLS))
+    open_, _ = _fly_identity(syn, [1.0], tuple(gain_set.CONTROLS))
     closed, excursion = _fly_identity(syn, [1.0], ())
     for f in ("theta", "alpha", "beta", "phi", "p", "q", "r", "airspeed"):
         assert closed[f][0] < open_[f][0] / 2.0, (f, closed[f][0], open_[f][0])

@@ -155,7 +155,7 @@ def _distance(a: str, b: str) -> int:
 
 def config_files(params: Mapping[str, Mapping[str, Any]], scenario: Any) -> list[tuple[str, str, Any]]:
     """(check name, file, loader) for every configuration file the graph's nodes read."""
-    from .core.design.gain_synthesis import load_gain_set
+    from .core.blocks.gain_set import load_gain_set
 
     def p(node: str, name: str, default: str) -> str:
         return str(params.get(node, {}).get(name, default))

@@ -26,6 +26,7 @@ import argparse
 import json
 import sys
 
+from .core.blocks import gain_set
 from .core.contract.config import ConfigError
 from .core.design import gain_synthesis as gs
 from .core.physics.trim import TrimError
@@ -43,12 +44,16 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--aircraft", metavar="FILE", default="tifs.yaml", help="the plant (default: tifs.yaml)")
     p.add_argument("--tifs-airspeed", help="TIFS true airspeed for a velocity-mismatch simulation (Section 2.4)")
     p.add_argument("--equations", choices=("full", "small_angle"), default="full", help="plant equations of motion")
-    p.add_argument("--longitudinal-form", choices=gs.FORMS, default="lumped", help="longitudinal feedforward form")
-    p.add_argument("--lateral-form", choices=gs.FORMS, default="lumped", help="lateral feedforward form")
-    p.add_argument("--gusts", default=",".join(gs.DEFAULT_GUSTS), help="gust components to compensate, comma list")
+    p.add_argument(
+        "--longitudinal-form", choices=gain_set.FORMS, default="lumped", help="longitudinal feedforward form"
+    )
+    p.add_argument("--lateral-form", choices=gain_set.FORMS, default="lumped", help="lateral feedforward form")
+    p.add_argument(
+        "--gusts", default=",".join(gain_set.DEFAULT_GUSTS), help="gust components to compensate, comma list"
+    )
     p.add_argument(
         "--gust-controls",
-        default=",".join(gs.DEFAULT_GUST_CONTROLS),
+        default=",".join(gain_set.DEFAULT_GUST_CONTROLS),
         help="controls that compensate the gust, comma list (default all but the throttle, as Table 5.3 Phase I/II)",
     )
     p.add_argument("--match-alpha", action="store_true", help="with --model: the TIFS trims at the model's alpha")
@@ -96,11 +101,11 @@ def _comparison_json(rows) -> list[dict]:
 
 
 def _show(args) -> int:
-    gain_set = gs.load_gain_set(args.show)
+    loaded = gain_set.load_gain_set(args.show)
     if args.json:
-        print(json.dumps(gs.gain_set_json(gain_set), indent=2, default=str))
+        print(json.dumps(gs.gain_set_json(loaded), indent=2, default=str))
     else:
-        print(gs.format_gain_set(gain_set))
+        print(gs.format_gain_set(loaded))
     return 0
 
 
@@ -111,8 +116,8 @@ def _synthesize(args) -> int:
         tifs_airspeed = parse_quantity(args.tifs_airspeed, "speed", "kt", "--tifs-airspeed")
         if not tifs_airspeed > 0:
             raise ConfigError("<command line>", "--tifs-airspeed", args.tifs_airspeed, "a positive airspeed")
-    feedback = args.feedback if args.feedback in ("design", "lqr") else gs.load_gain_set(args.feedback)
-    published = gs.load_gain_set(args.compare) if args.compare else None
+    feedback = args.feedback if args.feedback in ("design", "lqr") else gain_set.load_gain_set(args.feedback)
+    published = gain_set.load_gain_set(args.compare) if args.compare else None
     try:
         syn = gs.synthesize(
             condition,
@@ -121,8 +126,8 @@ def _synthesize(args) -> int:
             tifs_airspeed=tifs_airspeed,
             equations=args.equations,
             forms={"longitudinal": args.longitudinal_form, "lateral": args.lateral_form},
-            gusts=_names(args.gusts, gs.GUST_SIGNALS, "--gusts"),
-            gust_controls=_names(args.gust_controls, gs.CONTROLS, "--gust-controls"),
+            gusts=_names(args.gusts, gain_set.GUST_SIGNALS, "--gusts"),
+            gust_controls=_names(args.gust_controls, gain_set.CONTROLS, "--gust-controls"),
             match_alpha=args.match_alpha,
             feedback=feedback,
             density_feedforward=not args.no_density_feedforward,
@@ -131,7 +136,7 @@ def _synthesize(args) -> int:
     except TrimError as exc:
         print(f"trim error: {exc}", file=sys.stderr)
         return 1
-    except gs.SynthesisError as exc:
+    except gain_set.SynthesisError as exc:
         print(f"synthesis error: {exc}", file=sys.stderr)
         return 2
     rows = gs.compare(published, syn.gains) if published else []
@@ -143,7 +148,7 @@ def _synthesize(args) -> int:
             "Feedforward lumped as in Tables 5.1 and 5.3 (or the equations-of-motion form 5.2-5.4); units as written,\n"
             "converted to SI on load. Regenerate rather than edit."
         )
-        written = gs.write_gain_set(syn.gains, args.write, header)
+        written = gain_set.write_gain_set(syn.gains, args.write, header)
     cl = syn.closed_loop
     if args.json:
         out = gs.gain_set_json(syn.gains)

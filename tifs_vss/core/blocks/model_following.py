@@ -25,7 +25,9 @@ from typing import Any
 import numpy as np
 
 from ..contract import signals
-from ..design.gain_synthesis import (
+from ..physics import transforms
+from ..physics.aircraft import load_aircraft
+from .gain_set import (
     CONTROLS,
     ERROR_SIGNAL,
     ERRORS,
@@ -36,8 +38,6 @@ from ..design.gain_synthesis import (
     load_gain_set,
     state_signals,
 )
-from ..physics import transforms
-from ..physics.aircraft import load_aircraft
 
 PARTS = ("feedforward", "feedback", "gust")
 _THROTTLE = CONTROLS.index("throttle")

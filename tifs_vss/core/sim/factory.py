@@ -233,11 +233,12 @@ def gain_file(name: str) -> Path:
 def build_gains(sc: scenario_mod.Scenario, settings: Settings) -> tuple[Any, Any]:
     """(gain set, synthesis or None): the named gain file (settings, else the scenario's ``gains``), else gains
     synthesized for the scenario's condition and model (:func:`.gain_synthesis.synthesize`, Section V)."""
+    from ..blocks import gain_set
     from ..design import gain_synthesis
 
     name = settings.gains or getattr(sc, "gains", None)
     if name:
-        return gain_synthesis.load_gain_set(gain_file(name)), None
+        return gain_set.load_gain_set(gain_file(name)), None
     syn = gain_synthesis.synthesize(
         sc.flight_condition(), aircraft=settings.tifs_config, model=str(sc.model_file), equations=settings.equations
     )
