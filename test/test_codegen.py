@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from tifs_vss.core.contract.units import DEG
-from tifs_vss.core.physics import atmosphere, codegen
+from tifs_vss.core.physics import atmosphere, codegen, codegen_expr
 from tifs_vss.core.physics.aircraft import Table, load_aircraft
 from tifs_vss.core.physics.rigid_body import FlightDynamics, Gust, air_flow
 
@@ -180,7 +180,7 @@ def test_tables_plain_float_twin_interpolates_and_extrapolates_as_the_table():
     for extrap in ("clamp", "linear"):
         t1 = Table("t", bp, np.array([3.0, 1.0, -2.0, 4.0]), extrap)
         t2 = Table("u", (bp[0], np.array([0.0, 10.0])), np.arange(8.0).reshape(4, 2) ** 1.5, extrap)
-        s1, s2 = codegen.scalar_table(t1), codegen.scalar_table(t2)
+        s1, s2 = codegen_expr.scalar_table(t1), codegen_expr.scalar_table(t2)
         for x in (-3.0, -1.0, -0.5, 0.0, 1.0, 2.0, 4.9, 5.0, 7.5):
             assert s1(x) == float(t1(x)), (extrap, x)
             for y in (-2.0, 0.0, 3.0, 10.0, 12.0):
@@ -191,31 +191,31 @@ def test_tables_plain_float_twin_interpolates_and_extrapolates_as_the_table():
 def test_plain_float_helpers_propagate_nan_as_numpy_does():
     nan = math.nan
     for a, b in ((1.0, 2.0), (2.0, 1.0), (nan, 1.0), (1.0, nan), (-0.0, 0.0)):
-        for mine, ref in ((codegen._smax2, np.maximum), (codegen._smin2, np.minimum)):
+        for mine, ref in ((codegen_expr._smax2, np.maximum), (codegen_expr._smin2, np.minimum)):
             m, r = mine(a, b), float(ref(a, b))
             assert (math.isnan(m) and math.isnan(r)) or m == r
-    assert codegen._smax(1.0, 3.0, 2.0) == 3.0 and math.isnan(codegen._smin(1.0, nan, 0.0))
+    assert codegen_expr._smax(1.0, 3.0, 2.0) == 3.0 and math.isnan(codegen_expr._smin(1.0, nan, 0.0))
     for x in (-2.0, 0.5, 7.0, nan):
         r = float(np.clip(x, -1.0, 1.0))
-        for m in (codegen._sclip(x, -1.0, 1.0), codegen.clip1_scalar(x)):
+        for m in (codegen_expr._sclip(x, -1.0, 1.0), codegen_expr.clip1_scalar(x)):
             assert (math.isnan(m) and math.isnan(r)) or m == r
-        s = codegen._ssign(x)
+        s = codegen_expr._ssign(x)
         assert (math.isnan(s) and math.isnan(np.sign(x))) or s == np.sign(x)
-    assert codegen._swhere(nan, 1.0, 2.0) == float(np.where(np.asarray(nan) != 0, 1.0, 2.0))
-    assert math.isnan(codegen._spow(-8.0, 0.5)) and codegen._spow(4.0, 0.5) == 2.0  # numpy: NaN, not complex
+    assert codegen_expr._swhere(nan, 1.0, 2.0) == float(np.where(np.asarray(nan) != 0, 1.0, 2.0))
+    assert math.isnan(codegen_expr._spow(-8.0, 0.5)) and codegen_expr._spow(4.0, 0.5) == 2.0  # numpy: NaN, not complex
 
 
 def test_isa_of_one_altitude_equals_the_atmosphere_module():
     for h in (-610.0, -100.0, 0.0, 1000.0, 10999.0, 11000.0, 11000.5, 15000.0, 20000.0, 25000.0, 32000.0):
-        rho, a = codegen.isa_scalar(h)
+        rho, a = codegen_expr.isa_scalar(h)
         atm = atmosphere.isa(h)
         assert _rel(rho, atm.density) < 1e-15 and _rel(a, atm.speed_of_sound) < 1e-15, h
     for h in (-611.0, 32001.0, math.nan):
-        assert all(math.isnan(v) for v in codegen.isa_scalar(h))
+        assert all(math.isnan(v) for v in codegen_expr.isa_scalar(h))
     # arrays: one layer without masks, bit for bit; several layers or out of range through atmosphere.isa
     for h in (np.linspace(-610.0, 11000.0, 9), np.linspace(11000.5, 20000.0, 5), np.linspace(20001.0, 32000.0, 5),
               np.array([100.0, 15000.0, 25000.0, 40000.0, np.nan])):  # fmt: skip
-        rho, a = codegen.isa_vector(h)
+        rho, a = codegen_expr.isa_vector(h)
         atm = atmosphere.isa(h)
         np.testing.assert_array_equal(rho, atm.density)
         np.testing.assert_array_equal(a, atm.speed_of_sound)

@@ -30,7 +30,7 @@ from ..contract import units
 from ..contract.config import ConfigError, Section, load_yaml, resolve
 from ..contract.units import G0
 from . import codegen
-from .codegen import FLOW_ARGS
+from .codegen_expr import FLOW_ARGS
 from .transforms import cross, vec3
 
 # Built-in variables: name -> (dimension, description)

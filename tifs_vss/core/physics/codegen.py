@@ -13,563 +13,20 @@ Design notes (why, each generated function, scalar semantics): docs/physics.md.
 
 from __future__ import annotations
 
-import ast
-import bisect
-import math
-import re
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from functools import reduce
 from typing import Any
 
 import numpy as np
 
 from ..contract.units import G0
 from . import atmosphere
+from .codegen_aero import AeroBuilder
+from .codegen_expr import FLOW_ARGS, RATE_STEP, SCALAR_NAMESPACE, VECTOR_NAMESPACE, literal, scalar_table
 
-RATE_STEP = 0.01  # [rad/s] the alpha-dot / beta-dot probe of rigid_body (exact for affine fits)
 N_STATES = 12
 GUST_NONE, GUST_VELOCITY, GUST_ANGLES = 0, 1, 2
 FALLBACK_ERRORS = (ArithmeticError, ValueError, TypeError)  # a scalar kernel's way of saying "NaN or inf"
-
-# flow quantity -> local name in the generated functions (the arguments of ``aero``)
-FLOW_ARGS = ("alpha", "beta", "p", "q", "r", "alpha_dot", "beta_dot", "V", "V_e", "mach", "qbar", "h_p")
-
-
-# ---------------------------------------------------------------------------------------------------------
-# Plain-float helpers: numpy's semantics (NaN propagation) for the scalar kernels
-# ---------------------------------------------------------------------------------------------------------
-def _smax2(a, b):
-    return a if a > b else (b if b >= a else a + b)
-
-
-def _smin2(a, b):
-    return a if a < b else (b if b <= a else a + b)
-
-
-def _smax(*args):
-    if len(args) < 2:
-        raise TypeError("min/max need at least two arguments")
-    return reduce(_smax2, args)
-
-
-def _smin(*args):
-    if len(args) < 2:
-        raise TypeError("min/max need at least two arguments")
-    return reduce(_smin2, args)
-
-
-def _sclip(x, lo, hi):
-    return _smin2(_smax2(x, lo), hi)
-
-
-def clip1_scalar(x):
-    """clip(x, -1, 1) for asin, NaN-propagating."""
-    return -1.0 if x < -1.0 else (1.0 if x > 1.0 else x)
-
-
-def _ssign(x):
-    return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else (0.0 if x == 0.0 else x))
-
-
-def _swhere(c, a, b):
-    return a if c != 0 else b
-
-
-def _spow(a, b):
-    out = a**b
-    return math.nan if isinstance(out, complex) else out
-
-
-def _vmax(*args):
-    if len(args) < 2:
-        raise TypeError("min/max need at least two arguments")
-    return reduce(np.maximum, args)
-
-
-def _vmin(*args):
-    if len(args) < 2:
-        raise TypeError("min/max need at least two arguments")
-    return reduce(np.minimum, args)
-
-
-def _vwhere(c, a, b):
-    return np.where(np.asarray(c) != 0, a, b)
-
-
-def _vbool(x):
-    return np.asarray(x, dtype=float)
-
-
-def clip1_vector(x):
-    return np.clip(x, -1.0, 1.0)
-
-
-# ISA layers of tifs_vss.core.physics.atmosphere (the single source of the numbers), for one altitude
-_LAYERS = tuple(
-    (h0, t0, lapse, atmosphere._P_BASE[i], atmosphere._LAYERS[i + 1][0] if i + 1 < len(atmosphere._LAYERS) else None)
-    for i, (h0, t0, lapse) in enumerate(atmosphere._LAYERS)
-)
-
-
-def isa_scalar(h):
-    """(density, speed of sound) of atmosphere.isa for one float altitude; NaN outside the table."""
-    if not (h >= atmosphere.H_MIN and h <= atmosphere.H_MAX):
-        return math.nan, math.nan
-    for i, (h0, t0, lapse, p_base, top) in enumerate(_LAYERS):
-        if (h > h0 or i == 0) and (top is None or h <= top):
-            dh = h - h0
-            temperature = t0 + lapse * dh
-            if lapse == 0.0:
-                pressure = p_base * math.exp(-G0 * dh / (atmosphere.R_AIR * t0))
-            else:
-                pressure = p_base * ((t0 + lapse * dh) / t0) ** (-G0 / (atmosphere.R_AIR * lapse))
-            return pressure / (atmosphere.R_AIR * temperature), math.sqrt(
-                atmosphere.GAMMA * atmosphere.R_AIR * temperature
-            )
-    return math.nan, math.nan  # pragma: no cover - the layers cover [H_MIN, H_MAX]
-
-
-def isa_vector(h):
-    """(density, speed of sound) of atmosphere.isa for an array of altitudes: the formulas of the one layer every
-    altitude is in without masks (the usual case), else atmosphere.isa itself."""
-    h = np.asarray(h, dtype=float)
-    if h.ndim:
-        lo, hi = float(h.min()), float(h.max())  # NaN fails every comparison below
-        for i, (h0, t0, lapse, p_base, top) in enumerate(_LAYERS):
-            if (lo >= atmosphere.H_MIN if i == 0 else lo > h0) and hi <= (atmosphere.H_MAX if top is None else top):
-                dh = h - h0
-                temperature = t0 + lapse * dh
-                if lapse == 0.0:
-                    pressure = p_base * np.exp(-G0 * dh / (atmosphere.R_AIR * t0))
-                else:
-                    pressure = p_base * ((t0 + lapse * dh) / t0) ** (-G0 / (atmosphere.R_AIR * lapse))
-                return pressure / (atmosphere.R_AIR * temperature), np.sqrt(
-                    atmosphere.GAMMA * atmosphere.R_AIR * temperature
-                )
-    atm = atmosphere.isa(h)
-    return atm.density, atm.speed_of_sound
-
-
-def scalar_table(table) -> Callable:
-    """A plain-float twin of :class:`.aircraft.Table` (same interpolation and extrapolation, NaN in, NaN out)."""
-    bps = [list(map(float, b)) for b in table.breakpoints]
-    values = table.values.tolist()
-    clamp = table.extrapolation == "clamp"
-
-    def locate(x, bp):
-        n = len(bp)
-        i = bisect.bisect_right(bp, x) - 1
-        i = 0 if i < 0 else (n - 2 if i > n - 2 else i)
-        t = (x - bp[i]) / (bp[i + 1] - bp[i])
-        if clamp:
-            t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)
-        return i, t
-
-    if len(bps) == 1:
-        (bp,) = bps
-
-        def table1(x):
-            i, t = locate(x, bp)
-            return values[i] * (1 - t) + values[i + 1] * t
-
-        return table1
-    bx, by = bps
-
-    def table2(x, y):
-        ix, tx = locate(x, bx)
-        iy, ty = locate(y, by)
-        v = values
-        return (
-            v[ix][iy] * (1 - tx) * (1 - ty)
-            + v[ix + 1][iy] * tx * (1 - ty)
-            + v[ix][iy + 1] * (1 - tx) * ty
-            + v[ix + 1][iy + 1] * tx * ty
-        )
-
-    return table2
-
-
-SCALAR_NAMESPACE: dict[str, Any] = {
-    "__builtins__": {},
-    "_F_abs": abs,
-    "_F_min": _smin,
-    "_F_max": _smax,
-    "_F_sqrt": math.sqrt,
-    "_F_exp": math.exp,
-    "_F_log": math.log,
-    "_F_sin": math.sin,
-    "_F_cos": math.cos,
-    "_F_tan": math.tan,
-    "_F_atan": math.atan,
-    "_F_atan2": math.atan2,
-    "_F_sign": _ssign,
-    "_F_clip": _sclip,
-    "_F_where": _swhere,
-    "_B": float,
-    "_POW": _spow,
-    "sin": math.sin,
-    "cos": math.cos,
-    "tan": math.tan,
-    "sqrt": math.sqrt,
-    "atan2": math.atan2,
-    "asin": math.asin,
-    "hypot": math.hypot,
-    "clip1": clip1_scalar,
-    "isa": isa_scalar,
-}
-VECTOR_NAMESPACE: dict[str, Any] = {
-    "__builtins__": {},
-    "_F_abs": np.abs,
-    "_F_min": _vmin,
-    "_F_max": _vmax,
-    "_F_sqrt": np.sqrt,
-    "_F_exp": np.exp,
-    "_F_log": np.log,
-    "_F_sin": np.sin,
-    "_F_cos": np.cos,
-    "_F_tan": np.tan,
-    "_F_atan": np.arctan,
-    "_F_atan2": np.arctan2,
-    "_F_sign": np.sign,
-    "_F_clip": np.clip,
-    "_F_where": _vwhere,
-    "_B": _vbool,
-    "_POW": np.power,
-    "sin": np.sin,
-    "cos": np.cos,
-    "tan": np.tan,
-    "sqrt": np.sqrt,
-    "atan2": np.arctan2,
-    "asin": np.arcsin,
-    "hypot": np.hypot,
-    "clip1": clip1_vector,
-    "isa": isa_vector,
-}
-_DEGREE_FUNCTIONS = {"sind": "_F_sin", "cosd": "_F_cos", "tand": "_F_tan"}
-_OPS = {ast.Add: "+", ast.Sub: "-", ast.Mult: "*", ast.Div: "/", ast.Pow: "**"}
-_CMP = {ast.Lt: "<", ast.LtE: "<=", ast.Gt: ">", ast.GtE: ">="}
-
-
-# ---------------------------------------------------------------------------------------------------------
-# Expressions to source
-# ---------------------------------------------------------------------------------------------------------
-def _constant(node: ast.AST) -> float | None:
-    """The value of a (signed) numeric constant node, else None."""
-    if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)) and not isinstance(node.value, bool):
-        return node.value
-    if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):
-        v = _constant(node.operand)
-        if v is not None:
-            return -v if isinstance(node.op, ast.USub) else +v
-    return None
-
-
-class Hoist:
-    """Collects the sub-expressions that depend on constant names only (the controls, held over a step).
-
-    :func:`emit` replaces each such sub-expression by a temporary ``_h<k>`` (identical sub-expressions share
-    one); :attr:`lines` compute the temporaries, once per RK4 step instead of once per stage."""
-
-    def __init__(self, constant_names: set[str] | frozenset[str]):
-        self.constant_names = frozenset(constant_names)
-        self.temps: dict[str, str] = {}  # source -> temporary
-
-    def applies(self, node: ast.AST) -> bool:
-        if isinstance(node, (ast.Constant, ast.Name, ast.Expression)):
-            return False
-        free = _free_names(node)
-        return bool(free) and free <= self.constant_names
-
-    def take(self, source: str) -> str:
-        if source not in self.temps:
-            self.temps[source] = f"_h{len(self.temps)}"
-        return self.temps[source]
-
-    @property
-    def lines(self) -> list[str]:
-        return [f"{t} = {src}" for src, t in self.temps.items()]
-
-
-def _free_names(node: ast.AST) -> set[str]:
-    funcs = {id(n.func) for n in ast.walk(node) if isinstance(n, ast.Call)}
-    return {n.id for n in ast.walk(node) if isinstance(n, ast.Name) and id(n) not in funcs}
-
-
-def emit(
-    node: ast.AST, names: Callable[[str], str], tables: frozenset[str] | set[str], hoist: Hoist | None = None
-) -> str:
-    """Python source of a validated expression AST (:func:`.aircraft.compile_expression`'s whitelist).
-
-    ``names`` maps an expression name to its local variable; functions become the ``_F_*`` helpers of the
-    namespaces above, tables ``_T_<name>``, comparisons ``_B(a < b)`` (0.0 or 1.0). Every operation keeps its
-    operands' order, so the generated arithmetic is the expression's. With ``hoist``, sub-expressions of
-    constant names become temporaries (:class:`Hoist`): the same operations, evaluated earlier."""
-    if hoist is not None and hoist.applies(node):
-        return hoist.take(emit(node, names, tables))
-
-    def sub(n):
-        return emit(n, names, tables, hoist)
-
-    if isinstance(node, ast.Expression):
-        return sub(node.body)
-    if isinstance(node, ast.Constant):
-        return f"({node.value!r})"
-    if isinstance(node, ast.Name):
-        return names(node.id)
-    if isinstance(node, ast.UnaryOp):
-        op = "-" if isinstance(node.op, ast.USub) else "+"
-        return f"({op}{sub(node.operand)})"
-    if isinstance(node, ast.BinOp):
-        left, right = sub(node.left), sub(node.right)
-        if isinstance(node.op, ast.Pow):
-            k = _constant(node.right)
-            if k is not None and float(k).is_integer():
-                return f"({left} ** {right})"  # a real result for any base, as in numpy
-            return f"_POW({left}, {right})"
-        return f"({left} {_OPS[type(node.op)]} {right})"
-    if isinstance(node, ast.Compare):
-        return f"_B({sub(node.left)} {_CMP[type(node.ops[0])]} {sub(node.comparators[0])})"
-    if isinstance(node, ast.Call):
-        fname = node.func.id
-        args = [sub(a) for a in node.args]
-        if fname in _DEGREE_FUNCTIONS:
-            if len(args) != 1:
-                raise TypeError(f"{fname} takes one argument")
-            return f"{_DEGREE_FUNCTIONS[fname]}(({args[0]}) * {math.pi / 180.0!r})"  # np.radians: x * (pi/180)
-        target = f"_T_{fname}" if fname in tables else f"_F_{fname}"
-        return f"{target}({', '.join(args)})"
-    raise TypeError(f"cannot generate code for {type(node).__name__}")  # pragma: no cover - validated input
-
-
-def _parse(expr) -> ast.Expression:
-    return ast.parse(expr.text, mode="eval")
-
-
-def _deps(trees: dict[str, ast.Expression]) -> dict[str, set[str]]:
-    called = {}
-    for name, tree in trees.items():
-        funcs = {id(n.func) for n in ast.walk(tree) if isinstance(n, ast.Call)}
-        called[name] = {n.id for n in ast.walk(tree) if isinstance(n, ast.Name) and id(n) not in funcs}
-    return called
-
-
-def _closure(roots: Sequence[str], deps: dict[str, set[str]], stop: frozenset[str] = frozenset()) -> set[str]:
-    out: set[str] = set()
-    todo = list(roots)
-    while todo:
-        n = todo.pop()
-        if n in out or n not in deps:
-            continue
-        out.add(n)
-        if n not in stop:
-            todo.extend(deps[n])
-    return out
-
-
-def _fmt(x: float) -> str:
-    return f"({float(x)!r})"
-
-
-# ---------------------------------------------------------------------------------------------------------
-# The aircraft block: expressions, thrust and the force and moment assembly
-# ---------------------------------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class AeroLayout:
-    """What the generated aerodynamics compute: the coefficient names and the probed rate variables."""
-
-    force_names: tuple[str, ...]  # (C_L, C_D, C_Y) or (C_X, C_Y, C_Z)
-    moment_names: tuple[str, ...]  # (C_l, C_m, C_n)
-    rate_vars: tuple[str, ...]  # alpha_dot / beta_dot probed in the dynamics kernels
-    control_names: tuple[str, ...]
-
-    @property
-    def coefficient_names(self) -> tuple[str, ...]:
-        return (*self.force_names, *self.moment_names)
-
-
-class _AeroBuilder:
-    """Source lines of the aerodynamics of one aircraft (geometry baked in as constants)."""
-
-    def __init__(self, aircraft, rate_vars: Sequence[str] = ()):
-        ac = aircraft
-        self.ac = ac
-        self.wind = ac.force_axes == "wind"
-        forces = len(ac.force_names)
-        names = ac.coefficient_names
-        self.layout = AeroLayout(names[:forces], names[forces:], tuple(rate_vars), tuple(ac.controls))
-        self.trees = {n: _parse(e) for n, e in ac.expressions.items()}
-        self.deps = _deps(self.trees)
-        self.tables = frozenset(ac.tables)
-        self.outputs = self.layout.coefficient_names
-        needed = _closure(self.outputs, self.deps, stop=frozenset({"T"}))
-        needed.add("T")
-        t_only = _closure(["T"], self.deps) - _closure(self.outputs, self.deps, stop=frozenset({"T"})) - {"T"}
-        self.order = [n for n in ac.order if n in needed]
-        self.t_only = [n for n in ac.order if n in t_only]
-        self.symbols = {c.symbol: (i, c.factor) for i, c in enumerate(ac.controls.values())}
-        self.var_factor = dict(ac._var_factor)
-        # definitions of the controls alone: constant over an RK4 step (the thrust stays apart: it may be given)
-        self.control_only: list[str] = []
-        for n in ac.order:
-            if n != "T" and n in needed | t_only and self.deps[n] <= set(self.symbols) | set(self.control_only):
-                self.control_only.append(n)
-        self.hoist = Hoist(set(self.symbols) | set(self.control_only))
-        # the expressions that change with each probed rate (transitively)
-        self.dependents: list[set[str]] = []
-        for rv in rate_vars:
-            dep: set[str] = set()
-            changed = True
-            while changed:
-                changed = False
-                for n in ac.order:
-                    if n not in dep and (rv in self.deps[n] or self.deps[n] & dep):
-                        dep.add(n)
-                        changed = True
-            self.dependents.append(dep)
-
-    # local names
-    @staticmethod
-    def base(name: str) -> str:
-        return f"_v_{name}"
-
-    def variant(self, i: int) -> Callable[[str], str]:
-        dep = self.dependents[i]
-        rv = self.layout.rate_vars[i]
-        return lambda n: f"_p{i}_{n}" if (n in dep or n == rv) else f"_v_{n}"
-
-    def inputs(self, flow: dict[str, str], rate_inputs: dict[str, str]) -> list[str]:
-        """Lines setting the flow variables (fits' units) from SI locals."""
-        used = set().union(*(self.deps[n] for n in self.order + self.t_only))
-        lines = []
-        for name, factor in self.var_factor.items():
-            if name == "T" or name not in used or name not in flow:
-                continue
-            lines.append(f"_v_{name} = {flow[name]} / {_fmt(factor)}")
-        for i, rv in enumerate(self.layout.rate_vars):
-            if rv in self.var_factor:
-                lines.append(f"_p{i}_{rv} = {rate_inputs[rv]} / {_fmt(self.var_factor[rv])}")
-        return lines
-
-    def expressions(self, thrust_arg: str, indent: str = "    ") -> list[str]:
-        """Lines computing every needed expression of the flow, its probed variants, the thrust (given or the
-        fit); what depends on the controls alone goes to :meth:`prep`."""
-        lines: list[str] = []
-        tf = _fmt(self.ac._thrust_factor)
-        h, const = self.hoist, set(self.control_only)
-        for name in self.order:
-            if name in const:
-                continue
-            if name == "T":
-                lines.append(f"if {thrust_arg} is None:")
-                for n in self.t_only:
-                    if n not in const:
-                        lines.append(f"{indent}_v_{n} = {emit(self.trees[n], self.base, self.tables, h)}")
-                lines.append(f"{indent}_v_T = {emit(self.trees['T'], self.base, self.tables, h)}")
-                lines.append("else:")
-                lines.append(f"{indent}_v_T = {thrust_arg} / {tf}")
-                continue
-            lines.append(f"_v_{name} = {emit(self.trees[name], self.base, self.tables, h)}")
-            for i, dep in enumerate(self.dependents):
-                if name in dep:
-                    lines.append(f"_p{i}_{name} = {emit(self.trees[name], self.variant(i), self.tables, h)}")
-        return lines
-
-    def prep(self, controls: Sequence[str], body: Sequence[str]) -> tuple[list[str], list[str]]:
-        """(lines, names): everything of the controls alone that ``body`` (generated first) uses -- the controls
-        in the fits' units, the definitions of the controls alone and the hoisted sub-expressions."""
-        used = set().union(*(self.deps[n] for n in self.order + self.t_only))
-        lines = []
-        for symbol, (i, factor) in self.symbols.items():
-            if symbol in used:
-                lines.append(f"_v_{symbol} = {controls[i]} / {_fmt(factor)}")
-        for n in self.control_only:
-            lines.append(f"_v_{n} = {emit(self.trees[n], self.base, self.tables)}")
-        lines += self.hoist.lines
-        text = "\n".join(body)
-        defined = [ln.split(" = ", 1)[0] for ln in lines]
-        names = [n for n in defined if re.search(rf"\b{n}\b", text)]
-        return lines, names
-
-    def assembly(self, names: Callable[[str], str], suffix: str, alpha: str, beta: str, qs: str) -> list[str]:
-        """Body force and moment about the c.g. [N, N m] of one set of coefficients (AircraftModel.aero)."""
-        ac, s = self.ac, suffix
-        lines = []
-        if self.wind:
-            cl, cd, cy = (names(n) for n in self.layout.force_names)
-            lines += [
-                f"cx{s} = -{cd} * ca * cb - {cy} * ca * sb + {cl} * sa",
-                f"cy{s} = -{cd} * sb + {cy} * cb",
-                f"cz{s} = -{cd} * sa * cb - {cy} * sa * sb - {cl} * ca",
-            ]
-        else:
-            cxn, cyn, czn = (names(n) for n in self.layout.force_names)
-            lines += [f"cx{s} = {cxn}", f"cy{s} = {cyn}", f"cz{s} = {czn}"]
-        c_l, c_m, c_n = (names(n) for n in self.layout.moment_names)
-        ct, st = ac._thrust_dir
-        lines += [
-            f"fx{s} = {qs} * cx{s} + thrust_n * {_fmt(ct)}",
-            f"fy{s} = {qs} * cy{s}",
-            f"fz{s} = {qs} * cz{s} - thrust_n * {_fmt(st)}",
-            f"mx{s} = {qs} * {_fmt(ac.span)} * {c_l}",
-            f"my{s} = {qs} * {_fmt(ac.chord)} * {c_m}",
-            f"mz{s} = {qs} * {_fmt(ac.span)} * {c_n}",
-        ]
-        if ac._thrust_offset:
-            a0, a1, a2 = (_fmt(v) for v in ac.thrust_point)
-            lines += [
-                f"mx{s} = mx{s} + ({a1} * (-thrust_n * {_fmt(st)}) - {a2} * (0.0 * thrust_n))",
-                f"my{s} = my{s} + ({a2} * (thrust_n * {_fmt(ct)}) - {a0} * (-thrust_n * {_fmt(st)}))",
-                f"mz{s} = mz{s} + ({a0} * (0.0 * thrust_n) - {a1} * (thrust_n * {_fmt(ct)}))",
-            ]
-        if np.any(ac.cg != 0.0):
-            a0, a1, a2 = (_fmt(-v) for v in ac.cg)
-            lines += [
-                f"mx{s} = mx{s} + ({a1} * fz{s} - {a2} * fy{s})",
-                f"my{s} = my{s} + ({a2} * fx{s} - {a0} * fz{s})",
-                f"mz{s} = mz{s} + ({a0} * fy{s} - {a1} * fx{s})",
-            ]
-        return lines
-
-    def block(self, flow: dict[str, str], thrust_arg: str) -> list[str]:
-        """The aerodynamics of the flow: inputs, expressions, thrust, assembly of the base and every probe (the
-        controls' part comes from :meth:`prep`, called after this).
-
-        Defines ``thrust_n``, ``fx, fy, fz, mx, my, mz`` and, for probe i, ``fx_i ... mz_i``; the coefficients
-        are ``_v_<name>`` and ``_p<i>_<name>``."""
-        rate_inputs = {rv: f"({flow[rv]} + {RATE_STEP!r})" for rv in self.layout.rate_vars}
-        lines = self.inputs(flow, rate_inputs)
-        lines += self.expressions(thrust_arg)
-        lines.append(f"thrust_n = _v_T * {_fmt(self.ac._thrust_factor)}")
-        lines.append(f"qs = {flow['qbar']} * {_fmt(self.ac.wing_area)}")
-        if self.wind:
-            a, b = flow["alpha"], flow["beta"]
-            lines.append(f"ca = cos({a}); sa = sin({a}); cb = cos({b}); sb = sin({b})")
-        lines += self.assembly(self.base, "", flow["alpha"], flow["beta"], "qs")
-        for i in range(len(self.layout.rate_vars)):
-            lines += self.assembly(self.variant(i), f"_{i}", flow["alpha"], flow["beta"], "qs")
-        return lines
-
-    def thrust_block(self) -> list[str] | None:
-        """Lines of the static thrust [N] from V, h_p and the controls, or None if the fit needs more."""
-        closure = _closure(["T"], self.deps)
-        free = set().union(*(self.deps[n] for n in closure)) - set(self.ac.expressions)
-        allowed = {"V", "h_p"} | set(self.symbols)
-        if not free <= allowed:
-            return None
-        used = free
-        lines = []
-        for name in ("V", "h_p"):
-            if name in used:
-                lines.append(f"_v_{name} = {name} / {_fmt(self.var_factor[name])}")
-        for symbol, (i, factor) in self.symbols.items():
-            if symbol in used:
-                lines.append(f"_v_{symbol} = c{i} / {_fmt(factor)}")
-        for n in self.ac.order:
-            if n in closure:
-                lines.append(f"_v_{n} = {emit(self.trees[n], self.base, self.tables)}")
-        lines.append(f"return _v_T * {_fmt(self.ac._thrust_factor)}")
-        return lines
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -597,7 +54,7 @@ def _gust_lines(full: bool) -> list[str]:
         "h_p = origin - x2",
         "rho, a_snd = isa(h_p)",
         "qbar = 0.5 * rho * V_t ** 2",
-        f"V_e = V_t * sqrt(rho / {_fmt(atmosphere.RHO0)})",
+        f"V_e = V_t * sqrt(rho / {literal(atmosphere.RHO0)})",
         "mach = V_t / a_snd",
     ]
 
@@ -613,6 +70,47 @@ def _angle_rates(prefix: str, uu: str, vv: str, ww: str, ud: str, vd: str, wd: s
     ]
 
 
+# AircraftState output -> local of the generated ``evaluate``
+_EVALUATE_OUTPUTS = {
+    "north": "x0",
+    "east": "x1",
+    "down": "x2",
+    "altitude": "h_p",
+    "u": "u",
+    "v": "v",
+    "w": "w",
+    "p": "p",
+    "q": "q",
+    "r": "r",
+    "phi": "phi",
+    "theta": "theta",
+    "psi": "psi",
+    "p_dot": "pd",
+    "q_dot": "qd",
+    "r_dot": "rd",
+    "airspeed": "V_t",
+    "alpha": "a_t",
+    "beta": "b_t",
+    "airspeed_dot": "tVd",
+    "alpha_dot": "tad",
+    "beta_dot": "tbd",
+    "dynamic_pressure": "qbar",
+    "equivalent_airspeed": "V_e",
+    "mach": "mach",
+    "inertial_speed": "V_i",
+    "alpha_inertial": "alpha_i",
+    "beta_inertial": "beta_i",
+    "gamma": "atan2(-dd, hypot(nd, ed))",
+    "chi": "atan2(ed, nd)",
+    "n_x": "n_x",
+    "n_y": "n_y",
+    "n_z": "n_z",
+    "n_x_pilot": "n_xp",
+    "n_y_pilot": "n_yp",
+    "n_z_pilot": "n_zp",
+}
+
+
 class DynamicsSource:
     """The generated source of one aircraft's equations of motion (full or small-angle set).
 
@@ -622,7 +120,7 @@ class DynamicsSource:
         self.ac = aircraft
         self.equations = equations
         self.rate_vars = tuple(rate_vars)
-        self.aero = _AeroBuilder(aircraft, rate_vars)
+        self.aero = AeroBuilder(aircraft, rate_vars)
         if equations == "small_angle" and not self.aero.wind:
             raise NotImplementedError("the small-angle set with body-axis force fits uses the reference path")
         self.inertia = np.asarray(aircraft.inertia, dtype=float)
@@ -659,7 +157,7 @@ class DynamicsSource:
             i_ = self.inertia
             rows = []
             for k in range(3):
-                rows.append(f"{_fmt(i_[k, 0])} * p + {_fmt(i_[k, 1])} * q + {_fmt(i_[k, 2])} * r")
+                rows.append(f"{literal(i_[k, 0])} * p + {literal(i_[k, 1])} * q + {literal(i_[k, 2])} * r")
             if not s:
                 lines += [f"hx = {rows[0]}", f"hy = {rows[1]}", f"hz = {rows[2]}"]
                 lines += ["crx = q * hz - r * hy", "cry = r * hx - p * hz", "crz = p * hy - q * hx"]
@@ -667,15 +165,17 @@ class DynamicsSource:
         else:
             lines += [f"rx{s} = mx{s}", f"ry{s} = my{s}", f"rz{s} = mz{s}"]
         for k, n in enumerate(("pd", "qd", "rd")):
-            lines.append(f"{n}{s} = {_fmt(inv[k, 0])} * rx{s} + {_fmt(inv[k, 1])} * ry{s} + {_fmt(inv[k, 2])} * rz{s}")
+            lines.append(
+                f"{n}{s} = {literal(inv[k, 0])} * rx{s} + {literal(inv[k, 1])} * ry{s} + {literal(inv[k, 2])} * rz{s}"
+            )
         return lines
 
     def _full_forces(self, s: str) -> list[str]:
         """Translational accelerations of the full set (rigid_body_derivatives) for force set ``s``."""
-        m = _fmt(self.ac.mass)
+        m = literal(self.ac.mass)
         lines = []
         if not s:
-            g = _fmt(self.g)
+            g = literal(self.g)
             lines += [
                 f"gx = -{g} * st; gy = {g} * sf * ct; gz = {g} * cf * ct",
                 "cvx = q * w - r * v; cvy = r * u - p * w; cvz = p * v - q * u",
@@ -690,8 +190,8 @@ class DynamicsSource:
 
     def _small_forces(self, s: str, names: Callable[[str], str]) -> list[str]:
         """The small-angle set (2.2), (2.3), (2.8), (2.18), (2.13), (2.22) for coefficient set ``s``."""
-        m = _fmt(self.ac.mass)
-        g = _fmt(self.g)
+        m = literal(self.ac.mass)
+        g = literal(self.g)
         c_lift, c_drag, c_side = (names(n) for n in self.aero.layout.force_names)
         lines = []
         if not s:
@@ -725,6 +225,8 @@ class DynamicsSource:
         return lines
 
     def _body(self, want_all: bool) -> list[str]:
+        """The body of ``deriv`` (``want_all`` False: the state derivative) or ``evaluate`` (every output):
+        state, gusted flow, aerodynamics, forces per rate probe, the alpha-dot / beta-dot solve, the combination."""
         full = self.equations == "full"
         lines = [
             "p = x6; q = x7; r = x8; phi = x9; theta = x10; psi = x11",
@@ -765,6 +267,16 @@ class DynamicsSource:
         if want_all:
             quantities += ["iVd", "iad", "ibd", "tVd", "tad", "tbd", "fx", "fy", "fz", "mx", "my", "mz"]
             quantities += [f"_v_{n}" for n in self.aero.layout.coefficient_names]
+        lines += self._rate_solution(tot, n_rates)
+        lines += self._combination(quantities, n_rates)
+        if not want_all:
+            lines.append(f"return ({', '.join(names_x)},)")
+            return lines
+        return lines + self._evaluation_return(names_x)
+
+    def _rate_solution(self, tot: dict[str, str], n_rates: int) -> list[str]:
+        """The affine alpha-dot / beta-dot equation out = b + A in, solved as (I - A) in = b: weights w_i."""
+        lines: list[str] = []
         if n_rates == 1:
             m0 = tot[self.rate_vars[0]]
             lines += [
@@ -782,7 +294,11 @@ class DynamicsSource:
                 f"sol1 = (d00 * {m1} + a10 * {m0}) / det",
                 f"w0 = sol0 / {RATE_STEP!r}; w1 = sol1 / {RATE_STEP!r}",
             ]
-        # every quantity = base + sum_i w_i (probe_i - base), as rigid_body._combine
+        return lines
+
+    def _combination(self, quantities: list[str], n_rates: int) -> list[str]:
+        """Every quantity = base + sum_i w_i (probe_i - base), as rigid_body._combine."""
+        lines: list[str] = []
         for n in quantities:
             probes = [(i, self._probe_name(n, i)) for i in range(n_rates)]
             acc = n
@@ -792,17 +308,19 @@ class DynamicsSource:
                     acc = f"{n}_c"
             if acc != n:
                 lines.append(f"{n} = {acc}")
-        if not want_all:
-            lines.append(f"return ({', '.join(names_x)},)")
-            return lines
+        return lines
+
+    def _evaluation_return(self, names_x: list[str]) -> list[str]:
+        """The specific forces, pilot-station accelerations (4.5) and the dict ``evaluate`` returns."""
+        lines: list[str] = []
         rv = {rvn: f"sol{i}" for i, rvn in enumerate(self.rate_vars)}
         ps = self.ac.pilot_from_cg
-        m = _fmt(self.ac.mass)
-        g0 = _fmt(G0)
+        m = literal(self.ac.mass)
+        g0 = literal(G0)
         lines += [
             f"sfx = fx / {m}; sfy = fy / {m}; sfz = fz / {m}",
             f"n_x = sfx / {g0}; n_y = sfy / {g0}; n_z = sfz / {g0}",
-            f"rpx = {_fmt(ps[0])}; rpy = {_fmt(ps[1])}; rpz = {_fmt(ps[2])}",
+            f"rpx = {literal(ps[0])}; rpy = {literal(ps[1])}; rpz = {literal(ps[2])}",
             # eq. (4.5): n + (omega_dot x r + omega x (omega x r)) / g
             "wrx = q * rpz - r * rpy; wry = r * rpx - p * rpz; wrz = p * rpy - q * rpx",
             f"n_xp = n_x + ((qd * rpz - rd * rpy) + (q * wrz - r * wry)) / {g0}",
@@ -810,44 +328,6 @@ class DynamicsSource:
             f"n_zp = n_z + ((pd * rpy - qd * rpx) + (p * wry - q * wrx)) / {g0}",
         ]
         coeffs = ", ".join(f"{n!r}: _v_{n}" for n in self.aero.layout.coefficient_names)
-        outputs = {
-            "north": "x0",
-            "east": "x1",
-            "down": "x2",
-            "altitude": "h_p",
-            "u": "u",
-            "v": "v",
-            "w": "w",
-            "p": "p",
-            "q": "q",
-            "r": "r",
-            "phi": "phi",
-            "theta": "theta",
-            "psi": "psi",
-            "p_dot": "pd",
-            "q_dot": "qd",
-            "r_dot": "rd",
-            "airspeed": "V_t",
-            "alpha": "a_t",
-            "beta": "b_t",
-            "airspeed_dot": "tVd",
-            "alpha_dot": "tad",
-            "beta_dot": "tbd",
-            "dynamic_pressure": "qbar",
-            "equivalent_airspeed": "V_e",
-            "mach": "mach",
-            "inertial_speed": "V_i",
-            "alpha_inertial": "alpha_i",
-            "beta_inertial": "beta_i",
-            "gamma": "atan2(-dd, hypot(nd, ed))",
-            "chi": "atan2(ed, nd)",
-            "n_x": "n_x",
-            "n_y": "n_y",
-            "n_z": "n_z",
-            "n_x_pilot": "n_xp",
-            "n_y_pilot": "n_yp",
-            "n_z_pilot": "n_zp",
-        }
         flow = {
             "alpha": "a_t",
             "beta": "b_t",
@@ -874,7 +354,7 @@ class DynamicsSource:
             "    'moment': (mx, my, mz),",
             "    'omega_dot': (pd, qd, rd),",
             "    'specific_force': (sfx, sfy, sfz),",
-            f"    'outputs': {{{', '.join(f'{k!r}: {v}' for k, v in outputs.items())}}},",
+            f"    'outputs': {{{', '.join(f'{k!r}: {v}' for k, v in _EVALUATE_OUTPUTS.items())}}},",
             "}",
         ]
         return lines
@@ -929,7 +409,7 @@ class DynamicsSource:
         return "\n".join(out) + "\n"
 
 
-def _aero_source(builder: _AeroBuilder) -> str:
+def _aero_source(builder: AeroBuilder) -> str:
     """``aero(alpha, ..., h_p, c0.., thrust)`` and ``thrust(V, h_p, c0..)`` for the AircraftModel API."""
     controls = [f"c{i}" for i in range(len(builder.layout.control_names))]
     flow = {n: n for n in FLOW_ARGS}
@@ -999,7 +479,7 @@ def compile_aero(aircraft) -> Compiled:
     key = ("aero", _geometry_key(aircraft))
     cache = _cache(aircraft)
     if key not in cache:
-        b = _AeroBuilder(aircraft)
+        b = AeroBuilder(aircraft)
         cache[key] = _compile(_aero_source(b), aircraft.tables, f"<aero {aircraft.name}>")
     return cache[key]
 

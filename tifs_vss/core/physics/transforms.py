@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from ..contract.units import G0
-from . import codegen
+from . import codegen_expr
 from .atmosphere import RHO0
 
 
@@ -358,8 +358,8 @@ class _Math:
         self.clip1, self.isa = clip1, isa
 
 
-_SCALAR_MATH = _Math(math, codegen.clip1_scalar, codegen.isa_scalar)
-_VECTOR_MATH = _Math(np, codegen.clip1_vector, codegen.isa_vector)
+_SCALAR_MATH = _Math(math, codegen_expr.clip1_scalar, codegen_expr.isa_scalar)
+_VECTOR_MATH = _Math(np, codegen_expr.clip1_vector, codegen_expr.isa_vector)
 
 
 def _angles(u, v, w, m: _Math):
