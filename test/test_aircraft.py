@@ -9,7 +9,8 @@ import pytest
 
 from tifs_vss.core.contract.config import ConfigError
 from tifs_vss.core.contract.units import DEG, FT, KT, LBF, PSF, SLUG_FT2
-from tifs_vss.core.physics.aircraft import ExpressionError, compile_expression, load_aircraft
+from tifs_vss.core.physics.aircraft import load_aircraft
+from tifs_vss.core.physics.expressions import ExpressionError, compile_expression
 
 # -- expression language ---------------------------------------------------------------------------------
 

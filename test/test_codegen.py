@@ -16,7 +16,8 @@ import pytest
 
 from tifs_vss.core.contract.units import DEG
 from tifs_vss.core.physics import atmosphere, codegen, codegen_expr
-from tifs_vss.core.physics.aircraft import Table, load_aircraft
+from tifs_vss.core.physics.aircraft import load_aircraft
+from tifs_vss.core.physics.expressions import Table
 from tifs_vss.core.physics.rigid_body import FlightDynamics, Gust, air_flow
 
 REL = 1e-13

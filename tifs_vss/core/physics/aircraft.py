@@ -13,15 +13,13 @@ Design notes (why one schema, the schema, the expression language): docs/physics
 
 from __future__ import annotations
 
-import ast
 import dataclasses
 import functools
 import math
 import os
-from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
-from types import CodeType
 from typing import Any
 
 import numpy as np
@@ -31,6 +29,7 @@ from ..contract.config import ConfigError, Section, load_yaml, resolve
 from ..contract.units import G0
 from . import codegen
 from .codegen_expr import FLOW_ARGS
+from .expressions import FUNCTIONS, Expression, ExpressionError, Table, compile_expression, read_table
 from .transforms import cross, vec3
 
 # Built-in variables: name -> (dimension, description)
@@ -54,45 +53,11 @@ WIND_FORCES = ("C_L", "C_D", "C_Y")
 BODY_FORCES = ("C_X", "C_Y", "C_Z")
 MOMENTS = ("C_l", "C_m", "C_n")
 
-_FUNCTIONS: dict[str, Callable] = {
-    "abs": np.abs,
-    "min": lambda *a: _reduce(np.minimum, a),
-    "max": lambda *a: _reduce(np.maximum, a),
-    "sqrt": np.sqrt,
-    "exp": np.exp,
-    "log": np.log,
-    "sin": np.sin,
-    "cos": np.cos,
-    "tan": np.tan,
-    "sind": lambda x: np.sin(np.radians(x)),
-    "cosd": lambda x: np.cos(np.radians(x)),
-    "tand": lambda x: np.tan(np.radians(x)),
-    "atan": np.arctan,
-    "atan2": np.arctan2,
-    "sign": np.sign,
-    "clip": np.clip,
-    "where": lambda c, a, b: np.where(np.asarray(c) != 0, a, b),
-}
-_BOOL = "_as_float"  # injected around comparisons so that (a < b) is 0.0/1.0 and adds as a number
-
-
-def _reduce(fn, args):
-    if len(args) < 2:
-        raise TypeError("min/max need at least two arguments")
-    out = args[0]
-    for a in args[1:]:
-        out = fn(out, a)
-    return out
-
 
 def _scalar(x):
     """A float for a scalar (numpy scalars are ~10x slower in expressions), else a float array."""
     a = np.asarray(x, dtype=float)
     return float(a) if a.ndim == 0 else a
-
-
-def _as_float(x):
-    return np.asarray(x, dtype=float) if isinstance(x, np.ndarray) else float(x)
 
 
 def _all_floats(*values) -> bool:
@@ -106,166 +71,6 @@ def _all_floats(*values) -> bool:
             continue
         return False
     return True
-
-
-_ALLOWED_NODES = (
-    ast.Expression,
-    ast.BinOp,
-    ast.UnaryOp,
-    ast.Constant,
-    ast.Name,
-    ast.Load,
-    ast.Call,
-    ast.Compare,
-    ast.Add,
-    ast.Sub,
-    ast.Mult,
-    ast.Div,
-    ast.Pow,
-    ast.USub,
-    ast.UAdd,
-    ast.Lt,
-    ast.LtE,
-    ast.Gt,
-    ast.GtE,
-)
-
-
-class ExpressionError(ValueError):
-    """An expression outside the restricted language, with the reason."""
-
-
-@dataclass(frozen=True)
-class Expression:
-    """A validated, compiled coefficient expression. Call with a mapping of names to floats or arrays."""
-
-    text: str
-    names: frozenset[str]
-    code: CodeType = field(repr=False, compare=False)
-    source: str = ""
-    description: str = ""
-
-    def __call__(self, env: Mapping[str, Any], functions: Mapping[str, Callable] | None = None) -> Any:
-        glb = {"__builtins__": {}, _BOOL: _as_float, **_FUNCTIONS, **(functions or {})}
-        return eval(self.code, glb, dict(env))  # the AST was validated against a whitelist
-
-
-class _WrapCompare(ast.NodeTransformer):
-    def visit_Compare(self, node):
-        self.generic_visit(node)
-        return ast.copy_location(ast.Call(func=ast.Name(id=_BOOL, ctx=ast.Load()), args=[node], keywords=[]), node)
-
-
-def compile_expression(text: str, callables: set[str] | frozenset[str] = frozenset(), **meta: str) -> Expression:
-    """Parse and validate ``text`` in the restricted language; return the compiled :class:`Expression`.
-
-    ``callables`` are the extra function names allowed (the file's tables). Free names are returned in
-    ``Expression.names`` for the caller to check against its declared variables.
-    """
-    if isinstance(text, (int, float)) and not isinstance(text, bool):
-        text = repr(float(text))
-    if not isinstance(text, str) or not text.strip():
-        raise ExpressionError("an expression must be a non-empty string or a number")
-    try:
-        tree = ast.parse(text.strip(), mode="eval")
-    except SyntaxError as exc:
-        raise ExpressionError(f"syntax error at column {exc.offset}: {exc.msg}") from None
-    allowed_calls = set(_FUNCTIONS) | set(callables)
-    names: set[str] = set()
-    called = {id(n.func) for n in ast.walk(tree) if isinstance(n, ast.Call)}
-    for node in ast.walk(tree):
-        if not isinstance(node, _ALLOWED_NODES):
-            raise ExpressionError(
-                f"{type(node).__name__} is not allowed (only numbers, names, + - * / **, comparisons and calls)"
-            )
-        if isinstance(node, ast.Constant) and (
-            isinstance(node.value, bool) or not isinstance(node.value, (int, float))
-        ):
-            raise ExpressionError(f"constant {node.value!r} is not a number")
-        if isinstance(node, ast.Call):
-            if not isinstance(node.func, ast.Name) or node.func.id not in allowed_calls:
-                fname = node.func.id if isinstance(node.func, ast.Name) else ast.unparse(node.func)
-                raise ExpressionError(f"unknown function {fname!r} (allowed: {sorted(allowed_calls)})")
-            if node.keywords:
-                raise ExpressionError("keyword arguments are not allowed")
-        if isinstance(node, ast.Compare) and len(node.ops) != 1:
-            raise ExpressionError("chained comparisons are not allowed; use two comparisons")
-        if isinstance(node, ast.Name) and id(node) not in called:
-            names.add(node.id)
-    tree = ast.fix_missing_locations(_WrapCompare().visit(tree))
-    code = compile(tree, "<expression>", "eval")
-    return Expression(text=text.strip(), names=frozenset(names), code=code, **meta)
-
-
-# -- tables ----------------------------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class Table:
-    """A 1-D or 2-D lookup table with linear interpolation; ``clamp`` or ``linear`` extrapolation."""
-
-    name: str
-    breakpoints: tuple[np.ndarray, ...]
-    values: np.ndarray
-    extrapolation: str = "clamp"
-
-    def __call__(self, *args):
-        if len(args) != len(self.breakpoints):
-            raise TypeError(f"table {self.name} takes {len(self.breakpoints)} argument(s), got {len(args)}")
-        if len(args) == 1:
-            return self._interp1(np.asarray(args[0], dtype=float), self.breakpoints[0], self.values)
-        x = np.asarray(args[0], dtype=float)
-        y = np.asarray(args[1], dtype=float)
-        bx, by = self.breakpoints
-        ix, tx = self._locate(x, bx)
-        iy, ty = self._locate(y, by)
-        v = self.values
-        return (
-            v[ix, iy] * (1 - tx) * (1 - ty)
-            + v[ix + 1, iy] * tx * (1 - ty)
-            + v[ix, iy + 1] * (1 - tx) * ty
-            + v[ix + 1, iy + 1] * tx * ty
-        )
-
-    def _locate(self, x, bp):
-        i = np.clip(np.searchsorted(bp, x, side="right") - 1, 0, len(bp) - 2)
-        t = (x - bp[i]) / (bp[i + 1] - bp[i])
-        if self.extrapolation == "clamp":
-            t = np.clip(t, 0.0, 1.0)
-        return i, t
-
-    def _interp1(self, x, bp, v):
-        i, t = self._locate(x, bp)
-        return v[i] * (1 - t) + v[i + 1] * t
-
-
-def _read_table(sec: Section, name: str) -> Table:
-    bps = sec.raw("breakpoints")
-    vals = sec.raw("values")
-    extrap = sec.choice("extrapolation", ["clamp", "linear"], required=False, default="clamp")
-    sec.skip("inputs", "description", "source")
-    if not isinstance(bps, list) or not bps or not all(isinstance(b, list) for b in bps) or len(bps) > 2:
-        raise sec.error("breakpoints", bps, "a list of one or two lists of numbers")
-    arrays = []
-    for k, b in enumerate(bps):
-        try:
-            a = np.asarray(b, dtype=float)
-        except (TypeError, ValueError):
-            raise sec.error(f"breakpoints[{k}]", b, "numbers") from None
-        if a.ndim != 1 or len(a) < 2 or not np.all(np.isfinite(a)) or np.any(np.diff(a) <= 0):
-            raise sec.error(f"breakpoints[{k}]", b, "at least two finite, strictly increasing numbers")
-        arrays.append(a)
-    try:
-        v = np.asarray(vals, dtype=float)
-    except (TypeError, ValueError):
-        raise sec.error("values", vals, "numbers (nested lists for 2-D)") from None
-    shape = tuple(len(a) for a in arrays)
-    if v.shape != shape or not np.all(np.isfinite(v)):
-        raise sec.error("values", f"shape {v.shape}", f"finite values of shape {shape} (one per breakpoint)")
-    return Table(name, tuple(arrays), v, extrap)
-
-
-# -- the aircraft ----------------------------------------------------------------------------------------
 
 
 @dataclass(frozen=True)
@@ -621,148 +426,41 @@ def _xyz(sec: Section, name: str, required: bool = True) -> np.ndarray:
 
 
 def _read_aircraft(top: Section, path: Path) -> AircraftModel:
+    """One aircraft file, section by section in the schema's order (the first problem is the one reported)."""
     name = top.text("name")
     description = top.text("description", required=False, default="")
     source = top.text("source", required=False, default="")
     top.skip("notes")
-
-    ms = top.section("mass")
-    if ms.has("weight"):
-        mass = ms.si("weight", "force", bounds=(0.0, None)) / G0
-    else:
-        mass = ms.si("mass", "mass", bounds=(0.0, None))
-    if not mass > 0:
-        raise ms.error("weight", mass, "a positive weight or mass")
-    ixx = ms.si("I_xx", "inertia", bounds=(0.0, None))
-    iyy = ms.si("I_yy", "inertia", bounds=(0.0, None))
-    izz = ms.si("I_zz", "inertia", bounds=(0.0, None))
-    ixz = ms.si("I_xz", "inertia", required=False, default=0.0)
-    inertia = np.array([[ixx, 0.0, -ixz], [0.0, iyy, 0.0], [-ixz, 0.0, izz]])
-    if not (ixx > 0 and iyy > 0 and izz > 0 and ixx * izz > ixz**2):
-        raise ms.error("I_xz", ixz, "a positive-definite inertia (I_xx I_zz > I_xz^2, all moments > 0)")
-    if ixx + iyy < izz * (1 - 1e-9) or iyy + izz < ixx * (1 - 1e-9) or izz + ixx < iyy * (1 - 1e-9):
-        raise ms.error("I_zz", izz, "moments of inertia satisfying the triangle inequality")
-
-    gs = top.section("geometry")
-    wing_area = gs.si("wing_area", "area", bounds=(0.0, None))
-    chord = gs.si("chord", "length", bounds=(0.0, None))
-    span = gs.si("span", "length", bounds=(0.0, None))
-    for key, v in (("wing_area", wing_area), ("chord", chord), ("span", span)):
-        if not v > 0:
-            raise gs.error(key, v, "a positive value")
-
+    mass, inertia = _read_mass(top.section("mass"))
+    wing_area, chord, span = _read_geometry(top.section("geometry"))
     pts = top.section("points", required=False)
     cg = _xyz(pts, "cg", required=False)
     pilot = _xyz(pts, "pilot_station", required=False)
-
-    vs = top.section("variables")
-    variable_units: dict[str, str] = {}
-    for var in vs.keys():
-        unit = vs.text(var)
-        if var not in BUILTIN_VARIABLES:
-            raise vs.error(var, unit, f"a built-in variable name ({sorted(BUILTIN_VARIABLES)})")
-        dim = BUILTIN_VARIABLES[var][0]
-        try:
-            got = units.dimension(unit)
-        except KeyError:
-            raise vs.error(var, unit, f"a known {dim} unit") from None
-        if got != dim:
-            raise vs.error(var, unit, f"a {dim} unit, not {got}")
-        variable_units[var] = unit
-
-    cs = top.section("controls")
-    controls: dict[str, ControlSpec] = {}
-    symbols: set[str] = set()
-    for cname, c in cs.sections():
-        symbol = c.text("symbol")
-        if not symbol.isidentifier() or symbol in BUILTIN_VARIABLES or symbol in _FUNCTIONS or symbol in symbols:
-            raise c.error("symbol", symbol, "a unique identifier, not a built-in variable or function")
-        symbols.add(symbol)
-        unit = c.text("unit")
-        try:
-            dim = units.dimension(unit)
-        except KeyError:
-            raise c.error("unit", unit, "a known unit (deg, rad, 1, ...)") from None
-        travel = c.array("travel", dim, length=2)
-        if not travel[0] < travel[1]:
-            raise c.error("travel", travel, "[lower, upper] with lower < upper")
-        controls[cname] = ControlSpec(
-            name=cname,
-            symbol=symbol,
-            unit=unit,
-            travel=(travel[0], travel[1]),
-            configuration=c.flag("configuration", required=False, default=False),
-            source=c.text("source", required=False, default=""),
-            description=c.text("description", required=False, default=""),
-        )
-    if not controls:
-        raise cs.error("", {}, "at least one control")
-
-    tables: dict[str, Table] = {}
-    if top.has("tables"):
-        for tname, t in top.section("tables").sections():
-            if not tname.isidentifier() or tname in _FUNCTIONS:
-                raise t.error("", tname, "a table name that is an identifier and not a built-in function")
-            tables[tname] = _read_table(t, tname)
-
+    variable_units = _read_variables(top.section("variables"))
+    controls, symbols = _read_controls(top.section("controls"))
+    tables = _read_tables(top)
     expressions: dict[str, Expression] = {}
-
-    def read_expr(sec: Section, key: str) -> Expression:
-        raw = sec.raw(key)
-        meta = {"source": "", "description": ""}
-        text = raw
-        if isinstance(raw, dict):
-            unknown = set(raw) - {"expression", "source", "description"}
-            if unknown or "expression" not in raw:
-                raise sec.error(key, raw, "an expression string or {expression, source, description}")
-            text = raw["expression"]
-            meta = {"source": str(raw.get("source", "")), "description": str(raw.get("description", ""))}
-        try:
-            return compile_expression(text, set(tables), **meta)
-        except ExpressionError as exc:
-            raise sec.error(key, text, f"a valid expression ({exc})") from None
-
     if top.has("definitions"):
         ds = top.section("definitions")
         for dname in ds.keys():
-            if not dname.isidentifier() or dname in BUILTIN_VARIABLES or dname in symbols or dname in _FUNCTIONS:
+            if not dname.isidentifier() or dname in BUILTIN_VARIABLES or dname in symbols or dname in FUNCTIONS:
                 raise ds.error(dname, ds.raw(dname), "a new identifier (not a variable, control symbol or function)")
-            expressions[dname] = read_expr(ds, dname)
-
+            expressions[dname] = _read_expression(ds, dname, tables)
     th = top.section("thrust")
-    expressions["T"] = read_expr(th, "expression")
+    expressions["T"] = _read_expression(th, "expression", tables)
     thrust_unit = th.text("unit")
     if thrust_unit not in units.known_units() or units.dimension(thrust_unit) != "force":
         raise th.error("unit", thrust_unit, "a force unit (lb, N)")
     thrust_point = _xyz(th, "point", required=False)
     thrust_incidence = th.si("incidence", "angle", required=False, default=0.0)
     th.skip("source", "description")
-
     ae = top.section("aerodynamics")
     force_axes = ae.choice("force_axes", ["wind", "body"], required=False, default="wind")
     force_names = WIND_FORCES if force_axes == "wind" else BODY_FORCES
     for cname in (*force_names, *MOMENTS):
-        expressions[cname] = read_expr(ae, cname)
+        expressions[cname] = _read_expression(ae, cname, tables)
     ae.skip("notes", "source")
-
-    # every free name must be a declared variable, a control symbol, a definition or an output
-    known = set(variable_units) | symbols | set(expressions)
-    where = {n: ("definitions" if n not in ("T", *force_names, *MOMENTS) else None) for n in expressions}
-    for ename, expr in expressions.items():
-        missing = sorted(expr.names - known)
-        if missing:
-            sec_name = (
-                f"definitions.{ename}"
-                if where[ename]
-                else ("thrust.expression" if ename == "T" else f"aerodynamics.{ename}")
-            )
-            undeclared_builtins = [m for m in missing if m in BUILTIN_VARIABLES]
-            hint = (
-                f"declare the unit of {undeclared_builtins} under 'variables'"
-                if undeclared_builtins
-                else f"declared names only ({sorted(known)})"
-            )
-            raise ConfigError(path, sec_name, missing[0], hint)
+    _check_free_names(expressions, set(variable_units) | symbols | set(expressions), force_names, path)
     order = _topological(expressions, path)
     return AircraftModel(
         file=str(path),
@@ -786,6 +484,135 @@ def _read_aircraft(top: Section, path: Path) -> AircraftModel:
         thrust_point=thrust_point,
         thrust_incidence=thrust_incidence,
     )
+
+
+def _read_mass(ms: Section) -> tuple[float, np.ndarray]:
+    """Mass [kg] (from weight or mass) and the inertia tensor [kg m^2], positive definite."""
+    if ms.has("weight"):
+        mass = ms.si("weight", "force", bounds=(0.0, None)) / G0
+    else:
+        mass = ms.si("mass", "mass", bounds=(0.0, None))
+    if not mass > 0:
+        raise ms.error("weight", mass, "a positive weight or mass")
+    ixx = ms.si("I_xx", "inertia", bounds=(0.0, None))
+    iyy = ms.si("I_yy", "inertia", bounds=(0.0, None))
+    izz = ms.si("I_zz", "inertia", bounds=(0.0, None))
+    ixz = ms.si("I_xz", "inertia", required=False, default=0.0)
+    inertia = np.array([[ixx, 0.0, -ixz], [0.0, iyy, 0.0], [-ixz, 0.0, izz]])
+    if not (ixx > 0 and iyy > 0 and izz > 0 and ixx * izz > ixz**2):
+        raise ms.error("I_xz", ixz, "a positive-definite inertia (I_xx I_zz > I_xz^2, all moments > 0)")
+    if ixx + iyy < izz * (1 - 1e-9) or iyy + izz < ixx * (1 - 1e-9) or izz + ixx < iyy * (1 - 1e-9):
+        raise ms.error("I_zz", izz, "moments of inertia satisfying the triangle inequality")
+    return mass, inertia
+
+
+def _read_geometry(gs: Section) -> tuple[float, float, float]:
+    """Wing area [m^2], chord and span [m], each positive."""
+    wing_area = gs.si("wing_area", "area", bounds=(0.0, None))
+    chord = gs.si("chord", "length", bounds=(0.0, None))
+    span = gs.si("span", "length", bounds=(0.0, None))
+    for key, v in (("wing_area", wing_area), ("chord", chord), ("span", span)):
+        if not v > 0:
+            raise gs.error(key, v, "a positive value")
+    return wing_area, chord, span
+
+
+def _read_variables(vs: Section) -> dict[str, str]:
+    """The unit each used built-in variable is written in, checked against the variable's dimension."""
+    variable_units: dict[str, str] = {}
+    for var in vs.keys():
+        unit = vs.text(var)
+        if var not in BUILTIN_VARIABLES:
+            raise vs.error(var, unit, f"a built-in variable name ({sorted(BUILTIN_VARIABLES)})")
+        dim = BUILTIN_VARIABLES[var][0]
+        try:
+            got = units.dimension(unit)
+        except KeyError:
+            raise vs.error(var, unit, f"a known {dim} unit") from None
+        if got != dim:
+            raise vs.error(var, unit, f"a {dim} unit, not {got}")
+        variable_units[var] = unit
+    return variable_units
+
+
+def _read_controls(cs: Section) -> tuple[dict[str, ControlSpec], set[str]]:
+    """The controls by name, and the set of their symbols (unique, not a variable or a function)."""
+    controls: dict[str, ControlSpec] = {}
+    symbols: set[str] = set()
+    for cname, c in cs.sections():
+        symbol = c.text("symbol")
+        if not symbol.isidentifier() or symbol in BUILTIN_VARIABLES or symbol in FUNCTIONS or symbol in symbols:
+            raise c.error("symbol", symbol, "a unique identifier, not a built-in variable or function")
+        symbols.add(symbol)
+        unit = c.text("unit")
+        try:
+            dim = units.dimension(unit)
+        except KeyError:
+            raise c.error("unit", unit, "a known unit (deg, rad, 1, ...)") from None
+        travel = c.array("travel", dim, length=2)
+        if not travel[0] < travel[1]:
+            raise c.error("travel", travel, "[lower, upper] with lower < upper")
+        controls[cname] = ControlSpec(
+            name=cname,
+            symbol=symbol,
+            unit=unit,
+            travel=(travel[0], travel[1]),
+            configuration=c.flag("configuration", required=False, default=False),
+            source=c.text("source", required=False, default=""),
+            description=c.text("description", required=False, default=""),
+        )
+    if not controls:
+        raise cs.error("", {}, "at least one control")
+    return controls, symbols
+
+
+def _read_tables(top: Section) -> dict[str, Table]:
+    tables: dict[str, Table] = {}
+    if top.has("tables"):
+        for tname, t in top.section("tables").sections():
+            if not tname.isidentifier() or tname in FUNCTIONS:
+                raise t.error("", tname, "a table name that is an identifier and not a built-in function")
+            tables[tname] = read_table(t, tname)
+    return tables
+
+
+def _read_expression(sec: Section, key: str, tables: Mapping[str, Table]) -> Expression:
+    """An expression string, or {expression, source, description}, compiled (it may call the tables)."""
+    raw = sec.raw(key)
+    meta = {"source": "", "description": ""}
+    text = raw
+    if isinstance(raw, dict):
+        unknown = set(raw) - {"expression", "source", "description"}
+        if unknown or "expression" not in raw:
+            raise sec.error(key, raw, "an expression string or {expression, source, description}")
+        text = raw["expression"]
+        meta = {"source": str(raw.get("source", "")), "description": str(raw.get("description", ""))}
+    try:
+        return compile_expression(text, set(tables), **meta)
+    except ExpressionError as exc:
+        raise sec.error(key, text, f"a valid expression ({exc})") from None
+
+
+def _check_free_names(
+    expressions: Mapping[str, Expression], known: set[str], force_names: tuple[str, ...], path
+) -> None:
+    """Every free name must be a declared variable, a control symbol, a definition or an output."""
+    where = {n: ("definitions" if n not in ("T", *force_names, *MOMENTS) else None) for n in expressions}
+    for ename, expr in expressions.items():
+        missing = sorted(expr.names - known)
+        if missing:
+            sec_name = (
+                f"definitions.{ename}"
+                if where[ename]
+                else ("thrust.expression" if ename == "T" else f"aerodynamics.{ename}")
+            )
+            undeclared_builtins = [m for m in missing if m in BUILTIN_VARIABLES]
+            hint = (
+                f"declare the unit of {undeclared_builtins} under 'variables'"
+                if undeclared_builtins
+                else f"declared names only ({sorted(known)})"
+            )
+            raise ConfigError(path, sec_name, missing[0], hint)
 
 
 def _topological(expressions: dict[str, Expression], path) -> tuple[str, ...]:

@@ -141,7 +141,7 @@ def isa_vector(h):
 
 
 def scalar_table(table) -> Callable:
-    """A plain-float twin of :class:`.aircraft.Table` (same interpolation and extrapolation, NaN in, NaN out)."""
+    """A plain-float twin of :class:`.expressions.Table` (same interpolation and extrapolation, NaN in, NaN out)."""
     bps = [list(map(float, b)) for b in table.breakpoints]
     values = table.values.tolist()
     clamp = table.extrapolation == "clamp"
@@ -288,7 +288,7 @@ def _free_names(node: ast.AST) -> set[str]:
 def emit(
     node: ast.AST, names: Callable[[str], str], tables: frozenset[str] | set[str], hoist: Hoist | None = None
 ) -> str:
-    """Python source of a validated expression AST (:func:`.aircraft.compile_expression`'s whitelist).
+    """Python source of a validated expression AST (:func:`.expressions.compile_expression`'s whitelist).
 
     ``names`` maps an expression name to its local variable; functions become the ``_F_*`` helpers of the
     namespaces above, tables ``_T_<name>``, comparisons ``_B(a < b)`` (0.0 or 1.0). Every operation keeps its
