@@ -552,53 +552,8 @@ def _load_gain_set(path: Path, seen: frozenset[str]) -> GainSet:
     top = Section.open(path)
     file = str(path)
     seen = seen | {str(path.resolve()) if path.exists() else file}
-    design = None
-    if top.has("design"):
-        d = top.section("design")
-        design = DesignPoint(
-            condition=d.text("condition", required=False, default=""),
-            model=d.text("model", required=False, default=""),
-            altitude=d.si("altitude", "length"),
-            airspeed=d.si("airspeed", "speed", bounds=(1.0, None), bounds_unit="m/s"),
-            alpha=d.si("alpha", "angle", required=False, default=math.nan, allow_nan=True),
-            theta=d.si("theta", "angle", required=False, default=math.nan, allow_nan=True),
-            dynamic_pressure=d.si("dynamic_pressure", "pressure", required=False, default=math.nan, allow_nan=True),
-            speed_ratio=d.number("speed_ratio", required=False, default=1.0, bounds=(0.2, 5.0)),
-        )
-    feedforward: dict[str, dict[str, Gain]] = {}
-    forms: dict[str, str] = {}
-    eoms: dict[str, EquationsOfMotion] = {}
-    gust: dict[str, dict[str, Gain]] = {}
-    ff = top.section("feedforward", required=False)
-    for channel in ff.keys():
-        if channel not in CHANNEL_CONTROLS:
-            raise ff.error(channel, channel, f"a channel, one of {list(CHANNEL_CONTROLS)}")
-        ch = ff.section(channel)
-        if ch.has("from"):
-            other = _include(ch, path, seen)
-            if channel not in other.forms:
-                raise ch.error("from", ch.text("from"), f"a gain file with a {channel} feedforward")
-            forms[channel] = other.forms[channel]
-            if channel in other.equations_of_motion:
-                eoms[channel] = other.equations_of_motion[channel]
-            for c in CHANNEL_CONTROLS[channel]:
-                if c in other.feedforward:
-                    feedforward[c] = other.feedforward[c]
-                if c in other.gust:
-                    gust[c] = dict(other.gust[c])
-            continue
-        form = ch.choice("form", FORMS)
-        forms[channel] = form
-        if form == "lumped":
-            table = _read_gain_table(ch.section("gains"), SIGNALS, "feedforward")
-            wrong = [c for c in table if c not in CHANNEL_CONTROLS[channel]]
-            if wrong:
-                raise ch.error("gains", wrong[0], f"a {channel} control, one of {list(CHANNEL_CONTROLS[channel])}")
-            feedforward.update(table)
-        else:
-            eom = _read_eom(ch, channel)
-            eoms[channel] = eom
-            feedforward.update(eom_gains(eom))
+    design = _read_design(top.section("design")) if top.has("design") else None
+    feedforward, forms, eoms, gust = _read_feedforward(top.section("feedforward", required=False), path, seen)
     for c, d in _read_gain_table(top.section("gust_compensation", required=False), GUST_SIGNALS, "gust").items():
         gust.setdefault(c, {}).update(d)
     authority = dict.fromkeys(CONTROLS, 0.0)
@@ -643,6 +598,58 @@ def _load_gain_set(path: Path, seen: frozenset[str]) -> GainSet:
     )
     top.finish()
     return gs
+
+
+def _read_design(d: Section) -> DesignPoint:
+    return DesignPoint(
+        condition=d.text("condition", required=False, default=""),
+        model=d.text("model", required=False, default=""),
+        altitude=d.si("altitude", "length"),
+        airspeed=d.si("airspeed", "speed", bounds=(1.0, None), bounds_unit="m/s"),
+        alpha=d.si("alpha", "angle", required=False, default=math.nan, allow_nan=True),
+        theta=d.si("theta", "angle", required=False, default=math.nan, allow_nan=True),
+        dynamic_pressure=d.si("dynamic_pressure", "pressure", required=False, default=math.nan, allow_nan=True),
+        speed_ratio=d.number("speed_ratio", required=False, default=1.0, bounds=(0.2, 5.0)),
+    )
+
+
+def _read_feedforward(ff: Section, path: Path, seen: frozenset[str]):
+    """Each channel's feedforward, lumped or equations of motion, or ``from`` another gain file (with that
+    file's gust gains of the channel). Returns (feedforward, forms, equations of motion, gust)."""
+    feedforward: dict[str, dict[str, Gain]] = {}
+    forms: dict[str, str] = {}
+    eoms: dict[str, EquationsOfMotion] = {}
+    gust: dict[str, dict[str, Gain]] = {}
+    for channel in ff.keys():
+        if channel not in CHANNEL_CONTROLS:
+            raise ff.error(channel, channel, f"a channel, one of {list(CHANNEL_CONTROLS)}")
+        ch = ff.section(channel)
+        if ch.has("from"):
+            other = _include(ch, path, seen)
+            if channel not in other.forms:
+                raise ch.error("from", ch.text("from"), f"a gain file with a {channel} feedforward")
+            forms[channel] = other.forms[channel]
+            if channel in other.equations_of_motion:
+                eoms[channel] = other.equations_of_motion[channel]
+            for c in CHANNEL_CONTROLS[channel]:
+                if c in other.feedforward:
+                    feedforward[c] = other.feedforward[c]
+                if c in other.gust:
+                    gust[c] = dict(other.gust[c])
+            continue
+        form = ch.choice("form", FORMS)
+        forms[channel] = form
+        if form == "lumped":
+            table = _read_gain_table(ch.section("gains"), SIGNALS, "feedforward")
+            wrong = [c for c in table if c not in CHANNEL_CONTROLS[channel]]
+            if wrong:
+                raise ch.error("gains", wrong[0], f"a {channel} control, one of {list(CHANNEL_CONTROLS[channel])}")
+            feedforward.update(table)
+        else:
+            eom = _read_eom(ch, channel)
+            eoms[channel] = eom
+            feedforward.update(eom_gains(eom))
+    return feedforward, forms, eoms, gust
 
 
 def _read_eom(ch: Section, channel: str) -> EquationsOfMotion:

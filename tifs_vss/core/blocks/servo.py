@@ -318,14 +318,7 @@ class HydraulicServo(_FailureHooks):
         if not finite.all():
             cmd = np.where(finite, cmd, self._cmd_prev)
         self._cmd_prev = cmd
-        q_in, a_in = _as(qbar, self.shape), _as(alpha, self.shape)
-        good = np.isfinite(q_in) & np.isfinite(a_in)
-        if good.all():
-            self._q, self._alpha = np.maximum(q_in, 0.0), a_in
-        else:
-            self.air_data_faults += 1
-            self._q = np.where(good, np.maximum(q_in, 0.0), self._q)
-            self._alpha = np.where(good, a_in, self._alpha)
+        self._hold_air_data(qbar, alpha)
         q, a = self._q, self._alpha
         code = self.failure
         failed = bool(code.any())
@@ -358,6 +351,44 @@ class HydraulicServo(_FailureHooks):
         if failed:
             r = r * np.where(code == FAILURE_SLOW, p.slow_factor, 1.0)
         # 5. valve-saturated second-order dynamics, exact per regime
+        x, v, rate_sat = self._dynamics(dt, u_h, x, v, r)
+        stuck = None
+        if failed:
+            stuck = code == FAILURE_STUCK
+            x = np.where(stuck, self.stuck_position, x)
+            v = np.where(stuck, 0.0, v)
+        # 6. travel stops, and blow-back by the air load past a hinge-moment limit that moved inside
+        x, v, at_hi, at_lo = self._stops(dt, x, v, (hm_lo, hm_hi), stuck)
+        self.position, self.rate = x, v
+        # 7. outputs
+        pos_sat = (u != u_t) | at_hi | at_lo
+        if stuck is not None:
+            rate_sat, hm_sat = rate_sat & ~stuck, hm_sat & ~stuck
+        return {
+            "command": cmd,
+            "position": x,
+            "rate": v,
+            "hinge_moment": -k * (x - d0),
+            "position_saturated": pos_sat,
+            "rate_saturated": rate_sat,
+            "hinge_moment_saturated": hm_sat,
+            "failure": code.copy(),
+        }
+
+    def _hold_air_data(self, qbar, alpha) -> None:
+        """q-bar [Pa] and alpha [rad] of this frame; a non-finite value holds the last finite one."""
+        q_in, a_in = _as(qbar, self.shape), _as(alpha, self.shape)
+        good = np.isfinite(q_in) & np.isfinite(a_in)
+        if good.all():
+            self._q, self._alpha = np.maximum(q_in, 0.0), a_in
+        else:
+            self.air_data_faults += 1
+            self._q = np.where(good, np.maximum(q_in, 0.0), self._q)
+            self._alpha = np.where(good, a_in, self._alpha)
+
+    def _dynamics(self, dt: float, u_h, x, v, r):
+        """The valve-saturated second-order servo over ``dt`` in substeps, the command ramped from the last
+        frame's: linear where the valve is not saturated, rate ``r`` where it is. Returns (x, v, rate_sat)."""
         n = self.substeps
         h = dt / n
         phi, gam, lam, ev = self._matrices(h)
@@ -378,12 +409,14 @@ class HydraulicServo(_FailureHooks):
                 v_new = np.where(sat, vs + (v - vs) * ev, v_new)
             x, v = x_new, v_new
         self._u_prev = u_h
-        stuck = None
-        if failed:
-            stuck = code == FAILURE_STUCK
-            x = np.where(stuck, self.stuck_position, x)
-            v = np.where(stuck, 0.0, v)
-        # 6. travel stops, and blow-back by the air load past a hinge-moment limit that moved inside
+        return x, v, rate_sat
+
+    def _stops(self, dt: float, x, v, hm_limits, stuck):
+        """Travel stops, then blow-back by the air load to a hinge-moment limit that moved inside the position
+        (a stuck servo stays). Returns (x, v, at the upper stop, at the lower stop)."""
+        p = self.params
+        lo, hi = p.travel_min, p.travel_max
+        hm_lo, hm_hi = hm_limits
         x_stop = np.clip(x, lo, hi)
         at_hi, at_lo = x_stop >= hi, x_stop <= lo
         v = np.where((at_hi & (v > 0.0)) | (at_lo & (v < 0.0)), 0.0, v)
@@ -397,21 +430,7 @@ class HydraulicServo(_FailureHooks):
             blow = np.clip(gap, -p.rate_no_load * dt, p.rate_no_load * dt)
             x = np.where(blown, x + blow, x)
             v = np.where(blown, blow / dt, v)
-        self.position, self.rate = x, v
-        # 7. outputs
-        pos_sat = (u != u_t) | at_hi | at_lo
-        if stuck is not None:
-            rate_sat, hm_sat = rate_sat & ~stuck, hm_sat & ~stuck
-        return {
-            "command": cmd,
-            "position": x,
-            "rate": v,
-            "hinge_moment": -k * (x - d0),
-            "position_saturated": pos_sat,
-            "rate_saturated": rate_sat,
-            "hinge_moment_saturated": hm_sat,
-            "failure": code.copy(),
-        }
+        return x, v, at_hi, at_lo
 
     def deflection_limits(self):
         """(lower, upper) position the surface can reach now [rad]: travel and hinge-moment limits together."""

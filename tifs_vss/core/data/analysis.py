@@ -276,23 +276,7 @@ def maximum_slope(
     if i == 0 or i == y.size - 1:
         raise ValueError("maximum slope: the steepest point is at the record's edge; include the whole rise")
     noise = float(np.std(y - ys))
-    if noise < 1e-4:  # a clean record: the parabola through the three samples at the peak of the slope
-        d0, d1, d2 = dy[i - 1], dy[i], dy[i + 1]
-        denom = d0 - 2 * d1 + d2
-        frac = float(np.clip(0.5 * (d0 - d2) / denom, -0.5, 0.5)) if denom != 0 else 0.0
-        t_m = t[i] + frac * float(t[i + 1] - t[i])
-        slope = d1 - 0.25 * (d0 - d2) * frac
-    else:  # noise: the maximum of noisy samples is biased high; fit the top (>= 90 % of the peak) instead
-        lo, hi = i, i
-        while lo > 0 and dy[lo - 1] >= 0.9 * dy[i]:
-            lo -= 1
-        while hi < dy.size - 1 and dy[hi + 1] >= 0.9 * dy[i]:
-            hi += 1
-        lo, hi = min(lo, i - 1), max(hi, i + 1)
-        c2, c1, c0 = np.polyfit(t[lo : hi + 1] - t[i], dy[lo : hi + 1], 2)
-        shift = float(np.clip(-c1 / (2 * c2), t[lo] - t[i], t[hi] - t[i])) if c2 < 0 else 0.0
-        t_m = t[i] + shift
-        slope = c0 + c1 * shift + c2 * shift**2
+    t_m, slope = _steepest_point(t, dy, i, noise)
     y_m = float(np.interp(t_m, t, ys))
     if not 0 < y_m < 1:
         raise ValueError(f"maximum slope: fraction of the step at the steepest point {y_m:.3f} outside (0, 1)")
@@ -321,6 +305,29 @@ def maximum_slope(
     if step_time is not None:
         detail["onset_check"] = {"measured": float(t_m - step_time), "predicted": p / omega_n}
     return ModeEstimate("maximum slope", float(omega_n), float(zeta), detail)
+
+
+def _steepest_point(t: np.ndarray, dy: np.ndarray, i: int, noise: float) -> tuple[float, float]:
+    """Time and value of the maximum slope near sample ``i``: a parabola through three samples on a clean record,
+    a quadratic fit to the top of the slope (>= 90 % of the peak) on a noisy one."""
+    if noise < 1e-4:  # a clean record: the parabola through the three samples at the peak of the slope
+        d0, d1, d2 = dy[i - 1], dy[i], dy[i + 1]
+        denom = d0 - 2 * d1 + d2
+        frac = float(np.clip(0.5 * (d0 - d2) / denom, -0.5, 0.5)) if denom != 0 else 0.0
+        t_m = t[i] + frac * float(t[i + 1] - t[i])
+        slope = d1 - 0.25 * (d0 - d2) * frac
+    else:  # noise: the maximum of noisy samples is biased high; fit the top (>= 90 % of the peak) instead
+        lo, hi = i, i
+        while lo > 0 and dy[lo - 1] >= 0.9 * dy[i]:
+            lo -= 1
+        while hi < dy.size - 1 and dy[hi + 1] >= 0.9 * dy[i]:
+            hi += 1
+        lo, hi = min(lo, i - 1), max(hi, i + 1)
+        c2, c1, c0 = np.polyfit(t[lo : hi + 1] - t[i], dy[lo : hi + 1], 2)
+        shift = float(np.clip(-c1 / (2 * c2), t[lo] - t[i], t[hi] - t[i])) if c2 < 0 else 0.0
+        t_m = t[i] + shift
+        slope = c0 + c1 * shift + c2 * shift**2
+    return t_m, slope
 
 
 def _extremes(t: np.ndarray, x: np.ndarray, prominence: float) -> tuple[np.ndarray, np.ndarray]:

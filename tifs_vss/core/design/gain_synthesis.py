@@ -153,64 +153,16 @@ def synthesize(
     if sol.rank < len(controls):
         warnings.append(f"G_p has rank {sol.rank} < {len(controls)} controls: the least-squares solution is used")
     subs = DEFAULT_SUBSTITUTIONS if substitutions is None else substitutions
-    lumped = lumped_gains(sol.P, controls, smap, subs)
-    src = "synthesized, eq. (2.34)"
-    ff: dict[str, dict[str, Gain]] = {}
-    eoms: dict[str, EquationsOfMotion] = {}
-    for channel, chc in CHANNEL_CONTROLS.items():
-        present = [c for c in chc if c in controls]
-        if forms[channel] == "equations_of_motion" and present:
-            eom = equations_of_motion(lin, channel, controls=present, density_feedforward=density_feedforward)
-            eoms[channel] = eom
-            ff.update(eom_gains(eom))
-            continue
-        for c in present:
-            gains = {s: v for s, v in lumped[c].items() if abs(v) > prune and (density_feedforward or s != "h")}
-            ff[c] = {s: Gain.from_si(v, report_unit(c, s), src) for s, v in gains.items()}
+    ff, eoms = _feedforward(lin, sol, controls, forms, smap, subs, density_feedforward, prune)
     gctl = tuple(c for c in (DEFAULT_GUST_CONTROLS if gust_controls is None else gust_controls) if c in controls)
     grows = DYNAMIC_ROWS if "throttle" in gctl else tuple(r for r in DYNAMIC_ROWS if r != "V")
     gust = gust_compensation(lin, gctl, gusts, grows) if gusts and gctl else {}
     gust = {c: {g: v for g, v in d.items() if abs(v) > prune} for c, d in gust.items()}
-    if isinstance(feedback, GainSet):
-        fb_values = {c: d for c, d in feedback.values("feedback").items() if c in controls}
-        fb = {c: dict(d) for c, d in feedback.feedback.items() if c in controls}
-        authority = dict(feedback.integrator_authority)
-        method = f"loaded from {feedback.name} ({feedback.file or 'gain set'})"
-    elif feedback in ("design", "lqr"):
-        if feedback == "design":
-            fb_values, rep = design_structured_feedback(lin, controls=controls, lags=lags)
-            src = "designed, LQ-optimal with the structure of Tables 5.2 and 5.4"
-            method = (
-                "LQ-optimal output feedback with the loop structure of Tables 5.2 and 5.4 (present gains and the "
-                "previous flap and throttle integrals as the start, Bryson weights, through the servo lags): "
-                f"cost {rep['initial_cost']:.4g} -> {rep['cost']:.4g}"
-            )
-        else:
-            fb_values = design_feedback(lin, controls)
-            src = "designed, full-state LQR"
-            method = "full-state LQR on the error dynamics with integrals of theta, beta and V (Bryson weights)"
-        fb_values = {c: {e: v for e, v in d.items() if abs(v) > prune} for c, d in fb_values.items()}
-        fb = _table(fb_values, "error", src)
-        authority = {c: v * DEG for c, v in DEFAULT_INTEGRATOR_AUTHORITY.items()}
-    else:
-        raise SynthesisError(f"feedback {feedback!r}: 'design', 'lqr' or a loaded GainSet")
+    fb_values, fb, authority, method = _feedback(feedback, lin, controls, lags, prune)
     cl = closed_loop(lin, fb_values, controls, smap=smap, lags=lags)
     if not cl.stable:
         warnings.append("the closed-loop error dynamics (through the surface lags) are NOT stable at this condition")
-    o = plant.outputs
-    ratio = 1.0
-    if model_trim is not None:
-        ratio = float(model_trim.outputs["inertial_speed"] / o["inertial_speed"])
-    design = DesignPoint(
-        condition=plant.condition.name,
-        altitude=float(o["altitude"]),
-        airspeed=float(o["airspeed"]),
-        alpha=float(o["alpha"]),
-        theta=float(o["theta"]),
-        dynamic_pressure=float(o["dynamic_pressure"]),
-        model=model_trim.aircraft.name if model_trim is not None else "",
-        speed_ratio=ratio,
-    )
+    design = _design_point(plant, model_trim)
     eig = ", ".join(f"{z.real:.3g}{z.imag:+.3g}j" for z in sorted(cl.eigenvalues, key=lambda z: (z.real, z.imag)))
     notes = (
         f"feedforward: eq. (2.34) solved exactly (rank {sol.rank}, condition {sol.condition:.3g}); "
@@ -235,6 +187,73 @@ def synthesize(
         notes=notes,
     )
     return Synthesis(gs, plant, lin, sol, cl, model_trim, method, warnings)
+
+
+def _feedforward(lin, sol, controls, forms, smap, substitutions, density_feedforward: bool, prune: float):
+    """The feedforward gains per control, lumped (Tables 5.1, 5.3) or equations-of-motion form per channel."""
+    lumped = lumped_gains(sol.P, controls, smap, substitutions)
+    src = "synthesized, eq. (2.34)"
+    ff: dict[str, dict[str, Gain]] = {}
+    eoms: dict[str, EquationsOfMotion] = {}
+    for channel, chc in CHANNEL_CONTROLS.items():
+        present = [c for c in chc if c in controls]
+        if forms[channel] == "equations_of_motion" and present:
+            eom = equations_of_motion(lin, channel, controls=present, density_feedforward=density_feedforward)
+            eoms[channel] = eom
+            ff.update(eom_gains(eom))
+            continue
+        for c in present:
+            gains = {s: v for s, v in lumped[c].items() if abs(v) > prune and (density_feedforward or s != "h")}
+            ff[c] = {s: Gain.from_si(v, report_unit(c, s), src) for s, v in gains.items()}
+    return ff, eoms
+
+
+def _feedback(feedback, lin, controls, lags, prune: float):
+    """The feedback: copied from a loaded GainSet, or designed ("design" structured, "lqr" full state).
+    Returns (values, gain table, integrator authority, the method in words)."""
+    if isinstance(feedback, GainSet):
+        fb_values = {c: d for c, d in feedback.values("feedback").items() if c in controls}
+        fb = {c: dict(d) for c, d in feedback.feedback.items() if c in controls}
+        authority = dict(feedback.integrator_authority)
+        method = f"loaded from {feedback.name} ({feedback.file or 'gain set'})"
+    elif feedback in ("design", "lqr"):
+        if feedback == "design":
+            fb_values, rep = design_structured_feedback(lin, controls=controls, lags=lags)
+            src = "designed, LQ-optimal with the structure of Tables 5.2 and 5.4"
+            method = (
+                "LQ-optimal output feedback with the loop structure of Tables 5.2 and 5.4 (present gains and the "
+                "previous flap and throttle integrals as the start, Bryson weights, through the servo lags): "
+                f"cost {rep['initial_cost']:.4g} -> {rep['cost']:.4g}"
+            )
+        else:
+            fb_values = design_feedback(lin, controls)
+            src = "designed, full-state LQR"
+            method = "full-state LQR on the error dynamics with integrals of theta, beta and V (Bryson weights)"
+        fb_values = {c: {e: v for e, v in d.items() if abs(v) > prune} for c, d in fb_values.items()}
+        fb = _table(fb_values, "error", src)
+        authority = {c: v * DEG for c, v in DEFAULT_INTEGRATOR_AUTHORITY.items()}
+    else:
+        raise SynthesisError(f"feedback {feedback!r}: 'design', 'lqr' or a loaded GainSet")
+    return fb_values, fb, authority, method
+
+
+def _design_point(plant, model_trim) -> DesignPoint:
+    """The condition the gains are designed for, with the model's speed ratio (Section 2.4)."""
+    o = plant.outputs
+    ratio = 1.0
+    if model_trim is not None:
+        ratio = float(model_trim.outputs["inertial_speed"] / o["inertial_speed"])
+    design = DesignPoint(
+        condition=plant.condition.name,
+        altitude=float(o["altitude"]),
+        airspeed=float(o["airspeed"]),
+        alpha=float(o["alpha"]),
+        theta=float(o["theta"]),
+        dynamic_pressure=float(o["dynamic_pressure"]),
+        model=model_trim.aircraft.name if model_trim is not None else "",
+        speed_ratio=ratio,
+    )
+    return design
 
 
 # -- comparison with a published set -----------------------------------------------------------------------------------

@@ -313,6 +313,16 @@ def trim(
         gamma_err = -xd[2] / vals.get("airspeed", tas) - math.sin(condition.gamma)
         return np.concatenate([acc, xd[6:9], [gamma_err]])
 
+    starts = _starting_points(names, condition, base, tas, initial, scale)
+    sol, norm = _solve(
+        residual, starts, tol, f"{aircraft.name}: trim found no finite solution at {condition.name or condition}"
+    )
+    vals, ctl = unpack(sol.x)
+    return _trim_result(aircraft, condition, dyn, tas, vals, ctl, sol, norm, tol, notes, names)
+
+
+def _starting_points(names, condition, base, tas, initial, scale) -> list[np.ndarray]:
+    """Four starts, alpha 3, 0, 8 and -3 deg (``initial`` values where given), scaled as the solver sees them."""
     starts = []
     for alpha0 in (3.0 * DEG, 0.0, 8.0 * DEG, -3.0 * DEG):
         z0 = []
@@ -330,6 +340,11 @@ def trim(
         if initial:
             z0 = [initial.get(n, v) for n, v in zip(names, z0, strict=True)]
         starts.append(np.array(z0) / scale)
+    return starts
+
+
+def _solve(residual, starts, tol: float, failure: str):
+    """Levenberg-Marquardt from each start until one converges: the best (solution, residual norm)."""
     from scipy.optimize import least_squares
 
     best = None
@@ -344,9 +359,12 @@ def trim(
         if norm < tol:
             break
     if best is None or not math.isfinite(best[1]):
-        raise TrimError(f"{aircraft.name}: trim found no finite solution at {condition.name or condition}")
-    sol, norm = best
-    vals, ctl = unpack(sol.x)
+        raise TrimError(failure)
+    return best
+
+
+def _trim_result(aircraft, condition, dyn, tas, vals, ctl, sol, norm, tol, notes, names) -> TrimResult:
+    """The trim's state, controls, outputs and coefficients, with warnings for travel and convergence."""
     x_full = _state(aircraft, condition, tas, vals)
     x = dyn.from_full(x_full)
     ev = dyn.evaluate(x, ctl)
