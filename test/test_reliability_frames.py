@@ -20,6 +20,10 @@ with the scenario that showed it:
    late a subscriber matches (before, its stall released the held frame after stall_timeout, the re-sends
    stopped, and a graph whose endpoints matched later never computed frame 0: the next flight after a restart
    did not start). Checked with a real master process over DDS.
+7. The safety trip's frame watchdog counts from the arrival of the newest frame, not from its computation: a
+   frame master stopped in the middle of a frame (the composed process stopped after publishing the TIFS state
+   and before the commands) leaves a frame that is computed on a stall, and counting from that computation
+   added one stall to the disengage (airframe SIGSTOP: 4.2 and 4.5 s against the 3.4-s bound).
 
 The clock-step rule (timers on the steady clock) is checked with a real clock step in
 test_reliability_faults.py; the restarts of every node in test_reliability_faults.py as well.
@@ -184,6 +188,20 @@ def test_a_current_input_never_heard_from_is_waited_for_and_a_k_minus_1_feedback
     assert s.poll(32.0) == []
     (f2,) = s.poll(32.5)
     assert s.lost == {"tifs"} and f2.ages["tifs"] == 1 and s.stalls == 2
+
+
+def test_the_frame_idle_time_counts_from_a_frames_arrival_not_from_a_stall_that_computed_it():
+    s = FrameSync((Input("tifs", trigger=True), Input("air")), LOCKSTEP, 1.0)
+    _run(s, 0, 0.0)
+    assert s.frame_idle_time(0.5) == pytest.approx(0.5)
+    s.offer("tifs", _state(1), 1.0)  # frame 1 begins; the air data of frame 1 never comes (its source stopped)
+    assert s.frame_idle_time(1.5) == pytest.approx(0.5), "a pending frame counts from its arrival"
+    (f1,) = s.poll(2.25)  # computed on the stall, the air data lost
+    assert f1.k == 1 and s.lost == {"air"}
+    assert s.idle_time(3.05) == pytest.approx(0.8)
+    assert s.frame_idle_time(3.05) == pytest.approx(2.05), "from frame 1's arrival at 1.0 s"
+    (f2,) = s.offer("tifs", _state(2), 3.1)  # the frames go on (air still lost)
+    assert f2.k == 2 and s.frame_idle_time(3.2) == pytest.approx(0.1)
 
 
 def _master_diag(client, key):

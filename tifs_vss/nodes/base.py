@@ -345,6 +345,7 @@ class FrameSync:
         self._started_at: float | None = None  # wall time the pending frame received its first input
         self._stalled_k: int | None = None  # the last frame a stall lost inputs of
         self.last_compute_wall = math.nan
+        self.last_arrival_wall = math.nan  # wall time the last computed frame began (its first current input)
 
     # -- intake --------------------------------------------------------------------------------------------
     def _intake(self, prefix: str, record: Any) -> bool:
@@ -578,6 +579,7 @@ class FrameSync:
         self.next_k = k + 1
         self.last_k = k
         self.frames += 1
+        self.last_arrival_wall = now if self._started_at is None else self._started_at
         self._started_at = now if self._has_current(k + 1) else None
         self.last_compute_wall = now
         return Frame(k, stamp, inputs, ages, input_age=input_age)
@@ -655,6 +657,14 @@ class FrameSync:
         now = time.monotonic() if now is None else now
         return math.inf if math.isnan(self.last_compute_wall) else now - self.last_compute_wall
 
+    def frame_idle_time(self, now: float | None = None) -> float:
+        """Wall time since the newest frame reached this node [s] (inf before the first): since the pending
+        frame began, else since the last computed one began. A frame computed on a stall counts from its
+        arrival, not from the stall's end, so frames that stop mid-frame are seen as stopped from then."""
+        now = time.monotonic() if now is None else now
+        began = self._started_at if self._started_at is not None else self.last_arrival_wall
+        return math.inf if began is None or math.isnan(began) else now - began
+
     def waiting_for(self) -> list[str]:
         """Lockstep: the inputs the pending frame still lacks (for diagnostics)."""
         if self.next_k is None:
@@ -704,7 +714,7 @@ class FrameSync:
         self.last_k = k
         self.next_k = k + 1
         self.frames += 1
-        self.last_compute_wall = now
+        self.last_compute_wall = self.last_arrival_wall = now
         return [Frame(k, stamp, inputs, ages, input_age=self.input_age(k, inputs, ages))]
 
 

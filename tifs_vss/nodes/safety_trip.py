@@ -17,8 +17,9 @@ scheduling), ``/vss/disengage`` (the dump button, from any station) and ``/vss/r
 **Frame watchdog.** Data ages are counted in frames, so they cannot grow when no frame comes at all: a dead
 or frozen frame master (the airframe) stops every frame of the graph, in either clock mode. While engaged,
 or with a dump accepted that no frame has processed yet (the last heartbeat still says engage: the rig dumps
-when it sees the frame master's process die), no frame computed here for ``frame_watchdog`` seconds of wall
-time (a steady clock, immune to system-clock steps) trips the VSS without waiting for a frame: the block
+when it sees the frame master's process die), no new frame reaching here for ``frame_watchdog`` seconds of
+wall time (a steady clock, immune to system-clock steps; a frame computed on a stall counts from its arrival,
+so a frame master stopped mid-frame is seen from then) trips the VSS without waiting for a frame: the block
 latches (a dump from "frame watchdog", recorded at the next frame; a pending dump keeps its own cause) and a
 tripped status and an ``engage = false`` heartbeat go out at once, once per stop of the frames, so the servos
 revert as soon as their own stall handling computes a frame. In lockstep the watchdog must be longer than
@@ -123,7 +124,7 @@ class SafetyTripNode(VssNode):
         dump_station = block.pending_dump_station
         if int(block.state) != int(safety.State.ENGAGED) and dump_station is None:
             return
-        idle = sync.idle_time()
+        idle = sync.frame_idle_time()
         if not idle >= self.params["frame_watchdog"]:
             return
         self._watchdog_frame = sync.last_k
