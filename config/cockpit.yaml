@@ -1,6 +1,6 @@
 # The evaluation cockpit in the browser (report Section VIII, Figures 8.1 and 8.2; docs/cockpit.md): the PIFAX
 # flight panel, the lights, the MF-RF switch and the pilot's controls, served on 127.0.0.1 by `tifs cockpit`
-# (`tifs rig --cockpit`). Read by tifs_vss/cockpit/settings.py; every value with unit, range and origin.
+# (`tifs rig --cockpit`). Read by tifs_vss/stations/cockpit/settings.py; every value with unit, range and origin.
 
 server:
   port: {value: 8642, min: 1024, max: 65535, source: "design", description: "[port] http://127.0.0.1:<port>/ (loopback only)"}

@@ -10,7 +10,7 @@ import subprocess
 
 import pytest
 
-from tifs_vss import certs
+from tifs_vss.stations import certs
 
 
 def openssl(*args: str) -> subprocess.CompletedProcess:

@@ -20,8 +20,8 @@ from argparse import Namespace
 import pytest
 from test_rig import RigRun, _no_rig_outlives_its_test, needs_every_node  # noqa: F401
 
-from tifs_vss.cockpit import panel, settings
 from tifs_vss.core import units
+from tifs_vss.stations.cockpit import panel, settings
 
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 CHROMIUM_ARGS = [

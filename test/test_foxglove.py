@@ -1,4 +1,4 @@
-"""The live Foxglove view (tifs_vss/foxglove_bridge.py) and the simulated-time bags of a lockstep rig.
+"""The live Foxglove view (tifs_vss/stations/foxglove_bridge.py) and the simulated-time bags of a lockstep rig.
 
 A WebSocket client speaking the Foxglove protocol connects to `tifs rig --foxglove` while it flies: it gets the
 server info, every patch-panel channel with its ros2msg schema, /tf, and frames of /tifs/state whose counters
@@ -18,13 +18,14 @@ import pytest
 from conftest import ROOT
 from test_rig import RigRun, _no_rig_outlives_its_test, needs_every_node  # noqa: F401
 
-from tifs_vss import bag, foxglove_bridge
+from tifs_vss import bag
 from tifs_vss.core import patch_panel as pp
+from tifs_vss.stations import foxglove_bridge
 
 
 def test_the_layout_file_is_the_generated_one_and_names_real_signals():
     text = (ROOT / foxglove_bridge.LAYOUT_FILE).read_text()
-    assert text == foxglove_bridge.layout(), "run `python -m tifs_vss.foxglove_bridge --write-layout`"
+    assert text == foxglove_bridge.layout(), "run `python -m tifs_vss.stations.foxglove_bridge --write-layout`"
     panel = pp.default()
     topics = {t.topic: t for t in panel.topics.values()}
     values = [v for v in _values(json.loads(text)) if isinstance(v, str) and v.startswith("/")]

@@ -1,5 +1,5 @@
 """The ground telemetry: the downlink node (tifs_vss/nodes/telemetry_downlink.py) and the ground station
-(tifs_vss/ground.py), each in its own process; this process is the flight loop, publishing frames over DDS.
+(tifs_vss/stations/ground.py), each in its own process; this process is the flight loop, publishing frames over DDS.
 
 A ground station joins, is killed (kill -9), another joins, is frozen (SIGSTOP: its TCP window fills like a
 radio link that fades) and thawed, and leaves. Through all of it the downlink samples every frame it should,
@@ -25,11 +25,11 @@ from conftest import ROOT
 from test_zenoh_link import free_port, read_event
 
 from tifs_vss import bag, convert
-from tifs_vss import zenoh_link as zl
 from tifs_vss.core import patch_panel, signals
 from tifs_vss.graph_client import GraphClient, wait_for
 from tifs_vss.nodes.base import message_type, topic_qos
 from tifs_vss.nodes.telemetry_downlink import resolve_channels, sample_value
+from tifs_vss.stations import zenoh_link as zl
 
 pytestmark = pytest.mark.ros
 DOWNLINK = "telemetry_downlink"
@@ -72,7 +72,7 @@ class FlightLoop:
 
 
 def ground_cmd(endpoint: str, *extra: str) -> list[str]:
-    return [sys.executable, "-m", "tifs_vss.ground", "--connect", endpoint, "--json", *extra]
+    return [sys.executable, "-m", "tifs_vss.stations.ground", "--connect", endpoint, "--json", *extra]
 
 
 def test_ground_joins_leaves_and_freezes_without_effect_on_the_flight_loop(ros_env, tmp_path):
@@ -226,7 +226,7 @@ def test_channels_are_checked_and_sampled():
 
 
 def test_strip_chart_counts_gaps_and_keeps_its_history():
-    from tifs_vss.ground import StripChart
+    from tifs_vss.stations.ground import StripChart
 
     chart = StripChart(history=1.0, units={"a": "rad"})
     for k in list(range(0, 100, 2)) + list(range(120, 300, 2)):  # the samples of frames 100..118 lost

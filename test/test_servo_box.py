@@ -1,4 +1,4 @@
-"""The servo box over Zenoh (tifs_vss/zenoh_servo_box.py) with the VSS-side bridge node
+"""The servo box over Zenoh (tifs_vss/stations/servo_box.py) with the VSS-side bridge node
 (tifs_vss/nodes/zenoh_servo_bridge.py), each in its own process; this process plays the rest of the graph over
 DDS (loopback, this session's domain) and, where it needs to see the box directly, is a Zenoh peer too.
 
@@ -29,10 +29,10 @@ from test_node_servo_emulator import SAFETY, _frame
 from test_zenoh_link import free_port, read_event
 
 from tifs_vss import convert
-from tifs_vss import zenoh_link as zl
 from tifs_vss.core import patch_panel, servo
 from tifs_vss.graph_client import GraphClient, wait_for
 from tifs_vss.nodes.base import message_type, topic_qos
+from tifs_vss.stations import zenoh_link as zl
 
 pytestmark = pytest.mark.ros
 BRIDGE = "zenoh_servo_bridge"
@@ -110,7 +110,7 @@ class Rig:
             [
                 sys.executable,
                 "-m",
-                "tifs_vss.zenoh_servo_box",
+                "tifs_vss.stations.servo_box",
                 "--listen",
                 self.endpoint,
                 "--json",
@@ -404,7 +404,7 @@ def test_added_latency_of_the_link_against_the_servo_emulator_node(ros_env, tmp_
     loopback), 100 frames/s in real time, in the same run."""
     import numpy as np
 
-    from tifs_vss import certs
+    from tifs_vss.stations import certs
 
     certs.generate(tmp_path / "certs")
     n = 400
@@ -457,7 +457,7 @@ def test_the_servo_box_needs_no_ros(tmp_path):
     )
     env = {**os.environ, "PYTHONPATH": f"{tmp_path}{os.pathsep}{os.environ.get('PYTHONPATH', '')}"}
     box = subprocess.Popen(
-        [sys.executable, "-m", "tifs_vss.zenoh_servo_box", "--listen", f"tcp/127.0.0.1:{free_port()}", "--json"],
+        [sys.executable, "-m", "tifs_vss.stations.servo_box", "--listen", f"tcp/127.0.0.1:{free_port()}", "--json"],
         cwd=ROOT,
         env=env,
         stdout=subprocess.PIPE,
@@ -511,7 +511,7 @@ def test_the_rig_flies_the_elevator_step_through_the_servo_box(tmp_path, ros_env
         env["AMENT_PREFIX_PATH"] = f"{prefix}{os.pathsep}{env.get('AMENT_PREFIX_PATH', '')}"
     endpoint = f"tcp/127.0.0.1:{free_port()}"
     box = subprocess.Popen(
-        [sys.executable, "-m", "tifs_vss.zenoh_servo_box", "--listen", endpoint, "--json", "--status-period", "0"],
+        [sys.executable, "-m", "tifs_vss.stations.servo_box", "--listen", endpoint, "--json", "--status-period", "0"],
         cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )  # fmt: skip
     run = None
@@ -563,7 +563,7 @@ def test_a_link_back_before_the_hand_over_lets_a_slow_lockstep_vss_drive_the_box
     and handed the surfaces to the safety pilot 66 ms after that, before the lockstep VSS (10 frames/s there)
     sent its next frame. The box's own logic, in this process: the link comes back as the free run begins,
     and the box waits for the VSS's next frame again, still engaged, instead of handing over."""
-    from tifs_vss.zenoh_servo_box import ServoBox
+    from tifs_vss.stations.servo_box import ServoBox
 
     events: list[str] = []
     out: list = []

@@ -1,4 +1,4 @@
-"""The Zenoh link layer (tifs_vss/zenoh_link.py): CDR byte-compatible with rclpy.serialization, strict decoding
+"""The Zenoh link layer (tifs_vss/stations/zenoh_link.py): CDR byte-compatible with rclpy.serialization, strict decoding
 of untrusted payloads, key expressions, settings, the heartbeat logic, and real sessions in separate processes
 (plain TCP on 127.0.0.1, random free ports, scouting off).
 
@@ -26,10 +26,10 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from tifs_vss import convert
-from tifs_vss import zenoh_link as zl
 from tifs_vss.core import msgdef, signals
 from tifs_vss.core.config import ConfigError
 from tifs_vss.graph_client import wait_for
+from tifs_vss.stations import zenoh_link as zl
 
 TYPES = msgdef.all_names()
 
@@ -41,7 +41,7 @@ def free_port() -> int:
 
 
 def link_cmd(*args: str) -> list[str]:
-    return [sys.executable, "-m", "tifs_vss.zenoh_link", *args]
+    return [sys.executable, "-m", "tifs_vss.stations.zenoh_link", *args]
 
 
 def spawn(args: list[str], env: dict | None = None) -> subprocess.Popen:
@@ -420,7 +420,7 @@ def test_servo_box_side_watchdog_detects_a_killed_vss(tmp_path):
 def test_round_trip_latency_zenoh_against_dds(tmp_path):
     """Benchmark (prints, asserts no timing): cmd -> state round trips between two processes over Zenoh
     (plain TCP and mutual TLS on loopback) and over DDS (Fast DDS, loopback), in the same run."""
-    from tifs_vss import certs
+    from tifs_vss.stations import certs
 
     certs.generate(tmp_path / "certs")
     count, rate = "400", "200"

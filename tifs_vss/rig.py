@@ -1254,7 +1254,7 @@ def run(args: argparse.Namespace) -> int:
         extra.setdefault("pilot_source", {})["pilot_input"] = args.pilot
     views = None
     if args.cockpit is not None or args.foxglove:
-        from .live_views import LiveViews
+        from .stations.live_views import LiveViews
 
         views = LiveViews(args.cockpit, args.foxglove_port if args.foxglove else None, sc)
     rig = Rig(

@@ -12,7 +12,7 @@ The same :class:`tifs_vss.core.scenario.InputPlayer` feeds the batch simulator, 
 the terminal: w/s column push/pull, a/d wheel left/right, q/e pedals left/right, space releases all forces;
 each key press adds one force step, forces hold until released) or ``joystick`` (pygame, if installed:
 axes 0/1/3 = wheel/column/pedals at full scale = the Table 7.1 maximum forces) or ``cockpit`` (the browser
-evaluation cockpit, :mod:`tifs_vss.cockpit`: the page's forces arrive on ``/cockpit/pilot_input``). The
+evaluation cockpit, :mod:`tifs_vss.stations.cockpit`: the page's forces arrive on ``/cockpit/pilot_input``). The
 interactive sources replace the scenario's ``pilot.*`` forces; the safety pilot, automatic inputs and canned
 gusts still play.
 
@@ -35,9 +35,9 @@ import time
 import tty
 from typing import Any
 
-from ..cockpit import PILOT_INPUT_TOPIC
 from ..core import batch, factory, units
 from ..core.config import ConfigError
+from ..stations.cockpit import PILOT_INPUT_TOPIC
 from .base import Frame, Input, ParamSpec, VssNode, message_type, run_node
 
 AXES = ("column_force", "wheel_force", "pedal_force")

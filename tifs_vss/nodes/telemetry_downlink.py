@@ -1,5 +1,5 @@
 """The `telemetry_downlink` node: selected patch-panel channels, sampled to SignalSample, put on Zenoh for the
-ground station (``tifs ground``, :mod:`tifs_vss.ground`; docs/zenoh.md).
+ground station (``tifs ground``, :mod:`tifs_vss.stations.ground`; docs/zenoh.md).
 
 The modern form of the report's quick look (Section VIII: "any 8 of the 58 channels ... played back on the strip
 chart"; in flight, the VSS's Brush recorder): up to 8 channels named as in ``config/patch_panel.yaml``
@@ -29,9 +29,9 @@ import time
 from collections import deque
 from typing import Any
 
-from .. import zenoh_link as zl
 from ..core import signals
 from ..core.config import ConfigError
+from ..stations import zenoh_link as zl
 from .base import Frame, Input, ParamSpec, RingStats, VssNode, run_node
 
 DEFAULT_LISTEN = "tcp/127.0.0.1:7448"

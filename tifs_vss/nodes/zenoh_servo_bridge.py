@@ -1,13 +1,13 @@
 """The `zenoh_servo_bridge` node: the VSS end of the servo link to a servo box over Zenoh (docs/zenoh.md).
 
 It takes the place of the graph's ``servo_emulator`` (step 7 of the frame) when the servos run elsewhere
-(``tifs servo-box``, :mod:`tifs_vss.zenoh_servo_box`): the same inputs, synchronized the same way
+(``tifs servo-box``, :mod:`tifs_vss.stations.servo_box`): the same inputs, synchronized the same way
 (:class:`~tifs_vss.nodes.base.FrameSync`, trigger ``enable``), go down to the box, and the box's servo states
 come back on ``/vss/servo_states``.
 
 Down, per frame k, in this order: ``servo/cmd``, ``servo/safety_pilot``, ``servo/flight_condition`` (tifs[k]:
 q-bar and alpha for the hinge moments, airspeed and altitude for the thrust), then ``servo/enable``, whose
-attachment names the frame of each input the bridge used (:func:`tifs_vss.zenoh_link.frames_attachment`:
+attachment names the frame of each input the bridge used (:func:`tifs_vss.stations.zenoh_link.frames_attachment`:
 Zenoh does not keep the order of samples across keys). When the safety trip's engage-enable for frame k is
 missing (late in real time, lost in lockstep) the bridge still sends frame k's trigger, with ``"enable": null``
 in the attachment: the box then steps with no heartbeat, exactly as the servo_emulator node does, and its
@@ -19,7 +19,7 @@ link is up and the state is at most ``max_state_lag`` frames behind the newest f
 the states of frames the bridge never sent (the box stepping on its own clock after a hold longer than
 ``lockstep_silence``) are dropped and counted, because the graph would take their frame numbers for frames
 of its own; in real time they are the servos' present states and pass. On link loss
-(the box's heartbeat silent for the timeout, :class:`tifs_vss.zenoh_link.LinkWatchdog`) the bridge stops
+(the box's heartbeat silent for the timeout, :class:`tifs_vss.stations.zenoh_link.LinkWatchdog`) the bridge stops
 publishing servo states and says so on ``/diagnostics`` (ERROR "servo link lost", at once, not at the next
 report). It does not trip anything itself: the safety trip trips on the age of the servo states it no
 longer gets (docs/architecture.md: data age, not liveliness), within its ``stale_after_frames`` in real
@@ -41,8 +41,8 @@ from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticStatus
 
-from .. import zenoh_link as zl
 from ..core import signals
+from ..stations import zenoh_link as zl
 from .base import Frame, Input, ParamSpec, RingStats, VssNode, run_node
 
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
@@ -279,7 +279,7 @@ def servo_link_plan(servos: str, *, certs: str = "", rig_name: str = "", python:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
     endpoint = f"tcp/127.0.0.1:{port}"
-    box = [python, "-m", "tifs_vss.zenoh_servo_box", "--listen", endpoint, "--json"]
+    box = [python, "-m", "tifs_vss.stations.servo_box", "--listen", endpoint, "--json"]
     if rig_name:
         box += ["--rig", rig_name]
     return ServoLinkPlan({**params, "endpoint": endpoint}, box, endpoint)

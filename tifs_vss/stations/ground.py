@@ -14,7 +14,7 @@ The downlink (:mod:`tifs_vss.nodes.telemetry_downlink`) sends ``tifs_msgs/Signal
   :class:`tifs_vss.bag.BagWriter` (readable by ``ros2 bag``, rosbags and Foxglove);
 * counts what it gets: samples, refused payloads, gaps in the frame sequence (samples the link lost);
 * offers the same live **Foxglove** view of the downlink as the rig's (``--foxglove [PORT]``, 127.0.0.1):
-  ``/ground/telemetry`` with its ros2msg schema (:mod:`tifs_vss.foxglove_bridge`).
+  ``/ground/telemetry`` with its ros2msg schema (:mod:`tifs_vss.stations.foxglove_bridge`).
 
 The station may join and leave at any time: it only subscribes, and the downlink never waits for it.
 Units come from the patch panel (``config/patch_panel.yaml``), channel names from the samples.
@@ -35,8 +35,8 @@ from dataclasses import dataclass, field
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from typing import Any
 
+from ..core import patch_panel
 from . import zenoh_link as zl
-from .core import patch_panel
 
 HELP = "ground station: live strip chart (terminal and/or web page on 127.0.0.1) of the telemetry downlink, MCAP"
 DEFAULT_CONNECT = "tcp/127.0.0.1:7448"
@@ -210,7 +210,7 @@ def serve_web(chart: StripChart, port: int) -> ThreadingHTTPServer:
 
 def open_recorder(path: str | os.PathLike, rig: str, channels_hint: tuple[str, ...]):
     """The bag the station records into (a rosbag2 directory, MCAP storage)."""
-    from . import bag
+    from .. import bag
 
     writer = bag.BagWriter(
         path, custom_data={"recorded_by": "tifs ground", "rig": rig, "channels": ",".join(channels_hint)}

@@ -1,10 +1,10 @@
 """The rig's live views, started by ``tifs rig --cockpit`` and ``tifs rig --foxglove``: each its own process.
 
-* the **evaluation cockpit** (:mod:`tifs_vss.cockpit.server`) on ``http://127.0.0.1:<port>/``: the pilot
+* the **evaluation cockpit** (:mod:`tifs_vss.stations.cockpit.server`) on ``http://127.0.0.1:<port>/``: the pilot
   source reads the page's forces (``pilot_input: cockpit``), the rig waits for the page before it engages
   (the evaluation pilot takes the seat), and a page silent for the feel system's lost-input bound
   (``stall_timeout``, config/nodes.yaml) has lost the pilot input;
-* the **Foxglove bridge** (:mod:`tifs_vss.foxglove_bridge`) on ``ws://127.0.0.1:<port>``.
+* the **Foxglove bridge** (:mod:`tifs_vss.stations.foxglove_bridge`) on ``ws://127.0.0.1:<port>``.
 
 A view that dies is reported; the flight goes on (a dead cockpit loses the pilot input, and the safety trip
 acts on that as on any lost input).
@@ -17,7 +17,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from .core.config import ConfigError, Section
+from ..core.config import ConfigError, Section
 
 
 def feel_stall_timeout(parameters_file: Path, extra: dict[str, dict[str, Any]]) -> float:
@@ -55,7 +55,7 @@ class LiveViews:
         return {"pilot_input": "cockpit", "cockpit_timeout": self.lost_after}
 
     def start(self, say, log_dir: Path, env: Any = None) -> None:
-        from .rig_processes import Child
+        from ..rig_processes import Child
 
         py = [sys.executable, "-m", "tifs_vss.cli"]
         plans = []
@@ -68,7 +68,7 @@ class LiveViews:
         if self.foxglove_port is not None:
             from . import foxglove_bridge
 
-            cmd = [sys.executable, "-m", "tifs_vss.foxglove_bridge", "--port", str(self.foxglove_port)]
+            cmd = [sys.executable, "-m", "tifs_vss.stations.foxglove_bridge", "--port", str(self.foxglove_port)]
             plans.append(("foxglove", cmd, foxglove_bridge.READY_LINE))
         self.log_dir = Path(log_dir)
         self.log_dir.mkdir(parents=True, exist_ok=True)

@@ -1,6 +1,6 @@
 """The live Foxglove view of the rig: a Foxglove WebSocket server (``foxglove-sdk``) on 127.0.0.1.
 
-``python -m tifs_vss.foxglove_bridge [--port 8765]`` (started by ``tifs rig --foxglove``) advertises
+``python -m tifs_vss.stations.foxglove_bridge [--port 8765]`` (started by ``tifs rig --foxglove``) advertises
 
 * every patch-panel topic (config/patch_panel.yaml) with its ``ros2msg`` schema (the complete definition, as
   rosbag2 embeds it: :func:`tifs_vss.bag.message_definition`) and passes on the CDR bytes as they arrive;
@@ -11,7 +11,7 @@
 * ``/scene/airplanes`` (``foxglove.SceneUpdate``): a box fuselage and wing on each base_link.
 
 The layout with the Figure 5.x plots and the 3D view is ``layouts/foxglove_tifs_rig.json``
-(:func:`layout`, ``python -m tifs_vss.foxglove_bridge --write-layout``).
+(:func:`layout`, ``python -m tifs_vss.stations.foxglove_bridge --write-layout``).
 """
 
 from __future__ import annotations
@@ -26,8 +26,8 @@ import time
 from pathlib import Path
 from typing import Any
 
-from . import bag
-from .core import patch_panel as pp
+from .. import bag
+from ..core import patch_panel as pp
 
 READY_LINE = "tifs foxglove: serving"
 LAYOUT_FILE = Path("layouts") / "foxglove_tifs_rig.json"
@@ -63,8 +63,8 @@ class Bridge:
         import foxglove
         from mcap_ros2._dynamic import serialize_dynamic
 
-        from .graph_client import GraphClient
-        from .nodes.base import topic_qos
+        from ..graph_client import GraphClient
+        from ..nodes.base import topic_qos
 
         panel = pp.default()
         self.server = foxglove.start_server(name="tifs_vss", host=host, port=port)
@@ -229,12 +229,12 @@ def layout() -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m tifs_vss.foxglove_bridge", description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(prog="python -m tifs_vss.stations.foxglove_bridge", description=__doc__.splitlines()[0])
     p.add_argument("--port", type=int, default=8765, help="port on 127.0.0.1 (0: any free port)")
     p.add_argument("--write-layout", action="store_true", help=f"write {LAYOUT_FILE} and exit")
     args = p.parse_args(argv)
     if args.write_layout:
-        from .core.config import repo_root
+        from ..core.config import repo_root
 
         path = repo_root() / LAYOUT_FILE
         path.parent.mkdir(parents=True, exist_ok=True)

@@ -1,6 +1,6 @@
 """``tifs cockpit``: the evaluation cockpit's server on 127.0.0.1, between the running graph and the page.
 
-An aiohttp application (one page, its static assets shipped in ``tifs_vss/cockpit/static``, nothing from the
+An aiohttp application (one page, its static assets shipped in ``tifs_vss/stations/cockpit/static``, nothing from the
 internet) and one WebSocket per page:
 
 * **to the page**, ``display_rate`` times a second (config/cockpit.yaml): the instruments of the newest frame
@@ -43,9 +43,9 @@ class CockpitHub:
     """The graph side: raw subscriptions, the newest frames, the pilot-input publisher and the dump button."""
 
     def __init__(self, cfg: settings_mod.CockpitSettings, scenario: Any = None, client: Any = None):
-        from ..core import patch_panel as pp
-        from ..graph_client import GraphClient
-        from ..nodes.base import message_type, topic_qos
+        from ...core import patch_panel as pp
+        from ...graph_client import GraphClient
+        from ...nodes.base import message_type, topic_qos
         from .panel import ModelThrust, Panel
 
         self.cfg = cfg
@@ -66,7 +66,7 @@ class CockpitHub:
         self.pages = 0
 
     def _on_raw(self, prefix: str):
-        from ..bag import BagError, peek_header
+        from ...bag import BagError, peek_header
 
         def on_message(data: bytes) -> None:
             try:
@@ -88,7 +88,7 @@ class CockpitHub:
         """The record of ``frame`` (None: the newest) of a topic, or None."""
         from rclpy.serialization import deserialize_message
 
-        from .. import convert
+        from ... import convert
 
         with self._lock:
             buf = self._raw[prefix]
@@ -121,7 +121,7 @@ class CockpitHub:
 
     def send_input(self, forces: dict[str, float], seq: int) -> None:
         """The page's forces [N] onto /cockpit/pilot_input (clipped to the Table 7.1 maximum forces)."""
-        from ..nodes.base import message_type
+        from ...nodes.base import message_type
 
         msg = message_type("pilot")()
         now = time.time()
@@ -257,7 +257,7 @@ def run(args: argparse.Namespace) -> int:
         return 0
     sc = None
     if args.scenario:
-        from ..core import scenario as scenario_mod
+        from ...core import scenario as scenario_mod
 
         sc = scenario_mod.load(args.scenario)
     port = cfg.port if args.port is None else int(args.port)

@@ -6,8 +6,8 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from ..core import feel, units
-from ..core.config import Section
+from ...core import feel, units
+from ...core.config import Section
 
 CONFIG_FILE = "cockpit.yaml"
 SOURCES = ("model", "tifs")  # the MF-RF switch: the computed model or the TIFS's own sensors

@@ -28,10 +28,10 @@ from functools import cache
 from pathlib import Path
 from typing import Any
 
-from .core import msgdef, signals
-from .core.config import ConfigError, Section, config_dir
+from ..core import msgdef, signals
+from ..core.config import ConfigError, Section, config_dir
 
-log = logging.getLogger("tifs_vss.zenoh_link")
+log = logging.getLogger("tifs_vss.stations.zenoh_link")
 
 # ---------------------------------------------------------------------------------------------------------
 # Key expressions
@@ -181,7 +181,7 @@ def encode(record: Any) -> bytes:
 
     The project's one encoder, :func:`tifs_vss.bag.encode_record` (no ROS runtime, zero padding).
     """
-    from . import bag
+    from .. import bag
 
     try:
         return bag.encode_record(record)
@@ -1196,7 +1196,7 @@ def cmd_dds(role: str, count: int, rate: float, timeout: float, stop: StopFlag) 
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m tifs_vss.zenoh_link {ping,echo,heartbeat,dds-ping,dds-echo}``: check a link by hand.
+    """``python -m tifs_vss.stations.zenoh_link {ping,echo,heartbeat,dds-ping,dds-echo}``: check a link by hand.
 
     On host B ``... echo --listen tls/0.0.0.0:7447 --certs DIR``; on host A
     ``... ping --connect tls/hostB:7447 --certs DIR`` prints the round-trip median and p99 as JSON.
@@ -1204,7 +1204,7 @@ def main(argv: list[str] | None = None) -> int:
     import argparse
     import sys
 
-    parser = argparse.ArgumentParser(prog="python -m tifs_vss.zenoh_link", description=main.__doc__)
+    parser = argparse.ArgumentParser(prog="python -m tifs_vss.stations.zenoh_link", description=main.__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
     parsers = {}
     for name, station, listen, connect in (

@@ -22,8 +22,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from ..core import atmosphere, units
-from ..core.signals import VssStatus
+from ...core import atmosphere, units
+from ...core.signals import VssStatus
 from .settings import AXES, CockpitSettings
 
 STANDARD_RATE = 3.0 * units.DEG  # [rad/s] a standard-rate turn: the turn needle's reference deflection
@@ -89,8 +89,8 @@ class ModelThrust:
 
     @classmethod
     def for_scenario(cls, scenario: Any) -> ModelThrust:
-        from ..core.aircraft import load_aircraft
-        from ..core.trim import trim
+        from ...core.aircraft import load_aircraft
+        from ...core.trim import trim
 
         model = load_aircraft(str(scenario.model_file))
         return cls(model, trim(model, scenario.flight_condition()).controls)
