@@ -2,7 +2,7 @@
 
     python bench/rig_disengaged.py --scenario NAME --clock realtime [--out DIR] [--no-record]
 
-The same rig in every other respect (:class:`tifs_vss.rig.Rig`: every node its own process, the recorder, the
+The same rig in every other respect (:class:`tifs_vss.rig.bringup.Rig`: every node its own process, the recorder, the
 monitor, summary.json): the graph is brought up, found healthy and released, but the engage request is not made.
 The whole chain still runs every frame -- pilot source, feel system, model computer, model following (surface
 commands), safety trip, servo emulator (which then follows the safety pilot), airframe -- so the latency from the
@@ -17,8 +17,8 @@ import argparse
 import sys
 from pathlib import Path
 
-from tifs_vss import rig as rig_mod
 from tifs_vss.core import scenario as scenario_mod
+from tifs_vss.rig import bringup as rig_mod
 
 
 class DisengagedRig(rig_mod.Rig):

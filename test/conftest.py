@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from tifs_vss.ros_domain import take_domain
+from tifs_vss.rig.ros_domain import take_domain
 
 ROOT = Path(__file__).resolve().parents[1]
 if "TIFS_TEST_DOMAIN" not in os.environ:

@@ -36,7 +36,7 @@ def publish(args) -> int:
 
     from tifs_vss import convert
     from tifs_vss.core import patch_panel
-    from tifs_vss.record import qos_from_profile
+    from tifs_vss.rig.recorder import qos_from_profile
 
     panel = patch_panel.default()
     flight = SyntheticFlight(duration=args.duration, seed=args.seed, alleviation=args.alleviation)
@@ -83,7 +83,7 @@ def consume(args) -> int:
     from tifs_vss import bag
     from tifs_vss.convert import message_class, to_msg
     from tifs_vss.core import patch_panel, signals
-    from tifs_vss.record import qos_from_profile
+    from tifs_vss.rig.recorder import qos_from_profile
 
     panel = patch_panel.default()
     rclpy, node = _node("tifs_test_consumer")

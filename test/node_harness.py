@@ -14,8 +14,8 @@ from typing import Any
 
 from tifs_vss import convert
 from tifs_vss.core import patch_panel, signals
-from tifs_vss.graph_client import GraphClient, wait_for
 from tifs_vss.nodes.base import message_type, topic_qos
+from tifs_vss.rig.graph_client import GraphClient, wait_for
 
 
 def ros2_run(executable: str) -> str:

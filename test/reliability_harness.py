@@ -1,6 +1,6 @@
 """Fault injection into the running VSS graph: one rig kept up, trials cycled (test_reliability_faults.py).
 
-Every node of ``config/rig.yaml`` runs as its own process (started by :class:`tifs_vss.rig.Rig`, as ``tifs rig``
+Every node of ``config/rig.yaml`` runs as its own process (started by :class:`tifs_vss.rig.bringup.Rig`, as ``tifs rig``
 starts them) over real DDS on loopback. A trial is one short engaged flight in lockstep:
 
 1. **New flight** without new processes: every node is deactivated (the airframe first, so no frame is in
@@ -46,10 +46,10 @@ from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from tifs_vss import rig as rig_mod
 from tifs_vss.core import patch_panel
 from tifs_vss.core import scenario as scenario_mod
 from tifs_vss.core.config import Section
+from tifs_vss.rig import bringup as rig_mod
 
 HERE = Path(__file__).resolve().parent
 SHIM_SOURCE = HERE / "clock_step_shim.c"
@@ -557,7 +557,7 @@ class FaultGraph:
         lockstep frames in a fraction of a second, and a topic begun by none of them was never counted in the
         flight). Only a wait, never a failure: a killed node's publisher stays in the graph until its lease ends,
         and the flight's own checks judge what the observer saw."""
-        from tifs_vss.graph_client import wait_for
+        from tifs_vss.rig.graph_client import wait_for
 
         topics = [self.observer.panel.topics[p].topic for p in ("tifs", "servo")]
         node = self.client.node
@@ -570,7 +570,7 @@ class FaultGraph:
         from lifecycle_msgs.msg import Transition
         from lifecycle_msgs.srv import ChangeState
 
-        from tifs_vss.graph_client import TRANSITIONS
+        from tifs_vss.rig.graph_client import TRANSITIONS
 
         end = time.monotonic() + patience
         req = ChangeState.Request(transition=Transition(id=TRANSITIONS[transition][0]))
@@ -592,14 +592,14 @@ class FaultGraph:
         this process's subscriptions: they may match a node's new publisher only after it sent frame 0 (the
         graph's subscribers answered the frame master's re-sends first), and miss it for good -- a healthy graph
         reported as one that "did not compute frame 0" (seen at load 50)."""
-        from tifs_vss.graph_client import wait_for
+        from tifs_vss.rig.graph_client import wait_for
 
         if not wait_for(self.rig.healthy, timeout):
             raise RuntimeError(f"the graph did not compute frame 0:\n{self.rig.unhealthy_report()}")
 
     def fresh_diagnostic(self, name: str, timeout: float = 5.0) -> dict[str, str]:
         """The node's next /diagnostics report (not the one cached: a killed process's lingers there)."""
-        from tifs_vss.graph_client import wait_for
+        from tifs_vss.rig.graph_client import wait_for
 
         with self.client._lock:
             self.client.diagnostics.pop(name, None)
@@ -629,7 +629,7 @@ class FaultGraph:
             time.sleep(0.2)
 
     def fly_engaged_to(self, frame: int, timeout: float = 60.0) -> None:
-        from tifs_vss.graph_client import wait_for
+        from tifs_vss.rig.graph_client import wait_for
 
         self.engage(ENGAGE_FRAME)
         self.set_hold(HOLD)
@@ -664,7 +664,7 @@ class FaultGraph:
 
     def reference_flight(self, frames: int) -> dict[int, tuple]:
         """The following errors of a clean flight (no fault), for the flood and clock-step comparisons."""
-        from tifs_vss.graph_client import wait_for
+        from tifs_vss.rig.graph_client import wait_for
 
         self.engaged_flight(ENGAGE_FRAME + 1, attempts=self.attempts)
         wait_for(lambda: self.observer.frame("err") >= frames, 120.0)
@@ -674,7 +674,7 @@ class FaultGraph:
 
     # -- one trial ---------------------------------------------------------------------------------------
     def trial(self, node: str, fault: str, rng: Any) -> Trial:
-        from tifs_vss.graph_client import wait_for
+        from tifs_vss.rig.graph_client import wait_for
 
         obs = self.observer
         tr = Trial(node, fault, bound_s=self.bounds.for_fault(node, fault))
@@ -767,7 +767,7 @@ class FaultGraph:
         """After a clock step the node's wall-clock timers (stall watchdog, /diagnostics) must keep running:
         four /diagnostics reports in a row, each within 10 periods of the last (a timer on the system clock stepped
         back 600 s would stop for 600 s; 3 periods failed at load 50, this process's own lag)."""
-        from tifs_vss.graph_client import wait_for
+        from tifs_vss.rig.graph_client import wait_for
 
         period = float(Section.open("nodes.yaml").raw("/**")["ros__parameters"]["diagnostics_period"])
         seen = []
@@ -785,7 +785,7 @@ class FaultGraph:
         return [p for p, t in self.observer.panel.topics.items() if t.source == node and self.observer.frame(p) >= 0]
 
     def _prove_no_reengagement(self, node: str, tr: Trial) -> None:
-        from tifs_vss.graph_client import wait_for
+        from tifs_vss.rig.graph_client import wait_for
 
         obs = self.observer
         outs = self._outputs(node)
@@ -819,7 +819,7 @@ class FaultGraph:
         tr.reset_and_engage = bool(wait_for(obs.engaged_now, 20.0))
 
     def _same_as_reference(self, tr: Trial) -> bool | None:
-        from tifs_vss.graph_client import wait_for
+        from tifs_vss.rig.graph_client import wait_for
 
         if self.reference_err is None:
             return None

@@ -4,7 +4,7 @@ A restart trial on the fault harness's graph (:class:`reliability_harness.FaultG
 over real DDS on loopback, lockstep):
 
 1. a clean flight engaged at ``ENGAGE_FRAME`` flies to a random frame 40 to 100 (seeded);
-2. the node is killed (SIGKILL) and started again with the rig's command line (``tifs_vss.rig.node_command``,
+2. the node is killed (SIGKILL) and started again with the rig's command line (``tifs_vss.rig.bringup.node_command``,
    the executable ``ros2 run tifs_vss <node>`` runs) and configured, as a lifecycle manager would;
 3. the next flight: every node deactivated and activated again (the frame master last, held at frame 0). It must
    compute frame 0 on every node, engage at ``ENGAGE_FRAME``, and fly to ``RESTART_FRAMES`` without a stall,
@@ -59,7 +59,7 @@ class RestartTrial:
 
 def restart_trial(g: FaultGraph, node: str, rng: Any) -> RestartTrial:
     """One restart trial of ``node`` on the graph ``g`` (see the module's docstring)."""
-    from tifs_vss.graph_client import wait_for
+    from tifs_vss.rig.graph_client import wait_for
 
     tr = RestartTrial(node)
     tr.reflown = g.engaged_flight(ENGAGE_FRAME + int(rng.integers(20, 80)), attempts=g.attempts)

@@ -19,7 +19,7 @@ import pytest
 import yaml
 
 from tifs_vss.campaign_runner import STORE
-from tifs_vss.graph_client import wait_for
+from tifs_vss.rig.graph_client import wait_for
 
 ROOT = Path(__file__).resolve().parents[1]
 HANG = 600.0  # [s] a bound against a hang only (a loaded 2-core machine), never a timing requirement

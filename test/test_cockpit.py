@@ -120,8 +120,8 @@ class Listener:
 
     def __init__(self):
         from tifs_vss import convert
-        from tifs_vss.graph_client import GraphClient
         from tifs_vss.nodes.base import message_type, topic_qos
+        from tifs_vss.rig.graph_client import GraphClient
 
         self.client = GraphClient("test_cockpit")
         self.data = {p: {} for p in ("tifs", "model", "pilot", "cockpit", "vss")}
@@ -154,7 +154,7 @@ def _read_panel(page):
 
 
 def _check_instruments(page, listener, source):
-    from tifs_vss.graph_client import wait_for
+    from tifs_vss.rig.graph_client import wait_for
 
     page.click(f"#mfrf-{source}")
     assert wait_for(lambda: _read_panel(page)["source"] == source, 30), _read_panel(page)
@@ -176,7 +176,7 @@ def test_a_browser_flies_the_rig_disengages_and_loses_the_pilot_input(tmp_path, 
 
     from tifs_msgs.srv import Engage, ResetTrip
     from tifs_vss.core.signals import VssStatus
-    from tifs_vss.graph_client import wait_for
+    from tifs_vss.rig.graph_client import wait_for
 
     port = _free_port()
     # the lost-input bound of this run is 3 s (the feel system's stall_timeout): a 1-s stall of a headless

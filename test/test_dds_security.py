@@ -155,7 +155,7 @@ def test_enforce_without_the_enclave_is_refused_by_rcl(tmp_path, ros_env):
 def test_permissive_without_a_keystore_runs_unsecured(tmp_path, ros_env):
     """rcl's documented Permissive fallback: no keystore, no security, the node comes up (--help would not
     create a participant, so the node is started and stopped by its lifecycle as a real one)."""
-    from tifs_vss.graph_client import GraphClient, wait_for
+    from tifs_vss.rig.graph_client import GraphClient, wait_for
 
     env = _secure_env(ros_env, tmp_path / "no_keystore", "Permissive")
     proc = subprocess.Popen(

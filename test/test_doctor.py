@@ -1,4 +1,4 @@
-"""``tifs doctor``, the pre-flight check (the checks in tifs_vss/doctor.py, the command in doctor_cli.py), and its
+"""``tifs doctor``, the pre-flight check (the checks in tifs_vss/rig/doctor.py, the command in doctor_cli.py), and its
 call from ``tifs rig`` before engage.
 
 Static checks on the shipped configuration and on broken copies of it (no graph), then the graph checks against
@@ -19,9 +19,9 @@ import pytest
 import yaml
 from conftest import ROOT
 
-from tifs_vss import doctor
-from tifs_vss import rig as rig_mod
 from tifs_vss.core import scenario as scenario_mod
+from tifs_vss.rig import bringup as rig_mod
+from tifs_vss.rig import doctor
 
 
 @pytest.fixture(scope="module")
@@ -114,8 +114,8 @@ def test_the_graph_checks_pass_on_a_healthy_graph_and_fail_on_each_fault_with_it
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from reliability_harness import shared_graph
 
-    from tifs_vss.graph_client import wait_for
     from tifs_vss.nodes.base import message_type
+    from tifs_vss.rig.graph_client import wait_for
 
     g = shared_graph(ros_env, tmp_path_factory.mktemp("graph"))
     g.new_flight()

@@ -137,7 +137,7 @@ def test_a_foxglove_client_sees_every_channel_tf_and_advancing_frames_and_the_ba
     from mcap_ros2.decoder import DecoderFactory
     from rosbags.highlevel import AnyReader
 
-    from tifs_vss.graph_client import wait_for
+    from tifs_vss.rig.graph_client import wait_for
 
     port = _free_port()
     run = RigRun(["--duration", "4", "--foxglove", "--foxglove-port", str(port)], ros_env, tmp_path / "run")

@@ -66,7 +66,7 @@ COUNTERS = ("in_order", "duplicate", "skip", "reverse", "shuffle", "jump", "far_
 
 def node_inputs(name: str) -> list[str]:
     """The input prefixes of a node class, as it subscribes them (model_gust: the scenario patches one)."""
-    from tifs_vss.rig import node_class
+    from tifs_vss.rig.bringup import node_class
 
     return [i.prefix for i in node_class(name).INPUTS]
 
@@ -284,7 +284,7 @@ def _taken(diag: dict | None, prefix: str) -> int:
 def _node_args(name: str, tmp: Path) -> list[str]:
     """The node's command line: lockstep, fast diagnostics, short stalls, every output on a private topic (the
     nodes under test must hear only this process, not each other)."""
-    from tifs_vss.rig import node_class
+    from tifs_vss.rig.bringup import node_class
 
     panel = patch_panel.default()
     cls = node_class(name)
@@ -317,8 +317,8 @@ class Campaign:
 
 
 def run_campaign(env: dict, tmp: Path) -> Campaign:
-    from tifs_vss.graph_client import GraphClient, wait_for
     from tifs_vss.nodes.base import message_type, topic_qos
+    from tifs_vss.rig.graph_client import GraphClient, wait_for
 
     panel = patch_panel.default()
     inputs = {n: node_inputs(n) for n in NODES}

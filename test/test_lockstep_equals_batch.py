@@ -16,8 +16,9 @@ import sys
 import pytest
 from node_harness import same
 
-from tifs_vss import bag, rig
+from tifs_vss import bag
 from tifs_vss.core import batch, patch_panel
+from tifs_vss.rig import bringup as rig
 
 DESC = rig.load()
 pytestmark = [

@@ -258,7 +258,7 @@ class Harness:
         self.pubs[prefix].publish(self.convert.to_msg(record))
 
     def wait_gust(self, n, timeout=10.0):
-        from tifs_vss.graph_client import wait_for
+        from tifs_vss.rig.graph_client import wait_for
 
         return wait_for(lambda: len(self.gust) >= n, timeout)
 
@@ -271,7 +271,7 @@ class Harness:
 
 @pytest.fixture()
 def client():
-    from tifs_vss.graph_client import GraphClient
+    from tifs_vss.rig.graph_client import GraphClient
 
     c = GraphClient("test_node_base")
     yield c
@@ -296,7 +296,7 @@ def _stop(proc):
 
 @pytest.mark.ros
 def test_lifecycle_lockstep_frames_diagnostics_and_clean_exit(client, ros_env):
-    from tifs_vss.graph_client import wait_for
+    from tifs_vss.rig.graph_client import wait_for
 
     proc = _start(ros_env, "-p", "clock_mode:=lockstep", "-p", "stall_timeout:=0.4", "-p", "gain:=3.0")
     try:
@@ -364,7 +364,7 @@ def test_lifecycle_lockstep_frames_diagnostics_and_clean_exit(client, ros_env):
 
 @pytest.mark.ros
 def test_realtime_runs_on_the_trigger_and_reports_latency(client, ros_env):
-    from tifs_vss.graph_client import wait_for
+    from tifs_vss.rig.graph_client import wait_for
 
     # every trigger is computed here: a queue that holds them all (the default of 1 keeps only the newest, below)
     proc = _start(ros_env, "-p", "clock_mode:=realtime", "-p", "realtime_queue_depth:=100")
@@ -396,7 +396,7 @@ def test_realtime_a_node_that_fell_behind_takes_the_newest_trigger_not_the_backl
     it runs again, and counts the four it skipped, instead of working off the backlog (docs/performance.md)."""
     import signal
 
-    from tifs_vss.graph_client import wait_for
+    from tifs_vss.rig.graph_client import wait_for
 
     proc = _start(ros_env, "-p", "clock_mode:=realtime")
     try:
@@ -445,8 +445,8 @@ def test_frame_master_lockstep_holds_runs_and_survives_a_dead_loop(client, ros_e
     from rosgraph_msgs.msg import Clock
 
     from tifs_vss import convert
-    from tifs_vss.graph_client import wait_for
     from tifs_vss.nodes.base import message_type, topic_qos
+    from tifs_vss.rig.graph_client import wait_for
 
     echo = _start_named("echo", ros_env, "-p", "clock_mode:=lockstep")
     # stall_timeout 1 s: with less, a loaded machine (make test on 2 cores) may declare the echo lost mid-loop
@@ -504,8 +504,8 @@ def test_frame_master_lockstep_holds_runs_and_survives_a_dead_loop(client, ros_e
 @pytest.mark.ros
 def test_frame_master_realtime_keeps_the_wall_clock_schedule(client, ros_env):
     from tifs_vss import convert
-    from tifs_vss.graph_client import wait_for
     from tifs_vss.nodes.base import message_type, topic_qos
+    from tifs_vss.rig.graph_client import wait_for
 
     echo = _start_named("echo", ros_env, "-p", "clock_mode:=realtime")
     master = _start_named("master", ros_env, "-p", "clock_mode:=realtime")

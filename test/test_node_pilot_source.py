@@ -77,8 +77,8 @@ def test_pilot_source_plays_the_canned_tape(ros_env, tmp_path):
 def test_keyboard_pilot_on_a_real_terminal(ros_env):
     """A pseudo-terminal stands in for the keyboard: 's' pulls, 'd' rolls right, space releases."""
     from tifs_vss import convert
-    from tifs_vss.graph_client import GraphClient, wait_for
     from tifs_vss.nodes.base import message_type, topic_qos
+    from tifs_vss.rig.graph_client import GraphClient, wait_for
 
     master, slave = pty.openpty()
     cmd = [ros2_run("pilot_source"), "--ros-args", "-p", "pilot_input:=keyboard", "-p", "diagnostics_period:=0.2"]

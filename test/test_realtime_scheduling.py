@@ -10,9 +10,9 @@ import sys
 
 import pytest
 
-from tifs_vss import rig
 from tifs_vss.nodes import realtime
-from tifs_vss.rig_processes import Scheduling
+from tifs_vss.rig import bringup as rig
+from tifs_vss.rig.processes import Scheduling
 
 PROBE = (
     "import os; print(os.sched_getscheduler(0), os.sched_getparam(0).sched_priority, "

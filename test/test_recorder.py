@@ -1,7 +1,7 @@
 """``tifs record`` against a real publisher process over real DDS (loopback, this session's domain).
 
 Real processes, real signals: a publisher of the synthetic flight (data_nodes.py), the recorder as the rig
-runs it (tifs_vss.record.start_recorder), SIGINT and SIGTERM for clean stops, and SIGKILL for the crash that
+runs it (tifs_vss.rig.recorder.start_recorder), SIGINT and SIGTERM for clean stops, and SIGKILL for the crash that
 tifs_vss.bag.recover must repair. The kill -9 loss is measured and printed (it goes in docs/data.md).
 """
 
@@ -16,7 +16,8 @@ import time
 import pytest
 from conftest import ROOT
 
-from tifs_vss import bag, record
+from tifs_vss import bag
+from tifs_vss.rig import recorder as record
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 TOPICS = ["tifs", "model_tcg", "err", "gust", "vss"]
@@ -149,8 +150,8 @@ def test_a_recorder_started_late_counts_the_head_and_tail_it_missed(tmp_path, ro
 
     from tifs_vss import convert
     from tifs_vss.core import patch_panel
-    from tifs_vss.graph_client import GraphClient, wait_for
     from tifs_vss.nodes.base import message_type, topic_qos
+    from tifs_vss.rig.graph_client import GraphClient, wait_for
 
     flight = SyntheticFlight(duration=1.0)
     panel = patch_panel.default()

@@ -33,7 +33,9 @@ from pathlib import Path
 import pytest
 from conftest import ROOT
 
-from tifs_vss import bag, record, reduce, replay
+from tifs_vss import bag, reduce
+from tifs_vss.rig import recorder as record
+from tifs_vss.rig import replayer as replay
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
@@ -59,7 +61,7 @@ def _source_messages(path) -> dict[str, list[bytes]]:
 def _published_messages(path) -> dict[str, list[bytes]]:
     """What ``tifs replay`` puts on DDS from a bag, per topic in its publishing order, as a subscriber
     receives it: its messages sorted by log time, those recorded under an older tifs_msgs definition
-    re-encoded under today's (:func:`tifs_vss.replay.select_messages`), each CDR payload padded with zeros to a
+    re-encoded under today's (:func:`tifs_vss.rig.replayer.select_messages`), each CDR payload padded with zeros to a
     multiple of 4 bytes as Fast DDS sends it (rclpy serializes a 97-byte PilotForces; the recorder receives 100)."""
     out: dict[str, list[bytes]] = {}
     for m in replay.select_messages(path)[0]:

@@ -138,7 +138,7 @@ def test_a_dump_no_frame_followed_is_the_cause_when_the_safety_trip_leaves(ros_e
     """The rig dumps at the end of a run and stops the nodes: the safety trip's farewell status names the dump
     (CAUSE_DUMP) when no frame processed it, not the node leaving (the reduce report's last trip)."""
     from tifs_msgs.srv import Disengage
-    from tifs_vss.graph_client import wait_for
+    from tifs_vss.rig.graph_client import wait_for
 
     g = shared_graph(ros_env, tmp_path_factory.mktemp("graph"))
     g.engaged_flight(ENGAGE_FRAME + 30)

@@ -199,8 +199,8 @@ def test_a_held_frame_master_resends_its_frame_until_the_graph_answers_however_l
     timeouts; a subscriber that matches only then still receives frame 0, the servo loop that starts only then
     closes it, and frame 0 is integrated with the servo states (nothing was lost while held)."""
     from tifs_vss import convert
-    from tifs_vss.graph_client import GraphClient, wait_for
     from tifs_vss.nodes.base import message_type, topic_qos
+    from tifs_vss.rig.graph_client import GraphClient, wait_for
 
     def start(which, *params):
         args = [sys.executable, str(ROOT / "test" / "base_test_nodes.py"), which, "--ros-args"]

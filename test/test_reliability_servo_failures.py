@@ -23,7 +23,7 @@ from pathlib import Path
 import pytest
 from conftest import LONG, ROOT
 
-from tifs_vss.graph_client import wait_for
+from tifs_vss.rig.graph_client import wait_for
 
 WINDOW = 100  # frames (1 s at 100 Hz) after the failure over which the transient is measured
 FAIL_AT = 60  # frame of the failure (engaged at 20)

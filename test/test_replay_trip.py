@@ -22,8 +22,10 @@ import pytest
 from conftest import ROOT
 from node_harness import ros2_run
 
-from tifs_vss import bag, record, replay, sample_bags
+from tifs_vss import bag, sample_bags
 from tifs_vss.core import signals
+from tifs_vss.rig import recorder as record
+from tifs_vss.rig import replayer as replay
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
@@ -57,7 +59,7 @@ def _first_trip(status: dict[int, signals.VssStatus]) -> signals.VssStatus | Non
 
 def _rerun(tmp_path, ros_env, source, safety_config, name):
     """A fresh safety_trip node fed ``source`` in lockstep; returns (replayed statuses, replay result)."""
-    from tifs_vss.graph_client import GraphClient, wait_for
+    from tifs_vss.rig.graph_client import GraphClient, wait_for
 
     reader = bag.BagReader(source)
     args = [ros2_run("safety_trip"), "--ros-args", "-p", f"safety_config:={safety_config}"]

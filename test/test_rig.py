@@ -1,4 +1,4 @@
-"""The rig (tifs_vss/rig.py): the description, the generated launch file and graph, and whole-rig runs with
+"""The rig (tifs_vss/rig/bringup.py): the description, the generated launch file and graph, and whole-rig runs with
 every node as its own process over real DDS on loopback.
 
 The flight tests run `tifs rig` as a user does and read what it printed and wrote (summary.json, the bag).
@@ -18,9 +18,9 @@ from pathlib import Path
 import pytest
 from conftest import ROOT
 
-from tifs_vss import rig
 from tifs_vss.core import batch, scenario
 from tifs_vss.core.config import ConfigError
+from tifs_vss.rig import bringup as rig
 
 DESC = rig.load()
 ALL_NODES_WRITTEN = all(rig.node_class(n.executable) is not None for n in DESC.nodes)
@@ -176,7 +176,7 @@ class RigRun:
             self.lines.append(line)
 
     def wait_line(self, text, timeout=120):
-        from tifs_vss.graph_client import wait_for
+        from tifs_vss.rig.graph_client import wait_for
 
         assert wait_for(lambda: any(text in x for x in self.lines) or self.proc.poll() is not None, timeout)
         assert any(text in x for x in self.lines), self.output
@@ -298,7 +298,7 @@ def test_the_rig_flies_the_elevator_step_in_lockstep_within_bounds(tmp_path, ros
         assert fe[f"e_{q}"]["rms"] == pytest.approx(sim[q]["rms"], rel=1e-9, abs=1e-15), q
         assert fe[f"e_{q}"]["max_abs"] == pytest.approx(sim[q]["peak"], rel=1e-9, abs=1e-15), q
     assert summary["latency"]["pilot_to_servo"]["n"] == 600
-    if "bag" in summary:  # the recorder (tifs_vss.record) wrote the run
+    if "bag" in summary:  # the recorder (tifs_vss.rig.recorder) wrote the run
         assert Path(summary["bag"]).exists() and summary["recorder"]["status"] == 0
 
 
@@ -311,8 +311,8 @@ def test_no_frame_flies_before_a_late_recorder_hears_every_topic(tmp_path, ros_e
     while it is frozen, and the bag holds every frame from 0 to the last of every topic that was published. (A rig
     that released the graph without waiting lost the head of every topic and still said "no drops".)"""
     from tifs_vss import bag
-    from tifs_vss.graph_client import GraphClient, wait_for
     from tifs_vss.nodes.base import message_type, topic_qos
+    from tifs_vss.rig.graph_client import GraphClient, wait_for
 
     n = 300
     client = GraphClient("test_late_recorder")
@@ -359,8 +359,8 @@ def test_no_frame_flies_before_a_late_recorder_hears_every_topic(tmp_path, ros_e
 def test_a_dump_trips_and_disengages(tmp_path, ros_env):
     from tifs_msgs.srv import Disengage
     from tifs_vss import convert
-    from tifs_vss.graph_client import GraphClient, wait_for
     from tifs_vss.nodes.base import message_type, topic_qos
+    from tifs_vss.rig.graph_client import GraphClient, wait_for
 
     run = RigRun(["--scenario", "elevator_step", "--duration", "6", "--no-record"], ros_env, tmp_path / "run")
     client = GraphClient("test_dump")
@@ -391,8 +391,8 @@ def test_a_dump_trips_and_disengages(tmp_path, ros_env):
 @needs_every_node
 def test_killing_a_node_trips_within_a_bounded_number_of_frames(tmp_path, ros_env):
     from tifs_vss import convert
-    from tifs_vss.graph_client import GraphClient, wait_for
     from tifs_vss.nodes.base import message_type, topic_qos
+    from tifs_vss.rig.graph_client import GraphClient, wait_for
 
     args = ["--scenario", "elevator_step", "--duration", "6", "--no-record", "--layout", rig.SEPARATE]
     run = RigRun(args, ros_env, tmp_path / "run")
@@ -434,8 +434,8 @@ def test_killing_the_composed_process_trips_on_the_frame_watchdog(tmp_path, ros_
     """A killed process is every node it hosted: the frame master with the data nodes. No frame comes at all, so
     the safety trip's frame watchdog trips (its own process, as the servo emulation's) and the servos revert."""
     from tifs_vss import convert
-    from tifs_vss.graph_client import GraphClient, wait_for
     from tifs_vss.nodes.base import message_type, topic_qos
+    from tifs_vss.rig.graph_client import GraphClient, wait_for
 
     run = RigRun(["--scenario", "elevator_step", "--duration", "6", "--no-record"], ros_env, tmp_path / "run")
     client = GraphClient("test_kill_composed")

@@ -28,7 +28,7 @@ from hypothesis import strategies as st
 from tifs_vss import convert
 from tifs_vss.core import msgdef, signals
 from tifs_vss.core.config import ConfigError
-from tifs_vss.graph_client import wait_for
+from tifs_vss.rig.graph_client import wait_for
 from tifs_vss.stations import zenoh_link as zl
 
 TYPES = msgdef.all_names()

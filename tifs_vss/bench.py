@@ -60,8 +60,8 @@ from typing import Any
 import numpy as np
 
 from . import progress as progress_mod
-from . import ros_domain
 from .core.config import config_dir, repo_root
+from .rig import ros_domain
 
 HELP = "performance benchmarks: rig latency, lockstep speed, batch vs JSBSim, campaign, recorder, reduce, memory"
 
@@ -1119,7 +1119,7 @@ def _count_with_rosbags(path: Path) -> dict[str, int]:
 
 def bench_recorder(plan: Plan, work: Path, progress: Progress, memory_out: dict | None = None) -> dict[str, Any]:
     """Figure 4: ``tifs record`` (as the rig starts it) under the rig's topics at multiples of its message rate."""
-    from . import record
+    from .rig import recorder as record
 
     sys.path.insert(0, str(BENCH_DIR))
     try:
@@ -1475,7 +1475,7 @@ def bench_memory(plan: Plan, work: Path, progress: Progress, samples: dict | Non
 
 def composed_processes() -> dict[str, list[str]]:
     """The processes of config/rig.yaml's default layout that host more than one node: name -> nodes."""
-    from . import rig
+    from .rig import bringup as rig
 
     desc = rig.load(rig.RIG_FILE)
     return {p: list(m) for p, m in desc.processes(desc.layout).items() if len(m) > 1}

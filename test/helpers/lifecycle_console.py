@@ -14,7 +14,7 @@ import json
 import sys
 import time
 
-from tifs_vss.graph_client import GraphClient, wait_for
+from tifs_vss.rig.graph_client import GraphClient, wait_for
 
 
 def say(event: str, **values) -> None:

@@ -8,7 +8,7 @@ diagnostics and topics; remappings for one node use rcl's node prefix (``-r mode
 composition saves is the process: one interpreter, one DDS participant and one executor instead of one per node
 (memory, start-up time and the per-process wake-ups of every frame).
 
-``tifs rig`` starts the processes of ``config/rig.yaml``'s layout this way (:func:`tifs_vss.rig.process_command`);
+``tifs rig`` starts the processes of ``config/rig.yaml``'s layout so (:func:`tifs_vss.rig.bringup.process_command`);
 the safety trip and the servo emulation always keep processes of their own (the fail-safe chain must not share a
 fate with what it watches), and ``ros2 run tifs_vss <node>`` still runs any node alone.
 """

@@ -63,8 +63,8 @@ class Bridge:
         import foxglove
         from mcap_ros2._dynamic import serialize_dynamic
 
-        from ..graph_client import GraphClient
         from ..nodes.base import topic_qos
+        from ..rig.graph_client import GraphClient
 
         panel = pp.default()
         self.server = foxglove.start_server(name="tifs_vss", host=host, port=port)

@@ -55,7 +55,7 @@ class LiveViews:
         return {"pilot_input": "cockpit", "cockpit_timeout": self.lost_after}
 
     def start(self, say, log_dir: Path, env: Any = None) -> None:
-        from ..rig_processes import Child
+        from ..rig.processes import Child
 
         py = [sys.executable, "-m", "tifs_vss.cli"]
         plans = []

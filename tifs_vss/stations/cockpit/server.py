@@ -44,8 +44,8 @@ class CockpitHub:
 
     def __init__(self, cfg: settings_mod.CockpitSettings, scenario: Any = None, client: Any = None):
         from ...core import patch_panel as pp
-        from ...graph_client import GraphClient
         from ...nodes.base import message_type, topic_qos
+        from ...rig.graph_client import GraphClient
         from .panel import ModelThrust, Panel
 
         self.cfg = cfg

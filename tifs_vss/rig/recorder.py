@@ -42,10 +42,10 @@ from typing import Any
 
 import numpy as np
 
-from . import bag
-from .core import fdr as fdr_core
-from .core import patch_panel as patch_panel_mod
-from .core import signals
+from .. import bag
+from ..core import fdr as fdr_core
+from ..core import patch_panel as patch_panel_mod
+from ..core import signals
 
 HELP = "record patch-panel topics to a crash-safe rosbag2 MCAP bag (optionally with the FDR channel table)"
 SUMMARY_PREFIX = "tifs-record-summary: "
@@ -709,7 +709,7 @@ def run(args) -> int:
         print(f"{output}: FDR table of {len(config.channels)} channels, {result['samples']} samples")
         return 0
     topics = select_topics(args.topics, args.exclude)
-    from .nodes import realtime
+    from ..nodes import realtime
 
     realtime.setup_process("tifs record")  # memory locked when the rig asks (TIFS_REALTIME)
 

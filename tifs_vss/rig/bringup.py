@@ -8,7 +8,7 @@
    Ctrl-C reaches the rig alone and the rig stops the nodes in order; stdout and stderr go to a log per node;
 3. configures every node, then activates every node, through the standard lifecycle services, in the order
    of the description (the frame master, the airframe, last; it holds at frame 0 until released). With a
-   recorder (:mod:`tifs_vss.record`, started and ready before the nodes are brought up) no frame is published
+   recorder (:mod:`tifs_vss.rig.recorder`, started and ready before the nodes are brought up) no frame is published
    before the recorder hears it: the frame master is activated (and publishes frame 0) only once the
    recorder has matched every publisher of the recorded topics of the other nodes and sees every node, and
    the graph is released only once it has matched the frame master's publishers too;
@@ -47,11 +47,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .core import patch_panel as pp
-from .core import scenario as scenario_mod
-from .core import signals
-from .core.config import ConfigError, Section, repo_root
-from .rig_processes import Child, Scheduling, describe_exit
+from ..core import patch_panel as pp
+from ..core import scenario as scenario_mod
+from ..core import signals
+from ..core.config import ConfigError, Section, repo_root
+from .processes import Child, Scheduling, describe_exit
 
 HELP = "run the hardware-in-the-loop rig: every VSS node as a process, lifecycle bring-up, engage, fly, record"
 RIG_FILE = "rig.yaml"
@@ -334,7 +334,7 @@ def _ros_value(v: Any) -> str:
 # ----------------------------------------------------------------------------------------------------------
 def node_class(executable: str) -> type | None:
     """The VssNode subclass behind an executable, or None while the node is not written."""
-    from .nodes.container import node_class as of_executable  # late: rclpy only when the drawing needs it
+    from ..nodes.container import node_class as of_executable
 
     return of_executable(executable)
 
@@ -398,7 +398,7 @@ def graph_markdown(desc: RigDescription) -> str:
 
 
 def _topic_table(panel: pp.PatchPanel) -> str:
-    from .patch_panel_cli import markdown_topics
+    from ..patch_panel_cli import markdown_topics
 
     return markdown_topics(panel)
 
@@ -656,7 +656,7 @@ class Rig:
         ``zenoh``: the rig starts a servo box on this machine (loopback, a free port); ``zenoh:<endpoint>``:
         the box (``tifs servo-box``) runs on the servo host (docs/zenoh.md) and the rig only starts the bridge.
         """
-        from .nodes.zenoh_servo_bridge import servo_link_plan
+        from ..nodes.zenoh_servo_bridge import servo_link_plan
 
         if self._servo_plan is None:
             self._servo_plan = servo_link_plan(self.servos, certs=os.environ.get("TIFS_ZENOH_CERTS", ""))
@@ -723,7 +723,7 @@ class Rig:
             for n in specs:
                 self.host[n.name] = proc
         if sched.active:  # the rig itself (its monitor, client and their DDS threads, created later) below the chain
-            from .nodes import realtime
+            from ..nodes import realtime
 
             realtime.child_setup(sched.priority(["monitor"]), None, sched.nice.get("monitor"))
         n_nodes = sum(len(c.nodes) for c in self.children.values())
@@ -761,7 +761,7 @@ class Rig:
 
     def bring_up(self) -> None:
         from .graph_client import GraphClient
-        from .rig_monitor import Monitor
+        from .monitor import Monitor
 
         self.client = GraphClient("tifs_rig")
         self.monitor = Monitor(self.client)
@@ -787,7 +787,7 @@ class Rig:
 
     def recorded_publishers(self, nodes: list[str]) -> dict[str, int]:
         """How many publishers of these nodes each recorded topic has (their classes' OUTPUTS)."""
-        from . import record
+        from . import recorder as record
 
         recorded = {t for t, _, _ in record.select_topics(self.desc.record_topics)}
         panel = pp.default()
@@ -1017,7 +1017,7 @@ class Rig:
         if not self.record:
             return
         try:
-            from . import record
+            from . import recorder as record
         except ImportError as exc:
             self.say(f"no recording ({exc})")
             return
@@ -1254,7 +1254,7 @@ def run(args: argparse.Namespace) -> int:
         extra.setdefault("pilot_source", {})["pilot_input"] = args.pilot
     views = None
     if args.cockpit is not None or args.foxglove:
-        from .stations.live_views import LiveViews
+        from ..stations.live_views import LiveViews
 
         views = LiveViews(args.cockpit, args.foxglove_port if args.foxglove else None, sc)
     rig = Rig(

@@ -20,11 +20,11 @@ import rclpy
 from rclpy.experimental import EventsExecutor
 from rclpy.serialization import deserialize_message
 
-from . import convert
-from .core import analysis, signals, units
-from .core import patch_panel as pp
-from .nodes import wire
-from .nodes.base import message_type, topic_qos
+from .. import convert
+from ..core import analysis, signals, units
+from ..core import patch_panel as pp
+from ..nodes import wire
+from ..nodes.base import message_type, topic_qos
 
 ERROR_DISPLAY = {  # FollowingErrors field -> (display unit, factor from SI)
     "e_airspeed": ("kt", 1.0 / units.KT),

@@ -43,10 +43,10 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from .core import feel, gust_estimator, safety, sensors, servo, signals, trim, turbulence
-from .core import patch_panel as pp
-from .core.aircraft import load_aircraft
-from .core.config import ConfigError, load_yaml
+from ..core import feel, gust_estimator, safety, sensors, servo, signals, trim, turbulence
+from ..core import patch_panel as pp
+from ..core.aircraft import load_aircraft
+from ..core.config import ConfigError, load_yaml
 
 PASS, WARN, FAIL = "pass", "warn", "fail"
 
@@ -90,7 +90,7 @@ def node_parameters(desc: Any, extra: Mapping[str, Mapping[str, Any]] | None = N
 
 def check_parameters(desc: Any, params: Mapping[str, Mapping[str, Any]], *, where: str) -> list[Finding]:
     """Every parameter is declared by its node and in range; the cross-parameter rules hold."""
-    from .nodes.container import node_class
+    from ..nodes.container import node_class
 
     out = []
     for n in desc.nodes:
@@ -146,14 +146,14 @@ def check_parameters(desc: Any, params: Mapping[str, Mapping[str, Any]], *, wher
 
 
 def _distance(a: str, b: str) -> int:
-    from .nodes.base import edit_distance
+    from ..nodes.base import edit_distance
 
     return edit_distance(a, b)
 
 
 def config_files(params: Mapping[str, Mapping[str, Any]], scenario: Any) -> list[tuple[str, str, Any]]:
     """(check name, file, loader) for every configuration file the graph's nodes read."""
-    from .core.gain_synthesis import load_gain_set
+    from ..core.gain_synthesis import load_gain_set
 
     def p(node: str, name: str, default: str) -> str:
         return str(params.get(node, {}).get(name, default))
@@ -354,8 +354,8 @@ def check_links(
     publishes the servo emulator's topics)."""
     from rclpy.qos import QoSCompatibility, qos_check_compatible
 
-    from .bag import type_hash
-    from .nodes.base import qos_profile
+    from ..bag import type_hash
+    from ..nodes.base import qos_profile
 
     panel = panel or pp.default()
     nodes = set(names or ())
@@ -469,7 +469,7 @@ def _get_parameters(client: Any, node: str, names: list[str]) -> dict[str, Any] 
 
 def check_running_parameters(client: Any, nodes: Iterable[Any]) -> list[Finding]:
     """Parameters of the running nodes (``nodes``: their NodeSpecs): range, one frame rate, scenario and clock."""
-    from .nodes.container import node_class
+    from ..nodes.container import node_class
 
     out: list[Finding] = []
     seen: dict[str, dict[str, Any]] = {}

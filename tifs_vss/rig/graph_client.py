@@ -1,6 +1,6 @@
 """A client of the running VSS graph: lifecycle transitions, services, diagnostics and topic listening.
 
-The rig (:mod:`tifs_vss.rig`) and the integration tests drive the nodes through this one class, with the
+The rig (:mod:`tifs_vss.rig.bringup`) and the integration tests drive the nodes through this one class, with the
 standard lifecycle services (``/<node>/change_state``, ``/<node>/get_state``). It owns an rclpy context and
 spins it in a background thread, so the caller's thread can block on a transition or wait for a condition.
 """

@@ -36,8 +36,8 @@ from collections import defaultdict
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 
-from . import bag
-from .core import patch_panel as patch_panel_mod
+from .. import bag
+from ..core import patch_panel as patch_panel_mod
 
 HELP = "republish a bag onto DDS with its original timing (any rate, time window, topics) or in lockstep"
 SUMMARY_PREFIX = "tifs-replay-summary: "
@@ -163,7 +163,7 @@ def recorded_requests(bag_path, status_topic: str = "/vss/status") -> list[VssRe
     An engage becomes a request for its engaged frame, issued before frame 1 (the node refuses one before it
     has computed a frame); a dump (``CAUSE_DUMP`` latched at frame D) a Disengage before frame D; a latch that
     clears at frame R a ResetTrip before frame R."""
-    from .core import signals
+    from ..core import signals
 
     S = signals.VssStatus
     reader = bag.BagReader(bag_path)
@@ -188,7 +188,7 @@ def recorded_requests(bag_path, status_topic: str = "/vss/status") -> list[VssRe
 
 
 def _qos(entries: list[dict]):
-    from .record import qos_from_profile
+    from .recorder import qos_from_profile
 
     return qos_from_profile(entries[0] if entries else {})
 
@@ -325,7 +325,7 @@ class Replayer:
             if k is not None:
                 acked[0] = max(acked[0], int(k))
 
-        from .record import qos_from_profile
+        from .recorder import qos_from_profile
 
         panel = patch_panel_mod.default()
         ack_qos = qos or qos_from_profile(

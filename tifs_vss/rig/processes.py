@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .nodes import realtime
+from ..nodes import realtime
 
 
 def _die_with_parent() -> None:
