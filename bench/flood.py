@@ -30,9 +30,9 @@ def flood(rate: float, duration: float, topics: list[str] | None = None, match_t
     import rclpy
     from rclpy.serialization import serialize_message
 
-    from tifs_vss import convert
     from tifs_vss.core import patch_panel as pp
     from tifs_vss.core import signals
+    from tifs_vss.io import convert
     from tifs_vss.nodes.base import message_type, topic_qos
 
     panel = pp.default()

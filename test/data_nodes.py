@@ -34,8 +34,8 @@ def _node(name: str):
 def publish(args) -> int:
     from data_synthetic import SyntheticFlight
 
-    from tifs_vss import convert
     from tifs_vss.core import patch_panel
+    from tifs_vss.io import convert
     from tifs_vss.rig.recorder import qos_from_profile
 
     panel = patch_panel.default()
@@ -80,9 +80,9 @@ def publish(args) -> int:
 def consume(args) -> int:
     import random
 
-    from tifs_vss import bag
-    from tifs_vss.convert import message_class, to_msg
     from tifs_vss.core import patch_panel, signals
+    from tifs_vss.io import bag
+    from tifs_vss.io.convert import message_class, to_msg
     from tifs_vss.rig.recorder import qos_from_profile
 
     panel = patch_panel.default()

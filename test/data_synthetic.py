@@ -173,7 +173,7 @@ class SyntheticFlight:
 
 def write_bag(path, flight: SyntheticFlight, prefixes=None, custom=None, **writer_kw):
     """Write the synthetic flight to a bag with the batch simulator's producer (records -> CDR)."""
-    from tifs_vss.bag import BagWriter
+    from tifs_vss.io.bag import BagWriter
 
     with BagWriter(path, custom_data=custom, **writer_kw) as w:
         for k in range(flight.n):

@@ -12,8 +12,8 @@ import signal
 import subprocess
 from typing import Any
 
-from tifs_vss import convert
 from tifs_vss.core import patch_panel, signals
+from tifs_vss.io import convert
 from tifs_vss.nodes.base import message_type, topic_qos
 from tifs_vss.rig.graph_client import GraphClient, wait_for
 
@@ -28,7 +28,7 @@ def same(a: Any, b: Any) -> list[str]:
     """Fields where two records differ (NaN equals NaN): empty when they are the same.
 
     Stamps travel in a std_msgs/Header, whole nanoseconds, so they agree to 1 ns; a stamp of exactly 0.0
-    (frame 0 in lockstep) comes back as NaN, because tifs_vss.convert reads a zero header stamp as "unknown".
+    (frame 0 in lockstep) comes back as NaN, because tifs_vss.io.convert reads a zero header stamp as "unknown".
     Both are the message's doing, not the node's; every other field must be bit-identical.
     """
     da, db = signals.to_dict(a), signals.to_dict(b)

@@ -195,7 +195,7 @@ class Observer:
     CLOCK_MONOTONIC, which is one clock for every process of the host."""
 
     def __init__(self, client: Any, env: dict[str, str] | None = None):
-        from tifs_vss import convert
+        from tifs_vss.io import convert
         from tifs_vss.nodes.base import message_type, topic_qos
 
         self.convert = convert

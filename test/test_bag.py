@@ -1,4 +1,4 @@
-"""rosbag2 MCAP bags without ROS (tifs_vss/bag.py): format, round trip, independent reader, split, compression,
+"""rosbag2 MCAP bags without ROS (tifs_vss/io/bag/): format, round trip, independent reader, split, compression,
 drop counting, truncation and recovery.
 
 The independent reader is the ``rosbags`` library (conventions: "An independent reader, rosbags, must read the
@@ -16,8 +16,8 @@ import pytest
 import yaml
 from data_synthetic import SyntheticFlight, write_bag
 
-from tifs_vss import bag
 from tifs_vss.core import patch_panel, signals
+from tifs_vss.io import bag
 
 PREFIXES = ["tifs", "model_tcg", "err", "servo", "vss", "gust", "air", "auto"]
 
@@ -93,7 +93,7 @@ def test_compiled_codec_agrees_with_rclpy_both_ways(flight, prefix):
     and our decoder reads rclpy's bytes to the same leaves as rclpy's own decoder."""
     from rclpy.serialization import deserialize_message, serialize_message
 
-    from tifs_vss import convert
+    from tifs_vss.io import convert
 
     rec = flight.records(17)[prefix]
     cls = convert.message_class(type(rec).__name__)
@@ -141,7 +141,7 @@ def test_encoding_speed_is_measured(flight):
     from mcap_ros2.writer import Writer
     from rclpy.serialization import serialize_message
 
-    from tifs_vss import convert
+    from tifs_vss.io import convert
 
     rec = flight.records(3)["tifs"]
     name = "tifs_msgs/msg/AircraftState"
@@ -183,7 +183,7 @@ def test_round_trip_every_record(small_bag, flight):
         for k in (0, 1, flight.n // 2, flight.n - 1):
             want = flight.records(k)[prefix]
             if k == 0:
-                want.stamp = math.nan  # a zero time is "unknown" (tifs_vss.convert)
+                want.stamp = math.nan  # a zero time is "unknown" (tifs_vss.io.convert)
             assert _records_equal(got[k], want), (prefix, k)
 
 

@@ -1,5 +1,5 @@
-"""``tifs_vss.bag_columns``: the reduction's column decoder gives the same series as the per-message reader
-(``tifs_vss.bag.read_signals``) on the shipped bags, including the safety trip's status messages, whose strings
+"""``tifs_vss.io.bag.columns``: the reduction's column decoder gives the same series as the per-message reader
+(``tifs_vss.io.bag.read_signals``) on the shipped bags, including the safety trip's status messages, whose strings
 change length at the trip (fields after a string then move: the other layout is decoded one by one)."""
 
 from __future__ import annotations
@@ -9,7 +9,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tifs_vss import bag, bag_columns, reduce_data
+from tifs_vss import reduce_data
+from tifs_vss.io import bag
+from tifs_vss.io.bag import columns as bag_columns
 
 BAGS = Path(__file__).resolve().parents[1] / "bags"
 AFTER_STRINGS = ["vss.state", "/vss/status:value", "/vss/status:limit", "/vss/status:trip_frame"]

@@ -17,9 +17,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tifs_vss import bag, bench
+from tifs_vss import bench
 from tifs_vss.core import scenario as scenario_mod
 from tifs_vss.core import signals
+from tifs_vss.io import bag
 
 ROOT = Path(__file__).resolve().parents[1]
 TARGET_KEYS = {"name", "value", "unit", "baseline", "baseline_name", "baseline_unit", "limit", "target", "met", "note"}

@@ -119,7 +119,7 @@ class Listener:
     """The test's own view of the graph: states by frame, pilot forces, cockpit controls and VSS status."""
 
     def __init__(self):
-        from tifs_vss import convert
+        from tifs_vss.io import convert
         from tifs_vss.nodes.base import message_type, topic_qos
         from tifs_vss.rig.graph_client import GraphClient
 

@@ -308,8 +308,8 @@ def test_a_lockstep_rig_bag_reproduces_the_golden_digest(tmp_path, ros_env):
     """The real graph: ``tifs rig`` flies elevator_step's short flight in lockstep (every node its own process,
     DDS between them, the recorder writing MCAP); the bag's records, frame by frame, give the golden digest bit
     for bit (the graph equals the batch simulator: test/test_lockstep_equals_batch.py)."""
-    from tifs_vss import bag
     from tifs_vss.core import batch, patch_panel
+    from tifs_vss.io import bag
 
     name = "elevator_step"
     doc = json.loads(golden_path(name).read_text())

@@ -18,8 +18,8 @@ import pytest
 from conftest import ROOT
 from test_rig import RigRun, _no_rig_outlives_its_test, needs_every_node  # noqa: F401
 
-from tifs_vss import bag
 from tifs_vss.core import patch_panel as pp
+from tifs_vss.io import bag
 from tifs_vss.stations import foxglove_bridge
 
 

@@ -17,7 +17,7 @@ exact). Rounds continue until every topic has had :data:`TARGET` messages (10,00
 Checked per node: the process is alive at the end and exits 0 on SIGINT (no crash); its log has no Python
 traceback and no failed frame (no unhandled exception; ``frames_failed`` on /diagnostics is 0); every message
 that must not be used (Inf, bad stamp, corrupt counter, oversized string, wrong frame id:
-tifs_vss.convert.received) is counted in ``<input>.rejected`` on /diagnostics, one for one. NaN is the
+tifs_vss.io.convert.received) is counted in ``<input>.rejected`` on /diagnostics, one for one. NaN is the
 messages' "unknown" (AircraftState.msg, AirData.msg, GustEstimate.msg, SurfaceCommands.msg): it passes the
 intake, and the safety trip trips on it where a monitored signal carries it (its own fuzz run shows the
 CAUSE_NON_FINITE trips). The per-topic figures are printed and written to ``$TIFS_FUZZ_REPORT`` (JSON) if set.
@@ -40,8 +40,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from tifs_vss import convert
 from tifs_vss.core import patch_panel, signals
+from tifs_vss.io import convert
 
 LONG = os.environ.get("TIFS_LONG_TESTS") == "1"
 TARGET = int(os.environ.get("TIFS_FUZZ_MESSAGES", 50_000 if LONG else 10_000))  # messages per topic

@@ -16,8 +16,8 @@ import sys
 import pytest
 from node_harness import same
 
-from tifs_vss import bag
 from tifs_vss.core import batch, patch_panel
+from tifs_vss.io import bag
 from tifs_vss.rig import bringup as rig
 
 DESC = rig.load()

@@ -236,7 +236,7 @@ class Harness:
     """This test process as the other node: publishes tifs/air/vss, listens to gust/enable, runs lifecycle."""
 
     def __init__(self, client):
-        from tifs_vss import convert
+        from tifs_vss.io import convert
         from tifs_vss.nodes.base import message_type, topic_qos
 
         self.client, self.convert = client, convert
@@ -444,7 +444,7 @@ def _closed_loop(x0, dt, n):
 def test_frame_master_lockstep_holds_runs_and_survives_a_dead_loop(client, ros_env):
     from rosgraph_msgs.msg import Clock
 
-    from tifs_vss import convert
+    from tifs_vss.io import convert
     from tifs_vss.nodes.base import message_type, topic_qos
     from tifs_vss.rig.graph_client import wait_for
 
@@ -503,7 +503,7 @@ def test_frame_master_lockstep_holds_runs_and_survives_a_dead_loop(client, ros_e
 
 @pytest.mark.ros
 def test_frame_master_realtime_keeps_the_wall_clock_schedule(client, ros_env):
-    from tifs_vss import convert
+    from tifs_vss.io import convert
     from tifs_vss.nodes.base import message_type, topic_qos
     from tifs_vss.rig.graph_client import wait_for
 

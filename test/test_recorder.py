@@ -2,7 +2,7 @@
 
 Real processes, real signals: a publisher of the synthetic flight (data_nodes.py), the recorder as the rig
 runs it (tifs_vss.rig.recorder.start_recorder), SIGINT and SIGTERM for clean stops, and SIGKILL for the crash that
-tifs_vss.bag.recover must repair. The kill -9 loss is measured and printed (it goes in docs/data.md).
+tifs_vss.io.bag.recover must repair. The kill -9 loss is measured and printed (it goes in docs/data.md).
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ import time
 import pytest
 from conftest import ROOT
 
-from tifs_vss import bag
+from tifs_vss.io import bag
 from tifs_vss.rig import recorder as record
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
@@ -148,8 +148,8 @@ def test_a_recorder_started_late_counts_the_head_and_tail_it_missed(tmp_path, ro
     from data_synthetic import SyntheticFlight
     from rclpy.duration import Duration
 
-    from tifs_vss import convert
     from tifs_vss.core import patch_panel
+    from tifs_vss.io import convert
     from tifs_vss.nodes.base import message_type, topic_qos
     from tifs_vss.rig.graph_client import GraphClient, wait_for
 

@@ -198,7 +198,7 @@ def test_a_held_frame_master_resends_its_frame_until_the_graph_answers_however_l
     input lost, and it re-sent frame 0 no more. Here the master is held with no servo source for many stall
     timeouts; a subscriber that matches only then still receives frame 0, the servo loop that starts only then
     closes it, and frame 0 is integrated with the servo states (nothing was lost while held)."""
-    from tifs_vss import convert
+    from tifs_vss.io import convert
     from tifs_vss.nodes.base import message_type, topic_qos
     from tifs_vss.rig.graph_client import GraphClient, wait_for
 

@@ -14,7 +14,7 @@ import pytest
 from conftest import ROOT
 from data_synthetic import SyntheticFlight, write_bag
 
-from tifs_vss import bag
+from tifs_vss.io import bag
 from tifs_vss.rig import recorder as record
 from tifs_vss.rig import replayer as replay
 

@@ -1,7 +1,7 @@
 """Replay of a bag into a fresh safety-trip node reproduces the recorded trip (report Section VIII:
 "nodes can be re-run against recorded data, for example the safety trip with new limits").
 
-The bags are the sample bags of ``bags/`` (tifs_vss/sample_bags.py), recorded by ``tifs rig`` over DDS:
+The bags are the sample bags of ``bags/`` (tifs_vss/io/sample_bags.py), recorded by ``tifs rig`` over DDS:
 
 - ``elevator_step_q_trip_rig``: the Figure 5.1 elevator step flown with a test-card monitor |q| <= 1 deg/s
   added to config/safety.yaml; the rig tripped at frame 487 (q = 1.002 deg/s);
@@ -22,8 +22,8 @@ import pytest
 from conftest import ROOT
 from node_harness import ros2_run
 
-from tifs_vss import bag, sample_bags
 from tifs_vss.core import signals
+from tifs_vss.io import bag, sample_bags
 from tifs_vss.rig import recorder as record
 from tifs_vss.rig import replayer as replay
 

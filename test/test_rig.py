@@ -310,7 +310,7 @@ def test_no_frame_flies_before_a_late_recorder_hears_every_topic(tmp_path, ros_e
     the graph has flown 200 frames without it. The rig must not fly a frame the recorder cannot hear: nothing flies
     while it is frozen, and the bag holds every frame from 0 to the last of every topic that was published. (A rig
     that released the graph without waiting lost the head of every topic and still said "no drops".)"""
-    from tifs_vss import bag
+    from tifs_vss.io import bag
     from tifs_vss.nodes.base import message_type, topic_qos
     from tifs_vss.rig.graph_client import GraphClient, wait_for
 
@@ -358,7 +358,7 @@ def test_no_frame_flies_before_a_late_recorder_hears_every_topic(tmp_path, ros_e
 @needs_every_node
 def test_a_dump_trips_and_disengages(tmp_path, ros_env):
     from tifs_msgs.srv import Disengage
-    from tifs_vss import convert
+    from tifs_vss.io import convert
     from tifs_vss.nodes.base import message_type, topic_qos
     from tifs_vss.rig.graph_client import GraphClient, wait_for
 
@@ -390,7 +390,7 @@ def test_a_dump_trips_and_disengages(tmp_path, ros_env):
 @pytest.mark.slow
 @needs_every_node
 def test_killing_a_node_trips_within_a_bounded_number_of_frames(tmp_path, ros_env):
-    from tifs_vss import convert
+    from tifs_vss.io import convert
     from tifs_vss.nodes.base import message_type, topic_qos
     from tifs_vss.rig.graph_client import GraphClient, wait_for
 
@@ -433,7 +433,7 @@ def test_killing_a_node_trips_within_a_bounded_number_of_frames(tmp_path, ros_en
 def test_killing_the_composed_process_trips_on_the_frame_watchdog(tmp_path, ros_env):
     """A killed process is every node it hosted: the frame master with the data nodes. No frame comes at all, so
     the safety trip's frame watchdog trips (its own process, as the servo emulation's) and the servos revert."""
-    from tifs_vss import convert
+    from tifs_vss.io import convert
     from tifs_vss.nodes.base import message_type, topic_qos
     from tifs_vss.rig.graph_client import GraphClient, wait_for
 

@@ -28,8 +28,8 @@ from node_harness import same, wait_matched
 from test_node_servo_emulator import SAFETY, _frame
 from test_zenoh_link import free_port, read_event
 
-from tifs_vss import convert
 from tifs_vss.core import patch_panel, servo
+from tifs_vss.io import convert
 from tifs_vss.nodes.base import message_type, topic_qos
 from tifs_vss.rig.graph_client import GraphClient, wait_for
 from tifs_vss.stations import zenoh_link as zl

@@ -33,7 +33,7 @@ def test_defaults_are_unknown():
 
 @pytest.mark.parametrize("name", NAMES)
 def test_message_round_trip_is_exact(name):
-    from tifs_vss import convert
+    from tifs_vss.io import convert
 
     msg = populate(message_class(f"tifs_msgs/{name}")())
     if hasattr(msg, "header"):

@@ -12,9 +12,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tifs_vss import bag, sim_cli
+from tifs_vss import sim_cli
 from tifs_vss.core import batch
 from tifs_vss.core.config import config_dir
+from tifs_vss.io import bag
 
 SHORT = ["--duration", "1.5"]
 

@@ -25,9 +25,9 @@ from helpers.msg_samples import as_dict, message_class, populate
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from tifs_vss import convert
 from tifs_vss.core import msgdef, signals
 from tifs_vss.core.config import ConfigError
+from tifs_vss.io import convert
 from tifs_vss.rig.graph_client import wait_for
 from tifs_vss.stations import zenoh_link as zl
 
@@ -125,7 +125,7 @@ def test_cdr_special_values_round_trip():
     cmd = signals.SurfaceCommands(elevator=math.nan, source="model_following")
     msg = deserialize_message(zl.encode(cmd), message_class("tifs_msgs/SurfaceCommands"))
     assert math.isnan(msg.elevator) and msg.source == "model_following"
-    assert zl.decode("SurfaceCommands", zl.encode(cmd)).stamp == 0.0  # as tifs_vss.convert reads a zero stamp
+    assert zl.decode("SurfaceCommands", zl.encode(cmd)).stamp == 0.0  # as tifs_vss.io.convert reads a zero stamp
 
 
 _floats = st.floats(allow_nan=False, width=64)

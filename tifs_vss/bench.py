@@ -560,7 +560,7 @@ def run_rig(
 
 def _bag_timing(bag_path: Path) -> dict[str, dict[str, np.ndarray]]:
     """Per topic: frame, header stamp, log (receive) time and publish (source) time of every message [s]."""
-    from . import bag
+    from .io import bag
 
     cols: dict[str, tuple[list, list, list, list]] = {}
     reader = bag.BagReader(bag_path)
@@ -1235,8 +1235,8 @@ def _wait_quiet(bag_dir: Path, quiet_s: float, timeout: float) -> None:
 
 # --- reduce --------------------------------------------------------------------------------------------------
 def _synth_key(plan: Plan) -> str:
-    from . import bag
     from .core import patch_panel as pp
+    from .io import bag
 
     h = hashlib.sha256()
     h.update(f"{SYNTH_VERSION} {plan.reduce_scenario} {plan.reduce_segment} {plan.reduce_hours}".encode())
@@ -1249,8 +1249,8 @@ def _synth_key(plan: Plan) -> str:
 def synthesize_hour(segment: Path, out: Path, seconds: float, frame_rate: float, progress: Progress) -> dict:
     """A ``seconds``-long bag from a recorded segment, tiled: frame k of the output is frame k mod N of the
     segment with its header stamp, frame counter, log and publish times re-stamped to k / frame_rate, written
-    through :class:`tifs_vss.bag.BagWriter` (the recorder's writer), one message per topic per frame."""
-    from . import bag
+    through :class:`tifs_vss.io.bag.BagWriter` (the recorder's writer), one message per topic per frame."""
+    from .io import bag
 
     reader = bag.BagReader(segment)
     frames: dict[int, list[Any]] = {}

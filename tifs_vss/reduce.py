@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import bag
+from .io import bag
 from .reduce_data import PSD_FIGURES, BagData, load_bag, needed_signals
 from .reduce_figures import Figures, exceedance_figure, load_servos, psd_figure, time_history_figure
 from .reduce_findings import findings

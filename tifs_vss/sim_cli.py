@@ -12,7 +12,7 @@ For each scenario it prints the run (frames, rate, seed, gains, engagement), any
 following-error summary: RMS and peak errors in q, theta, alpha, n_z, p, phi, beta and r over the frames the
 law flew engaged, next to the model's own peak excursion from its engage values; then the speed (frames per
 second of wall time and the factor over real time). ``-o/--out DIR`` writes ``DIR/<scenario>/``, the bag format of
-the recorder (:mod:`tifs_vss.bag`: rosbag2 MCAP, every patch-panel topic, stamped in simulated time).
+the recorder (:mod:`tifs_vss.io.bag`: rosbag2 MCAP, every patch-panel topic, stamped in simulated time).
 
 Exit status: 0 every run flew without a trip, 1 a run tripped or never engaged, 2 bad input (one line
 naming what is wrong).
@@ -87,7 +87,7 @@ def settings_from_args(args: argparse.Namespace) -> batch.Settings:
 
 def write_bag(result: batch.Result, directory: str | Path) -> Path:
     """The run as a rosbag2 MCAP bag: every record on its patch-panel topic, log time = stamp (simulated)."""
-    from . import bag
+    from .io import bag
 
     sc = result.scenario
     cond = sc.flight_condition()

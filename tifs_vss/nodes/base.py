@@ -737,7 +737,7 @@ def topic_qos(prefix: str, panel: pp.PatchPanel | None = None):
 
 
 def message_type(prefix: str, panel: pp.PatchPanel | None = None):
-    from .. import convert
+    from ..io import convert
 
     panel = panel or pp.default()
     return convert.message_class(panel.topics[prefix].type)
@@ -978,7 +978,7 @@ class VssNode(_LifecycleNode):  # type: ignore[misc,valid-type]
             rejoin_rate=self.REJOIN_SPEEDUP * self.params["frame_rate"],
             upstream_ages=not isinstance(self, FrameMasterNode),
         )
-        from .. import convert
+        from ..io import convert
         from . import wire
 
         local = self._local_topics(inputs)
@@ -1098,7 +1098,7 @@ class VssNode(_LifecycleNode):  # type: ignore[misc,valid-type]
         input, the last reason on /diagnostics). An unusable message never reaches the block: the frame goes on
         without it (its age grows, and the safety trip trips on the age), so bad input is neither a crash nor
         silent. Bytes the compiled codec refuses take rclpy's path, which gives the reason."""
-        from .. import convert
+        from ..io import convert
 
         codec, frame_id, cls = self._intake[prefix]
         try:
@@ -1200,7 +1200,7 @@ class VssNode(_LifecycleNode):  # type: ignore[misc,valid-type]
         """Publish in the order of OUTPUTS: a downstream node triggers on the last one (real time). In a composed
         process the same bytes go to the local subscribers (local_bus), delivered once every output is published
         (``deliver``; the frame master delivers after it has timed its own publication)."""
-        from .. import convert
+        from ..io import convert
         from . import wire
 
         order = [p for p in self.OUTPUTS if p in outputs] + [p for p in outputs if p not in self.OUTPUTS]
@@ -1315,7 +1315,7 @@ def _deserialize(data: bytes, cls: type) -> Any:
     """rclpy's message of CDR bytes; InputRejectedError if they are not one."""
     from rclpy.serialization import deserialize_message
 
-    from .. import convert
+    from ..io import convert
 
     try:
         return deserialize_message(data, cls)

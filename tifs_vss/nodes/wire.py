@@ -2,14 +2,14 @@
 
 rclpy publishes a message by converting the Python object field by field into its C struct and serializing that,
 and takes one by deserializing into a C struct and building a Python object field by field (each field a
-checked property), which the node then copies into its record (:mod:`tifs_vss.convert`): four conversions of
+checked property), which the node then copies into its record (:mod:`tifs_vss.io.convert`): four conversions of
 every field of every message, tens of microseconds each. Here each tifs_msgs type is compiled once, from its
 ``.msg`` definition, into the source of two plain functions over :mod:`struct`:
 
 * ``encode(record) -> bytes``: the CDR of the record (XCDR1 little endian, as rmw_fastrtps writes it), published
   through ``Publisher.publish(bytes)``; the bytes are those rclpy would write but for the padding (zeros here);
 * ``decode(data, frame_id) -> record | None``: the record of a raw subscription's bytes, with every intake check
-  of :func:`tifs_vss.convert.received` on the way (no Inf in a float, a stamp that is a time, a frame counter
+  of :func:`tifs_vss.io.convert.received` on the way (no Inf in a float, a stamp that is a time, a frame counter
   below ``MAX_FRAME``, strings of at most ``MAX_STRING`` characters, the topic's header frame id); ``None`` when a
   check fails or the bytes do not parse, and the caller takes the message through ``convert.received`` to get the
   exact reason (the slow path runs only for messages that are refused anyway).
@@ -27,8 +27,8 @@ import struct
 from functools import cache
 from typing import Any
 
-from .. import convert
 from ..core import msgdef, signals
+from ..io import convert
 
 _CODES = msgdef.STRUCT_CODES
 _FLOAT_CODES = {"d", "f"}
@@ -170,7 +170,7 @@ class _Source:
 
 
 def _time(t: float) -> tuple[int, int]:
-    """(sec, nanosec) of a stamp, as :func:`tifs_vss.convert._time_to_msg` writes it (non-finite: 0, 0)."""
+    """(sec, nanosec) of a stamp, as :func:`tifs_vss.io.convert._time_to_msg` writes it (non-finite: 0, 0)."""
     if t is None or not math.isfinite(t):
         return 0, 0
     return divmod(int(round(t * 1e9)), 1_000_000_000)

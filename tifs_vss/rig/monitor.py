@@ -20,9 +20,9 @@ import rclpy
 from rclpy.experimental import EventsExecutor
 from rclpy.serialization import deserialize_message
 
-from .. import convert
 from ..core import analysis, signals, units
 from ..core import patch_panel as pp
+from ..io import convert
 from ..nodes import wire
 from ..nodes.base import message_type, topic_qos
 

@@ -12,7 +12,7 @@ sample stamp of the message (every tifs_msgs frame message carries ``header.stam
 without one the latest stamp seen, so a 10-s lockstep flight spans 10 s in a viewer, not the wall time the
 graph took to fly it. SIGINT and SIGTERM stop it cleanly: the bag is closed with its summary and
 ``metadata.yaml``. After a kill -9, ``tifs record --recover <bag>`` makes the bag valid again (see
-:func:`tifs_vss.bag.recover`).
+:func:`tifs_vss.io.bag.recover`).
 
 Its first line on stdout is the ready line (``tifs record: recording ...``: every subscription exists); after
 it, each time they change, it reports how many publishers each of its subscriptions has matched and which
@@ -42,10 +42,10 @@ from typing import Any
 
 import numpy as np
 
-from .. import bag
 from ..core import fdr as fdr_core
 from ..core import patch_panel as patch_panel_mod
 from ..core import signals
+from ..io import bag
 
 HELP = "record patch-panel topics to a crash-safe rosbag2 MCAP bag (optionally with the FDR channel table)"
 SUMMARY_PREFIX = "tifs-record-summary: "
@@ -238,7 +238,7 @@ class RecordingStopped(bag.BagError):
 
 
 class Recorder:
-    """The recording node: raw subscriptions into a :class:`tifs_vss.bag.BagWriter`.
+    """The recording node: raw subscriptions into a :class:`tifs_vss.io.bag.BagWriter`.
 
     A write that fails for good (``writer.failed``: a full disk) sets ``stop``: recording ends with the message
     rather than going on losing every message."""
@@ -585,7 +585,7 @@ class RecorderProcess:
         return RecordResult(self.output, self.popen.returncode, stats)
 
     def kill(self) -> None:
-        """SIGKILL (the crash case); :func:`tifs_vss.bag.recover` makes the bag valid afterwards."""
+        """SIGKILL (the crash case); :func:`tifs_vss.io.bag.recover` makes the bag valid afterwards."""
         if self.popen.poll() is None:
             self.popen.kill()
         self.popen.wait(timeout=10)

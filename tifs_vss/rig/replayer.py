@@ -36,8 +36,8 @@ from collections import defaultdict
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 
-from .. import bag
 from ..core import patch_panel as patch_panel_mod
+from ..io import bag
 
 HELP = "republish a bag onto DDS with its original timing (any rate, time window, topics) or in lockstep"
 SUMMARY_PREFIX = "tifs-replay-summary: "

@@ -3,7 +3,7 @@
 ``python -m tifs_vss.stations.foxglove_bridge [--port 8765]`` (started by ``tifs rig --foxglove``) advertises
 
 * every patch-panel topic (config/patch_panel.yaml) with its ``ros2msg`` schema (the complete definition, as
-  rosbag2 embeds it: :func:`tifs_vss.bag.message_definition`) and passes on the CDR bytes as they arrive;
+  rosbag2 embeds it: :func:`tifs_vss.io.bag.message_definition`) and passes on the CDR bytes as they arrive;
 * ``/tf`` (``tf2_msgs/msg/TFMessage``): REP-105 frames ``map`` (ENU) -> ``tifs/base_link`` and ``map`` ->
   ``model/base_link`` (FLU), from ``/tifs/state`` and ``/model/state``, so Foxglove's 3D panel shows both
   airplanes. The messages' own axes stay NED/FRD (the declared exception); the transform is where they meet
@@ -26,8 +26,8 @@ import time
 from pathlib import Path
 from typing import Any
 
-from .. import bag
 from ..core import patch_panel as pp
+from ..io import bag
 
 READY_LINE = "tifs foxglove: serving"
 LAYOUT_FILE = Path("layouts") / "foxglove_tifs_rig.json"

@@ -11,7 +11,7 @@ The downlink (:mod:`tifs_vss.nodes.telemetry_downlink`) sends ``tifs_msgs/Signal
   HTML and JavaScript drawing on a canvas, polling ``/data.json`` for new samples; no external assets;
 * **records** every sample as received (the CDR bytes, unchanged) into a bag (``--record DIR``) on topic
   ``/ground/telemetry`` with the receive time as log time and the sample's stamp as publish time, through
-  :class:`tifs_vss.bag.BagWriter` (readable by ``ros2 bag``, rosbags and Foxglove);
+  :class:`tifs_vss.io.bag.BagWriter` (readable by ``ros2 bag``, rosbags and Foxglove);
 * counts what it gets: samples, refused payloads, gaps in the frame sequence (samples the link lost);
 * offers the same live **Foxglove** view of the downlink as the rig's (``--foxglove [PORT]``, 127.0.0.1):
   ``/ground/telemetry`` with its ros2msg schema (:mod:`tifs_vss.stations.foxglove_bridge`).
@@ -210,7 +210,7 @@ def serve_web(chart: StripChart, port: int) -> ThreadingHTTPServer:
 
 def open_recorder(path: str | os.PathLike, rig: str, channels_hint: tuple[str, ...]):
     """The bag the station records into (a rosbag2 directory, MCAP storage)."""
-    from .. import bag
+    from ..io import bag
 
     writer = bag.BagWriter(
         path, custom_data={"recorded_by": "tifs ground", "rig": rig, "channels": ",".join(channels_hint)}

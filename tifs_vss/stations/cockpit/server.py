@@ -66,7 +66,7 @@ class CockpitHub:
         self.pages = 0
 
     def _on_raw(self, prefix: str):
-        from ...bag import BagError, peek_header
+        from ...io.bag import BagError, peek_header
 
         def on_message(data: bytes) -> None:
             try:
@@ -88,7 +88,7 @@ class CockpitHub:
         """The record of ``frame`` (None: the newest) of a topic, or None."""
         from rclpy.serialization import deserialize_message
 
-        from ... import convert
+        from ...io import convert
 
         with self._lock:
             buf = self._raw[prefix]

@@ -36,8 +36,8 @@ from mcap.records import Channel, Chunk, Footer, Header, Message, Metadata, Sche
 from mcap.writer import CompressionType, IndexType
 from mcap.writer import Writer as McapWriter
 
-from .core import msgdef, signals
-from .core import patch_panel as patch_panel_mod
+from ...core import msgdef, signals
+from ...core import patch_panel as patch_panel_mod
 
 ROS_DISTRO = "kilted"
 METADATA_VERSION = 9
@@ -45,7 +45,7 @@ SCHEMA_ENCODING = "ros2msg"
 MESSAGE_ENCODING = "cdr"
 DELIMITER = "=" * 80 + "\n"
 MAGIC = b"\x89MCAP0\r\n"
-LIBRARY = "tifs_vss.bag"
+LIBRARY = "tifs_vss.io.bag"
 DEFAULT_CHUNK_SIZE = 64 * 1024  # [bytes]; about 0.1 s of the full graph at 100 Hz
 DEFAULT_FLUSH_INTERVAL = 0.1  # [s]; bounds the data lost to a kill -9
 COMPRESSIONS = ("none", "lz4", "zstd")
@@ -243,7 +243,7 @@ def _has_header_and_frame(type_name: str) -> bool:
 
 
 def _time_dict(t: float) -> dict:
-    # as tifs_vss.convert: NaN (unknown) is the zero time
+    # as tifs_vss.io.convert: NaN (unknown) is the zero time
     if t is None or not math.isfinite(t):
         return {"sec": 0, "nanosec": 0}
     ns = int(round(t * 1e9))
@@ -1807,7 +1807,7 @@ def read_signals(
     meta: dict[str, tuple[str, str, str, str]] = {}
     for name in names:
         if name.startswith("fdr:"):
-            from .core.fdr import FDR_TOPIC
+            from ...core.fdr import FDR_TOPIC
 
             topic, field, unit, desc = FDR_TOPIC, name[4:], panel.signal(name[4:]).unit, "FDR channel"
         else:

@@ -1,6 +1,6 @@
 """Columns of many CDR messages of one type at once: the messages that share the first one's layout (the same
 string and sequence lengths, so every field at the same offset) are read as numpy columns straight from their
-bytes, one strided view per field; the others are left to the per-message decoder (:class:`tifs_vss.bag.CdrCodec`).
+bytes, one strided view per field; the others are left to the per-message decoder (:class:`tifs_vss.io.bag.CdrCodec`).
 The reduction's fast path (docs/data.md)."""
 
 from __future__ import annotations
@@ -9,9 +9,9 @@ import struct
 
 import numpy as np
 
-from . import bag
-from .bag import BagError, CdrCodec
-from .core import patch_panel as patch_panel_mod
+from ...core import patch_panel as patch_panel_mod
+from .. import bag
+from . import BagError, CdrCodec
 
 _DTYPES = {"d": "<f8", "f": "<f4", "q": "<i8", "Q": "<u8", "i": "<i4", "I": "<u4", "h": "<i2", "H": "<u2"}
 _DTYPES.update({"b": "i1", "B": "u1", "?": "?"})
@@ -85,10 +85,10 @@ def columns(codec: CdrCodec, payloads: list[bytes], paths: list[str]) -> tuple[d
 
 
 def read_signals(reader: bag.BagReader, names: list[str]) -> dict[str, bag.Series]:
-    """:func:`tifs_vss.bag.read_signals` of patch-panel names, decoded by columns: the bag is read once, each
+    """:func:`tifs_vss.io.bag.read_signals` of patch-panel names, decoded by columns: the bag is read once, each
     topic's messages gathered, then decoded at once (:func:`columns`), the rare message of another layout one by
     one. Same series, same read problems; a topic whose schema the compiled codec does not cover, and FDR
-    channels, go through :func:`tifs_vss.bag.read_signals`."""
+    channels, go through :func:`tifs_vss.io.bag.read_signals`."""
     panel = patch_panel_mod.default()
     meta = {n: bag._resolve_signal(n, panel) for n in names if not n.startswith("fdr:")}
     by_topic: dict[str, list[str]] = {}

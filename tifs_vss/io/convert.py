@@ -23,7 +23,7 @@ import math
 from functools import cache
 from typing import Any
 
-from .core import signals
+from ..core import signals
 
 MAX_STRING = 256  # [characters] of any string field: names, sources and one-line messages are far shorter
 MAX_FRAME = 2**40  # frame counters beyond this (348 years at 100 Hz) are corrupt

@@ -1,8 +1,8 @@
 """The sample bags in ``bags/``: short flights made by the project's own runs, small enough for git.
 
-``python -m tifs_vss.sample_bags [NAME ...] [--out bags]`` makes them again (all by default); bags/README.md
+``python -m tifs_vss.io.sample_bags [NAME ...] [--out bags]`` makes them again (all by default); bags/README.md
 says what each is. Each bag is what the run wrote (the rig's recorder over DDS, or the batch simulator's
-writer), copied with lz4 chunks (:func:`tifs_vss.bag.copy_bag`: the same CDR bytes and times) and labelled
+writer), copied with lz4 chunks (:func:`tifs_vss.io.bag.copy_bag`: the same CDR bytes and times) and labelled
 in its custom data. The rig bags need a ROS 2 domain of their own: set ``ROS_DOMAIN_ID`` and
 ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` as ``scripts/env.sh`` does.
 
@@ -24,8 +24,8 @@ from pathlib import Path
 
 import yaml
 
+from ..core.config import repo_root, resolve
 from . import bag
-from .core.config import repo_root, resolve
 
 Q_TRIP_LIMIT = 1.0  # [deg/s] the test limit of the tripped sample: the elevator step's q peaks at 1.24 deg/s
 
@@ -48,7 +48,7 @@ def q_limit_safety_config(path: str | os.PathLike, limit_deg_s: float = Q_TRIP_L
     )
     path = Path(path)
     path.write_text(
-        f"# config/safety.yaml with |tifs.q| <= {limit_deg_s:g} deg/s added (tifs_vss.sample_bags)\n"
+        f"# config/safety.yaml with |tifs.q| <= {limit_deg_s:g} deg/s added (tifs_vss.io.sample_bags)\n"
         + yaml.safe_dump(cfg, sort_keys=False)
     )
     return path
@@ -82,8 +82,8 @@ def _rig(scenario: str, duration: float, *params: str) -> Callable[[Path, Path],
 
 def _sim(scenario: str, duration: float | None, alleviation: bool | None = None, topics=None):
     def make(work: Path, out: Path) -> Path:
-        from .core import batch, model_following
-        from .sim_cli import write_bag
+        from ..core import batch, model_following
+        from ..sim_cli import write_bag
 
         sim = batch.BatchSimulator(scenario, batch.Settings(duration=duration))
         if alleviation is False:  # the VSS's gust-compensation switches open (model following, eq. 5.5)
@@ -162,7 +162,7 @@ def make(names: list[str] | None = None, out: str | os.PathLike | None = None) -
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog="python -m tifs_vss.sample_bags", description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(prog="python -m tifs_vss.io.sample_bags", description=__doc__.splitlines()[0])
     p.add_argument("names", nargs="*", help=f"samples to make (default all): {[s.name for s in SAMPLES]}")
     p.add_argument("--out", help="directory (default bags/ of the checkout)")
     args = p.parse_args(argv)
