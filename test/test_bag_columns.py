@@ -9,9 +9,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tifs_vss import reduce_data
 from tifs_vss.io import bag
 from tifs_vss.io.bag import columns as bag_columns
+from tifs_vss.reduction import data as reduce_data
 
 BAGS = Path(__file__).resolve().parents[1] / "bags"
 AFTER_STRINGS = ["vss.state", "/vss/status:value", "/vss/status:limit", "/vss/status:trip_frame"]

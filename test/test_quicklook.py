@@ -7,7 +7,8 @@ import matplotlib.image as mpimg
 import pytest
 from data_synthetic import SyntheticFlight, write_bag
 
-from tifs_vss import cli, quicklook
+from tifs_vss import cli
+from tifs_vss.reduction import quicklook
 from tifs_vss.rig import recorder as record
 
 EIGHT = "tifs.q,model_tcg.q,tifs.alpha,tifs.n_z_pilot,servo.elevator.position,gust.alpha_g,/tifs/state:theta,fdr:tifs.q"

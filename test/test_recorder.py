@@ -80,7 +80,7 @@ def test_records_every_message_of_a_real_publisher(tmp_path, ros_env):
     q = bag.read_signals(reader, ["fdr:tifs.q", "tifs.q"])
     assert len(q["fdr:tifs.q"].values) == n
     # and the reduction reads the recorder's bag like any other
-    from tifs_vss import reduce
+    from tifs_vss.reduction import report as reduce
 
     index = reduce.reduce([out], tmp_path / "report", progress=False)
     rep = json.loads((index.parent / "report.json").read_text())

@@ -21,9 +21,10 @@ from data_synthetic import (
     write_bag,
 )
 
-from tifs_vss import cli, reduce
+from tifs_vss import cli
 from tifs_vss.core import analysis, batch
 from tifs_vss.core.config import config_dir
+from tifs_vss.reduction import report as reduce
 
 pytestmark = pytest.mark.slow
 ALLEVIATION = 0.8  # the on flight's TIFS gust response is (1 - 0.8) of the off flight's: 0.04 of its power

@@ -15,9 +15,10 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from tifs_vss import reduce, sim_cli
+from tifs_vss import sim_cli
 from tifs_vss.core import batch, reduction
 from tifs_vss.core.config import config_dir
+from tifs_vss.reduction import report as reduce
 
 pytestmark = pytest.mark.slow
 BAGS = Path(__file__).resolve().parents[1] / "bags"

@@ -33,8 +33,8 @@ from pathlib import Path
 import pytest
 from conftest import ROOT
 
-from tifs_vss import reduce
 from tifs_vss.io import bag
+from tifs_vss.reduction import report as reduce
 from tifs_vss.rig import recorder as record
 from tifs_vss.rig import replayer as replay
 

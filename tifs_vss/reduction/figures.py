@@ -11,10 +11,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .core import analysis, reduction
-from .core import servo as servo_mod
-from .quicklook import display_unit
-from .reduce_data import (
+from ..core import analysis, reduction
+from ..core import servo as servo_mod
+from .data import (
     ENGAGE_SETTLE,
     INPUTS,
     LATERAL,
@@ -29,6 +28,7 @@ from .reduce_data import (
     scale,
     slug,
 )
+from .quicklook import display_unit
 
 # -- figures -------------------------------------------------------------------------------------------
 

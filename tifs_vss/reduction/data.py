@@ -10,9 +10,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .core import analysis
-from .io import bag
-from .io.bag import columns as bag_columns
+from ..core import analysis
+from ..io import bag
+from ..io.bag import columns as bag_columns
 
 # (field, label) of the model-following pages (Figures 5.1 to 5.7); model_tcg.<field> against tifs.<field>
 LONGITUDINAL = [

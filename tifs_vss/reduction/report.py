@@ -19,12 +19,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .io import bag
-from .reduce_data import PSD_FIGURES, BagData, load_bag, needed_signals
-from .reduce_figures import Figures, exceedance_figure, load_servos, psd_figure, time_history_figure
-from .reduce_findings import findings
-from .reduce_html import page
-from .reduce_tables import (
+from ..io import bag
+from .data import PSD_FIGURES, BagData, load_bag, needed_signals
+from .figures import Figures, exceedance_figure, load_servos, psd_figure, time_history_figure
+from .findings import findings
+from .html import page
+from .tables import (
     detect_inputs,
     drift_table,
     exceedance_rows,

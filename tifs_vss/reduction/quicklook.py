@@ -15,7 +15,7 @@ import os
 import sys
 from pathlib import Path
 
-from .io import bag
+from ..io import bag
 
 HELP = "strip chart of any 8 channels of a bag (the ground playback unit's Brush recorder) to PNG or a window"
 MAX_CHANNELS = 8

@@ -8,12 +8,11 @@ import functools
 import numpy as np
 from scipy import signal as sps
 
-from .core import analysis, reduction
-from .core import fdr as fdr_mod
-from .core import safety as safety_mod
-from .core import servo as servo_mod
-from .quicklook import display_unit
-from .reduce_data import (
+from ..core import analysis, reduction
+from ..core import fdr as fdr_mod
+from ..core import safety as safety_mod
+from ..core import servo as servo_mod
+from .data import (
     AXIS_GROUP,
     ENGAGE_SETTLE,
     ERRORS,
@@ -32,6 +31,7 @@ from .reduce_data import (
     _sign,
     scale,
 )
+from .quicklook import display_unit
 
 
 def _following_pairs(data: BagData):

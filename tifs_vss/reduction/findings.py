@@ -4,8 +4,8 @@ channels that did not move, and band powers of the spectra compared (report Figu
 
 from __future__ import annotations
 
-from .core import reduction
-from .reduce_figures import BANDS
+from ..core import reduction
+from .figures import BANDS
 
 LABELS = {
     "q": "q",
