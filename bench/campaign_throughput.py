@@ -4,7 +4,7 @@
 The campaign is config/campaigns/rice_section_4_4_4.yaml cut to ``seeds`` seeds of ``duration`` counted seconds,
 ``members`` seeds a task (the Section 4.4.4 Monte Carlo flight). For each worker count a LocalCluster is started,
 each worker warmed (imports, the plan's inputs) by one task that is not timed, and then every task is flown
-through the campaign runner (``tifs_vss.campaign_runner.run_distributed``): throughput = member-flights per second
+through the campaign runner (``tifs_vss.cli.campaign_runner.run_distributed``): throughput = member-flights per second
 of wall time from the first submit to the last row. The rounds interleave the worker counts, so a noisy
 neighbour on the shared machine hits both; the ratio is of medians over the rounds::
 
@@ -28,7 +28,7 @@ from typing import Any
 
 import yaml
 
-from tifs_vss import campaign_runner as runner
+from tifs_vss.cli import campaign_runner as runner
 from tifs_vss.core import campaign
 from tifs_vss.core.config import config_dir
 

@@ -1,4 +1,4 @@
-"""``tifs campaign`` (tifs_vss/campaign.py, campaign_runner.py, core/campaign.py) on real parts: the campaign
+"""``tifs campaign`` (tifs_vss/cli/campaign.py, campaign_runner.py, core/campaign.py) on real parts: the campaign
 file checked once with one line; a LocalCluster of 2 worker processes equal to the serial run seed for seed; a
 ``dask scheduler`` and ``dask worker`` processes started as a user starts them (127.0.0.1, explicit ports, no
 dashboard), one worker SIGKILLed while it flies a task, the task flown again elsewhere and written once; a
@@ -18,7 +18,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from tifs_vss.campaign_runner import STORE
+from tifs_vss.cli.campaign_runner import STORE
 from tifs_vss.rig.graph_client import wait_for
 
 ROOT = Path(__file__).resolve().parents[1]

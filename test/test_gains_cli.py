@@ -1,4 +1,4 @@
-"""`tifs gains` (tifs_vss/gains_cli.py): synthesize with --json and --write, show, compare, exit statuses.
+"""`tifs gains` (tifs_vss/cli/gains.py): synthesize with --json and --write, show, compare, exit statuses.
 
 One real `tifs` process checks the console entry point end to end; the rest call the module's main()."""
 
@@ -12,7 +12,7 @@ import sys
 
 import pytest
 
-from tifs_vss import gains_cli
+from tifs_vss.cli import gains as gains_cli
 from tifs_vss.core import gain_synthesis as gs
 from tifs_vss.core.units import DEG
 

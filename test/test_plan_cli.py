@@ -1,4 +1,4 @@
-"""`tifs plan` (tifs_vss/plan.py): the HTML report with its PNG figures and JSON, the text summary, flags over
+"""`tifs plan` (tifs_vss/cli/plan.py): the HTML report with its PNG figures and JSON, the text summary, flags over
 condition files, and the exit statuses (0 planned, 1 a section failed, 2 bad input)."""
 
 from __future__ import annotations
@@ -9,7 +9,8 @@ import subprocess
 
 import pytest
 
-from tifs_vss import cli, plan
+from tifs_vss import cli
+from tifs_vss.cli import plan
 from tifs_vss.core import planner
 
 MODEL = "models/bomber_table_3_1.yaml"

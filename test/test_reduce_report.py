@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from tifs_vss import sim_cli
+from tifs_vss.cli import sim as sim_cli
 from tifs_vss.core import batch, reduction
 from tifs_vss.core.config import config_dir
 from tifs_vss.reduction import report as reduce

@@ -1,4 +1,4 @@
-"""`tifs sim` (tifs_vss/sim_cli.py): text and JSON summaries, several scenarios per command, bags read back by an
+"""`tifs sim` (tifs_vss/cli/sim.py): text and JSON summaries, several scenarios per command, bags read back by an
 independent reader (rosbags), the progress bar, ensembles, and the exit statuses (0 flown, 1 tripped, 2 bad input).
 Runs are short (--duration just past the 1 s engage) to keep the suite fast; test_batch.py flies them in full."""
 
@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tifs_vss import sim_cli
+from tifs_vss.cli import sim as sim_cli
 from tifs_vss.core import batch
 from tifs_vss.core.config import config_dir
 from tifs_vss.io import bag

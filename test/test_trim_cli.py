@@ -1,4 +1,4 @@
-"""`tifs trim` (tifs_vss/trim_cli.py): text and JSON output, flags over condition files, exit statuses."""
+"""`tifs trim` (tifs_vss/cli/trim.py): text and JSON output, flags over condition files, exit statuses."""
 
 import json
 import subprocess
@@ -6,7 +6,7 @@ import sys
 
 import pytest
 
-from tifs_vss import trim_cli
+from tifs_vss.cli import trim as trim_cli
 from tifs_vss.core.units import DEG, KT
 
 

@@ -59,7 +59,7 @@ from typing import Any
 
 import numpy as np
 
-from . import progress as progress_mod
+from .cli import progress as progress_mod
 from .core.config import config_dir, repo_root
 from .rig import ros_domain
 
@@ -158,7 +158,7 @@ TINY = Plan(
 
 # --- small helpers -------------------------------------------------------------------------------------------
 class Progress:
-    """The benchmarks' progress (:mod:`tifs_vss.progress`): a bar over the benchmarks, and above it one line per
+    """The benchmarks' progress (:mod:`tifs_vss.cli.progress`): a bar over the benchmarks, and above it one line per
     step (elapsed time of the whole invocation, benchmark, what is happening). Silent when stderr is not a
     terminal, unless ``show="on"``; ``quiet`` silences it."""
 

@@ -4,7 +4,7 @@ flown by :func:`run_task` into one row of scalars (the following errors, the tri
 A task is a pure function of its parameters: the same task gives the same row in any process, in any order,
 on any worker, so a campaign run on a cluster equals the serial run seed for seed, and a task retried after a
 lost worker gives the row it would have given. Its ``key`` is a hash of those parameters (not of its place in
-the grid), the identity by which a store knows a finished task. The runner (``tifs_vss.campaign``) schedules
+the grid), the identity by which a store knows a finished task. The runner (``tifs_vss.cli.campaign``) schedules
 the tasks (serially or on Dask) and streams the rows to a store; this module has no scheduler in it.
 
 A campaign file (docs/batch.md, "tifs campaign")::

@@ -398,7 +398,7 @@ def graph_markdown(desc: RigDescription) -> str:
 
 
 def _topic_table(panel: pp.PatchPanel) -> str:
-    from ..patch_panel_cli import markdown_topics
+    from ..cli.patch_panel import markdown_topics
 
     return markdown_topics(panel)
 

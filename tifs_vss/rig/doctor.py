@@ -30,7 +30,7 @@ runs both against a graph that is up (or ``--static`` only, nothing started).
   publisher when any node uses sim time.
 
 Exit status: 0 all passed (warnings allowed), 1 a check of the graph failed, 2 a configuration or parameter error
-in the files (the rig's status for the same errors). The command is :mod:`tifs_vss.doctor_cli`; ``tifs rig`` calls
+in the files (the rig's status for the same errors). The command is :mod:`tifs_vss.cli.doctor`; ``tifs rig`` calls
 the checks here.
 
 Late imports, for start-up time (``tifs --help`` loads every command): rclpy (the node classes, QoS and parameter

@@ -1,7 +1,7 @@
 # PYTHON_ARGCOMPLETE_OK
-"""The ``tifs`` command: one entry point, one subcommand per tool module.
+"""The ``tifs`` command: one module per subcommand, named as the command, and the helpers they share.
 
-Each subcommand lives in its own module with ``HELP``, ``add_arguments(parser)`` and ``run(args) -> int``.
+Each subcommand module has ``HELP``, ``add_arguments(parser)`` and ``run(args) -> int``.
 A subcommand whose module is not written yet says so and exits with status 2; it never pretends. Shell
 completion of the subcommands, their options and the scenario names: argcomplete
 (``eval "$(register-python-argcomplete tifs)"``).
@@ -18,22 +18,22 @@ import argcomplete
 
 # subcommand -> module, in the order a user meets them
 SUBCOMMANDS: dict[str, str] = {
-    "trim": "tifs_vss.trim_cli",
-    "gains": "tifs_vss.gains_cli",
-    "sim": "tifs_vss.sim_cli",
+    "trim": "tifs_vss.cli.trim",
+    "gains": "tifs_vss.cli.gains",
+    "sim": "tifs_vss.cli.sim",
     "rig": "tifs_vss.rig.bringup",
     "cockpit": "tifs_vss.stations.cockpit.server",
     "record": "tifs_vss.rig.recorder",
     "replay": "tifs_vss.rig.replayer",
     "quicklook": "tifs_vss.reduction.quicklook",
     "reduce": "tifs_vss.reduction.report",
-    "plan": "tifs_vss.plan",
-    "campaign": "tifs_vss.campaign",
+    "plan": "tifs_vss.cli.plan",
+    "campaign": "tifs_vss.cli.campaign",
     "servo-box": "tifs_vss.stations.servo_box",
     "ground": "tifs_vss.stations.ground",
     "certs": "tifs_vss.stations.certs",
-    "doctor": "tifs_vss.doctor_cli",
-    "patch-panel": "tifs_vss.patch_panel_cli",
+    "doctor": "tifs_vss.cli.doctor",
+    "patch-panel": "tifs_vss.cli.patch_panel",
     "bench": "tifs_vss.bench",
 }
 
@@ -56,7 +56,7 @@ def version() -> str:
 
 
 def _scenario_names(**_kwargs) -> list[str]:
-    from .core import scenario
+    from ..core import scenario
 
     return scenario.names()
 
@@ -88,7 +88,7 @@ def build_parser() -> tuple[argparse.ArgumentParser, dict[str, object]]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from .core.config import ConfigError
+    from ..core.config import ConfigError
 
     parser, modules = build_parser()
     argcomplete.autocomplete(parser)  # returns at once unless the shell asks for completions
@@ -108,7 +108,3 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"tifs {args.command}: interrupted", file=sys.stderr)
         return 130
-
-
-if __name__ == "__main__":
-    sys.exit(main())

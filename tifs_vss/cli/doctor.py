@@ -14,10 +14,10 @@ import time
 from dataclasses import asdict
 from typing import Any
 
-from .core import scenario as scenario_mod
-from .rig import bringup as rig
-from .rig.doctor import graph_checks, report, static_checks
-from .rig.graph_client import GraphClient, wait_for
+from ..core import scenario as scenario_mod
+from ..rig import bringup as rig
+from ..rig.doctor import graph_checks, report, static_checks
+from ..rig.graph_client import GraphClient, wait_for
 
 HELP = "pre-flight check: configs, parameters, safety-trip coverage; live graph: nodes, QoS, type hashes, clocks"
 

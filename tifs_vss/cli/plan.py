@@ -27,10 +27,10 @@ from typing import Any
 
 import numpy as np
 
-from .core import planner
-from .core.config import ConfigError
-from .core.units import DEG
-from .trim_cli import condition_from_args, parse_quantity
+from ..core import planner
+from ..core.config import ConfigError
+from ..core.units import DEG
+from .trim import condition_from_args, parse_quantity
 
 HELP = "capability planner: the envelope over which the TIFS can simulate a model aircraft (report III, IV)"
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from .core import patch_panel
+from ..core import patch_panel
 
 HELP = "print the VSS patch panel: topics, signals, units and source nodes"
 

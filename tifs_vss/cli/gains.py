@@ -26,10 +26,10 @@ import argparse
 import json
 import sys
 
-from .core import gain_synthesis as gs
-from .core.config import ConfigError
-from .core.trim import TrimError
-from .trim_cli import add_condition_arguments, condition_from_args, parse_quantity
+from ..core import gain_synthesis as gs
+from ..core.config import ConfigError
+from ..core.trim import TrimError
+from .trim import add_condition_arguments, condition_from_args, parse_quantity
 
 HELP = "synthesize, show, compare or write model-following gain sets (feedforward, gust compensation, feedback)"
 

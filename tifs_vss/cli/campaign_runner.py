@@ -19,8 +19,8 @@ from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any
 
-from .core import campaign as campaign_mod
-from .core.config import ConfigError
+from ..core import campaign as campaign_mod
+from ..core.config import ConfigError
 
 STORE = "results.jsonl"
 META = "campaign.json"

@@ -29,11 +29,11 @@ from typing import Any, TextIO
 
 import numpy as np
 
+from ..core import batch, factory
+from ..core import scenario as scenario_mod
+from ..core.config import ConfigError, exit_on_config_error
+from ..core.signals import VssStatus
 from . import progress as progress_mod
-from .core import batch, factory
-from .core import scenario as scenario_mod
-from .core.config import ConfigError, exit_on_config_error
-from .core.signals import VssStatus
 
 HELP = "fly scenarios through the closed-loop batch simulator (no ROS); print following errors; write bags"
 
@@ -87,7 +87,7 @@ def settings_from_args(args: argparse.Namespace) -> batch.Settings:
 
 def write_bag(result: batch.Result, directory: str | Path) -> Path:
     """The run as a rosbag2 MCAP bag: every record on its patch-panel topic, log time = stamp (simulated)."""
-    from .io import bag
+    from ..io import bag
 
     sc = result.scenario
     cond = sc.flight_condition()
@@ -318,8 +318,8 @@ def campaign_ensemble(sc, args: argparse.Namespace, settings: batch.Settings) ->
     of :func:`ensemble_report` from the rows (rms and peaks per member, trips and their causes)."""
     import time
 
+    from ..core import campaign
     from . import campaign_runner
-    from .core import campaign
 
     seeds = [sc.seed + i for i in range(args.ensemble)]
     workers = args.workers or 1
@@ -385,7 +385,7 @@ def rows_report(sc, rows: list[dict[str, Any]], wall: float) -> dict[str, Any]:
 
 @exit_on_config_error
 def main(argv: list[str] | None = None) -> int:
-    """``python -m tifs_vss.sim_cli`` (the same as ``tifs sim``); a ConfigError exits with status 2."""
+    """``python -m tifs_vss.cli.sim`` (the same as ``tifs sim``); a ConfigError exits with status 2."""
     parser = argparse.ArgumentParser(prog="tifs sim", description=HELP)
     add_arguments(parser)
     return run(parser.parse_args(argv))

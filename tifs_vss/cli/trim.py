@@ -19,11 +19,11 @@ import math
 import re
 import sys
 
-from .core import units
-from .core.aircraft import load_aircraft
-from .core.config import ConfigError
-from .core.linearize import linearize
-from .core.trim import AIRSPEED_KINDS, FlightCondition, TrimError, load_condition, trim
+from ..core import units
+from ..core.aircraft import load_aircraft
+from ..core.config import ConfigError
+from ..core.linearize import linearize
+from ..core.trim import AIRSPEED_KINDS, FlightCondition, TrimError, load_condition, trim
 
 HELP = "trim the TIFS or a model aircraft at a flight condition; print the trim and the dimensional derivatives"
 

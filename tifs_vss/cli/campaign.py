@@ -27,11 +27,11 @@ from typing import Any
 
 import numpy as np
 
+from ..core import campaign as campaign_mod
+from ..core import units
+from ..core.config import ConfigError, exit_on_config_error
 from . import campaign_runner as runner
 from . import progress as progress_mod
-from .core import campaign as campaign_mod
-from .core import units
-from .core.config import ConfigError, exit_on_config_error
 
 HELP = "run a Monte Carlo campaign (a YAML grid of flights) on Dask; resumable store; exceedance report"
 
