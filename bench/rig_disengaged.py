@@ -19,6 +19,7 @@ from pathlib import Path
 
 from tifs_vss.core import scenario as scenario_mod
 from tifs_vss.rig import bringup as rig_mod
+from tifs_vss.rig import description as rig_description
 
 
 class DisengagedRig(rig_mod.Rig):
@@ -35,11 +36,11 @@ class DisengagedRig(rig_mod.Rig):
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--scenario", required=True)
-    p.add_argument("--clock", default="realtime", choices=rig_mod.CLOCKS)
+    p.add_argument("--clock", default="realtime", choices=rig_description.CLOCKS)
     p.add_argument("--out")
     p.add_argument("--no-record", action="store_true")
     a = p.parse_args(argv)
-    desc = rig_mod.load()
+    desc = rig_description.load()
     sc = scenario_mod.load(a.scenario)
     r = DisengagedRig(desc, sc, clock=a.clock, out_dir=Path(a.out) if a.out else None, record=not a.no_record)
     return r.run()

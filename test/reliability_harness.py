@@ -50,6 +50,8 @@ from tifs_vss.core import patch_panel
 from tifs_vss.core import scenario as scenario_mod
 from tifs_vss.core.config import Section
 from tifs_vss.rig import bringup as rig_mod
+from tifs_vss.rig import description as rig_description
+from tifs_vss.rig import processes as rig_processes
 
 HERE = Path(__file__).resolve().parent
 SHIM_SOURCE = HERE / "clock_step_shim.c"
@@ -422,7 +424,7 @@ class FaultGraph:
         if self.shim is not None:
             self.env["LD_PRELOAD"] = str(self.shim)
             self.env["TIFS_CLOCK_SHIFT_DIR"] = str(self.shift_dir)
-        self.desc = rig_mod.load()
+        self.desc = rig_description.load()
         self.sc = scenario_mod.load(scenario)
         self.log = log or io.StringIO()
         self.rig = rig_mod.Rig(
@@ -434,7 +436,7 @@ class FaultGraph:
             extra_params=extra_params or {},
             env=self.env,
             log=self.log,
-            layout=rig_mod.SEPARATE,  # every node a process of its own: a fault hits one node
+            layout=rig_description.SEPARATE,  # every node a process of its own: a fault hits one node
         )
         self.observer: Observer | None = None
         self.bounds = Bounds.from_config()
@@ -493,9 +495,9 @@ class FaultGraph:
         old.popen.wait(timeout=10)
         old.close()
         spec = self.desc.node(name)
-        cmd = rig_mod.node_command(self.desc, spec, scenario=self.sc, clock="lockstep")
+        cmd = rig_description.node_command(self.desc, spec, scenario=self.sc, clock="lockstep")
         log = self.out_dir / "rig" / "logs" / f"{name}.restarted.log"
-        self.rig.children[name] = rig_mod.Child(name, [name], cmd, log, self.env)
+        self.rig.children[name] = rig_processes.Child(name, [name], cmd, log, self.env)
         c = self.client
         deadline = time.monotonic() + self.desc.timeouts["start"]
         while c.get_state(name, 0.5) != "unconfigured":
@@ -838,7 +840,7 @@ class Flood:
     re-published at the highest rate one rclpy process reaches, for ``duration`` seconds (``babble()``)."""
 
     def __init__(self, graph: FaultGraph, node: str, duration: float = FLOOD):
-        cls = rig_mod.node_class(graph.desc.node(node).executable)
+        cls = rig_description.node_class(graph.desc.node(node).executable)
         panel = graph.observer.panel
         self.prefixes = [i.prefix for i in cls.INPUTS if panel.topics[i.prefix].source != "patch"]
         cmd = [sys.executable, __file__, "--babble", *self.prefixes, "--duration", str(duration)]

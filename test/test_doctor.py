@@ -21,12 +21,13 @@ from conftest import ROOT
 
 from tifs_vss.core import scenario as scenario_mod
 from tifs_vss.rig import bringup as rig_mod
+from tifs_vss.rig import description as rig_description
 from tifs_vss.rig import doctor
 
 
 @pytest.fixture(scope="module")
 def desc():
-    return rig_mod.load()
+    return rig_description.load()
 
 
 @pytest.fixture(scope="module")

@@ -18,19 +18,23 @@ from node_harness import same
 
 from tifs_vss.core import batch, patch_panel
 from tifs_vss.io import bag
-from tifs_vss.rig import bringup as rig
+from tifs_vss.rig import description as rig_description
 
-DESC = rig.load()
+DESC = rig_description.load()
 pytestmark = [
     pytest.mark.slow,
     pytest.mark.skipif(
-        not all(rig.node_class(n.executable) is not None for n in DESC.nodes), reason="a node is not written yet"
+        not all(rig_description.node_class(n.executable) is not None for n in DESC.nodes),
+        reason="a node is not written yet",
     ),
 ]
 DURATION = 4.0  # [s]: engaged at 1 s, the elevator step at 3 s
 
 
-@pytest.mark.parametrize("layout", [DESC.layout, rig.SEPARATE] if DESC.layout != rig.SEPARATE else [rig.SEPARATE])
+@pytest.mark.parametrize(
+    "layout",
+    [DESC.layout, rig_description.SEPARATE] if DESC.layout != rig_description.SEPARATE else [rig_description.SEPARATE],
+)
 def test_lockstep_graph_equals_the_batch_simulator_frame_for_frame(tmp_path, ros_env, layout):
     """In the default layout (nodes composed into processes) and with every node a process of its own."""
     out = tmp_path / "run"

@@ -11,7 +11,7 @@ import sys
 import pytest
 
 from tifs_vss.nodes import realtime
-from tifs_vss.rig import bringup as rig
+from tifs_vss.rig import description as rig_description
 from tifs_vss.rig.processes import Scheduling
 
 PROBE = (
@@ -27,7 +27,7 @@ def _probe(preexec) -> tuple[int, int, int]:
 
 
 def test_the_recorder_and_monitor_are_not_fifo_and_say_their_nice():
-    spec = rig.load().realtime
+    spec = rig_description.load().realtime
     assert spec.priorities["recorder"] == 0 and spec.priorities["monitor"] == 0
     sched = Scheduling.plan(spec, "realtime")
     if not sched.active:
@@ -42,7 +42,7 @@ def test_a_child_runs_fifo_at_its_priority_or_normal_at_its_nice():
     ok, why = realtime.fifo_permitted(50)
     if not ok or os.geteuid() != 0:
         pytest.skip(f"needs SCHED_FIFO and a negative nice: {why or 'not root'}")
-    sched = Scheduling.plan(rig.load().realtime, "realtime")
+    sched = Scheduling.plan(rig_description.load().realtime, "realtime")
     policy, prio, _ = _probe(sched.preexec(sched.priority(["nodes"])))
     assert (policy, prio) == (os.SCHED_FIFO, 50)
     policy, prio, nice = _probe(sched.preexec(sched.priority(["recorder"]), sched.nice.get("recorder")))

@@ -20,24 +20,26 @@ from conftest import ROOT
 
 from tifs_vss.core import batch, scenario
 from tifs_vss.core.config import ConfigError
-from tifs_vss.rig import bringup as rig
+from tifs_vss.rig import description as rig_description
+from tifs_vss.rig import generated as rig_generated
+from tifs_vss.rig import processes as rig_processes
 
-DESC = rig.load()
-ALL_NODES_WRITTEN = all(rig.node_class(n.executable) is not None for n in DESC.nodes)
+DESC = rig_description.load()
+ALL_NODES_WRITTEN = all(rig_description.node_class(n.executable) is not None for n in DESC.nodes)
 needs_every_node = pytest.mark.skipif(not ALL_NODES_WRITTEN, reason="a node of the rig is not written yet")
 
 
 # ---------------------------------------------------------------------------------------------------------
 # One description: the launch file and the drawing are generated from it and must be in sync
 # ---------------------------------------------------------------------------------------------------------
-@pytest.mark.parametrize("rel", [rig.LAUNCH_FILE, rig.GRAPH_FILE])
+@pytest.mark.parametrize("rel", [rig_generated.LAUNCH_FILE, rig_generated.GRAPH_FILE])
 def test_generated_files_are_in_sync_with_the_rig_description(rel):
-    expected = rig.generated_files(DESC)[rel]
+    expected = rig_generated.generated_files(DESC)[rel]
     assert (ROOT / rel).read_text() == expected, f"run `tifs rig --write-generated` ({rel} is out of date)"
 
 
 def _launch_literals():
-    tree = ast.parse((ROOT / rig.LAUNCH_FILE).read_text())
+    tree = ast.parse((ROOT / rig_generated.LAUNCH_FILE).read_text())
     out = {}
     for node in tree.body:
         if isinstance(node, ast.Assign) and isinstance(node.targets[0], ast.Name):
@@ -65,12 +67,12 @@ def test_launch_file_names_the_same_nodes_parameters_and_remappings():
 
 @needs_every_node
 def test_graph_draws_every_node_and_topic():
-    text = (ROOT / rig.GRAPH_FILE).read_text()
+    text = (ROOT / rig_generated.GRAPH_FILE).read_text()
     assert "```mermaid" in text and "flowchart LR" in text
     for n in DESC.nodes:
         assert f"{n.name}([" in text
     assert "Not yet drawn" not in text, "every node is written"
-    for src, dst, label, _ in rig.graph_edges(DESC):
+    for src, dst, label, _ in rig_generated.graph_edges(DESC):
         assert f"{src} " in text and f'|"{label}"| {dst}' in text
 
 
@@ -80,7 +82,7 @@ def test_graph_draws_every_node_and_topic():
 def test_node_commands_run_what_ros2_run_runs():
     sc = scenario.load("elevator_step")
     for n in DESC.nodes:
-        cmd = rig.node_command(DESC, n, scenario=sc, clock="realtime")
+        cmd = rig_description.node_command(DESC, n, scenario=sc, clock="realtime")
         assert cmd[0].endswith(f"/lib/tifs_vss/{n.executable}") and os.access(cmd[0], os.X_OK)
         assert f"__node:={n.name}" in cmd and "clock_mode:=realtime" in cmd and "scenario:=elevator_step" in cmd
         assert "frame_rate:=100.0" in cmd and str(DESC.parameters_file) in cmd
@@ -88,11 +90,15 @@ def test_node_commands_run_what_ros2_run_runs():
 
 def test_the_gust_patch_is_a_remapping():
     mc = DESC.node("model_computer")
-    assert rig.patch_remappings(mc, {"model_gust_source": "canned"}) == {"/model/gust_input": "/gust/canned"}
-    assert rig.patch_remappings(mc, {"model_gust_source": "measured"}) == {"/model/gust_input": "/gust/estimate"}
-    assert rig.patch_remappings(mc, {"model_gust_source": "none"}) == {}
+    assert rig_description.patch_remappings(mc, {"model_gust_source": "canned"}) == {
+        "/model/gust_input": "/gust/canned"
+    }
+    assert rig_description.patch_remappings(mc, {"model_gust_source": "measured"}) == {
+        "/model/gust_input": "/gust/estimate"
+    }
+    assert rig_description.patch_remappings(mc, {"model_gust_source": "none"}) == {}
     with pytest.raises(ConfigError, match="one of"):
-        rig.patch_remappings(mc, {"model_gust_source": "taped"})
+        rig_description.patch_remappings(mc, {"model_gust_source": "taped"})
 
 
 @pytest.mark.parametrize(
@@ -118,12 +124,15 @@ def test_a_bad_rig_description_is_a_one_line_config_error(tmp_path, edit, expect
     p.write_text(edit((ROOT / "config" / "rig.yaml").read_text()))
     (tmp_path / "nodes.yaml").write_text((ROOT / "config" / "nodes.yaml").read_text())
     with pytest.raises(ConfigError) as err:
-        rig.load(p)
+        rig_description.load(p)
     assert expected in str(err.value) and "\n" not in str(err.value)
 
 
 def test_describe_exit():
-    assert rig.describe_exit(0) == "exit status 0" and rig.describe_exit(-9) == "killed by signal SIGKILL"
+    assert (
+        rig_processes.describe_exit(0) == "exit status 0"
+        and rig_processes.describe_exit(-9) == "killed by signal SIGKILL"
+    )
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -394,7 +403,7 @@ def test_killing_a_node_trips_within_a_bounded_number_of_frames(tmp_path, ros_en
     from tifs_vss.nodes.base import message_type, topic_qos
     from tifs_vss.rig.graph_client import GraphClient, wait_for
 
-    args = ["--scenario", "elevator_step", "--duration", "6", "--no-record", "--layout", rig.SEPARATE]
+    args = ["--scenario", "elevator_step", "--duration", "6", "--no-record", "--layout", rig_description.SEPARATE]
     run = RigRun(args, ros_env, tmp_path / "run")
     client = GraphClient("test_kill")
     status, gust = {}, []

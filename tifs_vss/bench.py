@@ -1475,7 +1475,7 @@ def bench_memory(plan: Plan, work: Path, progress: Progress, samples: dict | Non
 
 def composed_processes() -> dict[str, list[str]]:
     """The processes of config/rig.yaml's default layout that host more than one node: name -> nodes."""
-    from .rig import bringup as rig
+    from .rig import description as rig
 
     desc = rig.load(rig.RIG_FILE)
     return {p: list(m) for p, m in desc.processes(desc.layout).items() if len(m) > 1}

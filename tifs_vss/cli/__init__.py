@@ -21,7 +21,7 @@ SUBCOMMANDS: dict[str, str] = {
     "trim": "tifs_vss.cli.trim",
     "gains": "tifs_vss.cli.gains",
     "sim": "tifs_vss.cli.sim",
-    "rig": "tifs_vss.rig.bringup",
+    "rig": "tifs_vss.cli.rig",
     "cockpit": "tifs_vss.stations.cockpit.server",
     "record": "tifs_vss.rig.recorder",
     "replay": "tifs_vss.rig.replayer",

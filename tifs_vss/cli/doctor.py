@@ -15,9 +15,10 @@ from dataclasses import asdict
 from typing import Any
 
 from ..core import scenario as scenario_mod
-from ..rig import bringup as rig
+from ..rig import bringup, description
 from ..rig.doctor import graph_checks, report, static_checks
 from ..rig.graph_client import GraphClient, wait_for
+from .rig import parse_param
 
 HELP = "pre-flight check: configs, parameters, safety-trip coverage; live graph: nodes, QoS, type hashes, clocks"
 
@@ -34,16 +35,16 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    desc = rig.load(args.rig)
+    desc = description.load(args.rig)
     sc = scenario_mod.load(args.scenario or desc.default_scenario)
     extra: dict[str, dict[str, Any]] = {}
     for text in args.param:
-        node, name, value = rig.parse_param(text)
+        node, name, value = parse_param(text)
         extra.setdefault(node, {})[name] = value
     static = static_checks(desc, sc, extra, args.clock)
     findings = list(static)
     if not args.static:
-        nodes = rig.Rig(desc, sc, clock=args.clock or desc.clock, servos=args.servos).nodes()
+        nodes = bringup.Rig(desc, sc, clock=args.clock or desc.clock, servos=args.servos).nodes()
         names = {n.name for n in nodes}
         with GraphClient("tifs_doctor") as client:
             # discovery: every node of the rig seen (or the wait over), then a moment for their endpoints
