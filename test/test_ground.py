@@ -72,7 +72,7 @@ class FlightLoop:
 
 
 def ground_cmd(endpoint: str, *extra: str) -> list[str]:
-    return [sys.executable, "-m", "tifs_vss.stations.ground", "--connect", endpoint, "--json", *extra]
+    return [sys.executable, "-m", "tifs_vss.cli", "ground", "--connect", endpoint, "--json", *extra]
 
 
 def test_ground_joins_leaves_and_freezes_without_effect_on_the_flight_loop(ros_env, tmp_path):

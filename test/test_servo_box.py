@@ -110,7 +110,8 @@ class Rig:
             [
                 sys.executable,
                 "-m",
-                "tifs_vss.stations.servo_box",
+                "tifs_vss.cli",
+                "servo-box",
                 "--listen",
                 self.endpoint,
                 "--json",
@@ -457,7 +458,7 @@ def test_the_servo_box_needs_no_ros(tmp_path):
     )
     env = {**os.environ, "PYTHONPATH": f"{tmp_path}{os.pathsep}{os.environ.get('PYTHONPATH', '')}"}
     box = subprocess.Popen(
-        [sys.executable, "-m", "tifs_vss.stations.servo_box", "--listen", f"tcp/127.0.0.1:{free_port()}", "--json"],
+        [sys.executable, "-m", "tifs_vss.cli", "servo-box", "--listen", f"tcp/127.0.0.1:{free_port()}", "--json"],
         cwd=ROOT,
         env=env,
         stdout=subprocess.PIPE,
@@ -511,7 +512,7 @@ def test_the_rig_flies_the_elevator_step_through_the_servo_box(tmp_path, ros_env
         env["AMENT_PREFIX_PATH"] = f"{prefix}{os.pathsep}{env.get('AMENT_PREFIX_PATH', '')}"
     endpoint = f"tcp/127.0.0.1:{free_port()}"
     box = subprocess.Popen(
-        [sys.executable, "-m", "tifs_vss.stations.servo_box", "--listen", endpoint, "--json", "--status-period", "0"],
+        [sys.executable, "-m", "tifs_vss.cli", "servo-box", "--listen", endpoint, "--json", "--status-period", "0"],
         cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )  # fmt: skip
     run = None

@@ -41,7 +41,7 @@ def free_port() -> int:
 
 
 def link_cmd(*args: str) -> list[str]:
-    return [sys.executable, "-m", "tifs_vss.stations.zenoh_link", *args]
+    return [sys.executable, "-m", "tifs_vss.stations.link_check", *args]
 
 
 def spawn(args: list[str], env: dict | None = None) -> subprocess.Popen:

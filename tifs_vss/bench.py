@@ -400,7 +400,7 @@ def _process_name(pid: int) -> str:
             return Path(a).name[: -len(".params.yaml")]
     if "record" in args and "tifs_vss.cli" in args:
         return "recorder"
-    if "tifs_vss.stations.servo_box" in args:
+    if "servo-box" in args and "tifs_vss.cli" in args:
         return "servo_box"
     return Path(args[0]).name if args else str(pid)
 

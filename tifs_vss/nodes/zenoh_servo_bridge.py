@@ -279,7 +279,7 @@ def servo_link_plan(servos: str, *, certs: str = "", rig_name: str = "", python:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
     endpoint = f"tcp/127.0.0.1:{port}"
-    box = [python, "-m", "tifs_vss.stations.servo_box", "--listen", endpoint, "--json"]
+    box = [python, "-m", "tifs_vss.cli", "servo-box", "--listen", endpoint, "--json"]
     if rig_name:
         box += ["--rig", rig_name]
     return ServoLinkPlan({**params, "endpoint": endpoint}, box, endpoint)

@@ -11,7 +11,6 @@ that would mean nothing is a dash with its reason. This module runs the parts: `
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 import time
@@ -20,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from ..io import bag
-from .data import PSD_FIGURES, BagData, load_bag, needed_signals
+from .data import PSD_FIGURES, BagData, load_bag
 from .figures import Figures, exceedance_figure, load_servos, psd_figure, time_history_figure
 from .findings import findings
 from .html import page
@@ -35,10 +34,6 @@ from .tables import (
     mode_table,
     surface_table,
 )
-
-__all__ = ["HELP", "add_arguments", "load_bag", "needed_signals", "reduce", "run"]
-
-HELP = "reduce bags to an HTML report: model-following time histories, error statistics, PSDs, modes, fits"
 
 # -- the report ----------------------------------------------------------------------------------------
 
@@ -125,30 +120,3 @@ def _json_default(x):
     if isinstance(x, np.ndarray):
         return x.tolist()
     return str(x)
-
-
-# -- CLI ----------------------------------------------------------------------------------------------
-
-
-def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("bags", nargs="+", help="bag directories (or .mcap files), compared side by side")
-    p.add_argument("-o", "--out", dest="output", help="report directory (default <first bag>_report)")
-    p.add_argument("--output", dest="output", help=argparse.SUPPRESS)  # the option's earlier name
-    p.add_argument("--quiet", action="store_true", help="no progress output")
-    p.add_argument(
-        "--servo-config",
-        metavar="FILE",
-        help="servo file of the flights, for the travel stops (default: the bag's, else config/servos.yaml)",
-    )
-
-
-def run(args) -> int:
-    output = args.output or f"{Path(args.bags[0]).resolve().name}_report"
-    t = time.monotonic()
-    try:
-        index = reduce(args.bags, output, progress=not args.quiet, servo_config=args.servo_config)
-    except bag.BagError as exc:
-        print(f"tifs reduce: {exc}", file=sys.stderr)
-        return 2
-    print(f"{index}  ({time.monotonic() - t:.1f} s)")
-    return 0

@@ -22,12 +22,10 @@ runs give different sets; a development set is for a lab, not for an aircraft.
 
 from __future__ import annotations
 
-import argparse
 import datetime as _dt
 import ipaddress
 import json
 import os
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -36,8 +34,6 @@ from cryptography import x509
 from cryptography.hazmat.primitives import hashes, serialization
 from cryptography.hazmat.primitives.asymmetric import ec
 from cryptography.x509.oid import ExtendedKeyUsageOID, NameOID
-
-HELP = "generate a development certificate set (CA, VSS, servo box, ground station) for the Zenoh mTLS links"
 
 # role -> common name; the ACL subjects in config/zenoh/*.json5 name these
 ROLES: dict[str, str] = {"vss": "tifs-vss", "servo_box": "tifs-servo-box", "ground": "tifs-ground"}
@@ -222,37 +218,3 @@ def generate(
     }
     (out / MANIFEST).write_text(json.dumps(manifest, indent=1) + "\n")
     return manifest
-
-
-def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("-o", "--out", required=True, help="directory for the certificate set")
-    p.add_argument("--days", type=int, default=DEFAULT_DAYS, help="validity [day] (default %(default)s)")
-    for role in ROLES:
-        flag = role.replace("_", "-")
-        p.add_argument(
-            f"--{flag}-host",
-            action="append",
-            default=[],
-            metavar="NAME",
-            dest=f"{role}_hosts",
-            help=f"host name or IP address of the {role.replace('_', ' ')} station (repeatable)",
-        )
-    p.add_argument("--force", action="store_true", help="replace an existing set")
-
-
-def run(args: argparse.Namespace) -> int:
-    hosts = {role: getattr(args, f"{role}_hosts") for role in ROLES}
-    try:
-        manifest = generate(args.out, hosts=hosts, days=args.days, force=args.force)
-    except CertError as exc:
-        print(f"tifs certs: {exc}", file=sys.stderr)
-        return 2
-    print(f"certificate set in {args.out} ({manifest['made_by']}), valid {args.days} days:")
-    print(
-        f"  CA              ca.pem  (private key ca/ca.key: keep it on this machine)  sha256 {manifest['ca']['sha256']}"
-    )
-    for role, info in manifest["stations"].items():
-        names = ", ".join(info["subject_alt_names"])
-        print(f"  {role:<15} {info['certificate']}, {info['key']}  CN={info['common_name']}  {names}")
-    print("copy ca.pem and a station's .pem/.key to that station only (docs/zenoh.md)")
-    return 0
