@@ -34,7 +34,7 @@ SUBCOMMANDS: dict[str, str] = {
     "certs": "tifs_vss.cli.certs",
     "doctor": "tifs_vss.cli.doctor",
     "patch-panel": "tifs_vss.cli.patch_panel",
-    "bench": "tifs_vss.bench",
+    "bench": "tifs_vss.cli.bench",
 }
 
 

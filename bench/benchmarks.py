@@ -59,11 +59,9 @@ from typing import Any
 
 import numpy as np
 
-from .cli import progress as progress_mod
-from .core.config import config_dir, repo_root
-from .rig import ros_domain
-
-HELP = "performance benchmarks: rig latency, lockstep speed, batch vs JSBSim, campaign, recorder, reduce, memory"
+from tifs_vss.cli import progress as progress_mod
+from tifs_vss.core.config import config_dir, repo_root
+from tifs_vss.rig import ros_domain
 
 NAMES = ("rig_latency", "lockstep_rtf", "batch_vs_jsbsim", "campaign", "recorder", "reduce", "memory")
 BENCH_DIR = repo_root() / "bench"
@@ -560,7 +558,7 @@ def run_rig(
 
 def _bag_timing(bag_path: Path) -> dict[str, dict[str, np.ndarray]]:
     """Per topic: frame, header stamp, log (receive) time and publish (source) time of every message [s]."""
-    from .io import bag
+    from tifs_vss.io import bag
 
     cols: dict[str, tuple[list, list, list, list]] = {}
     reader = bag.BagReader(bag_path)
@@ -595,7 +593,7 @@ def _first_by_frame(col: dict[str, np.ndarray], key: str) -> dict[int, float]:
 
 def _first_trip(summary: dict[str, Any]) -> dict[str, Any] | None:
     """The first trip in the rig's status history (state 2 = tripped), None if none."""
-    from .core import signals
+    from tifs_vss.core import signals
 
     for s in summary.get("status_history") or []:
         if int(s.get("state", -1)) == signals.VssStatus.STATE_TRIPPED:
@@ -611,7 +609,7 @@ def _trip_frame(summary: dict[str, Any]) -> int | None:
 def trip_kind(cause: int) -> str:
     """What a trip says about the run: ``timing`` (a stale input, a lost node or link: the schedule), ``following
     error`` (the law), ``limit`` (the flight reached a command or airplane limit) or ``other``."""
-    from .core import signals
+    from tifs_vss.core import signals
 
     S = signals.VssStatus
     if cause in (S.CAUSE_STALE, S.CAUSE_NODE_LOST, S.CAUSE_LINK_LOST):
@@ -626,7 +624,7 @@ def trip_kind(cause: int) -> str:
 def analyze_rig_run(run: dict[str, Any], rate: float, frames_expected: int) -> dict[str, Any]:
     """Latency, lateness and missed frames of one real-time rig run, from its bag (every message's receive and
     source times) and its summary (the rig's own monitor and every node's last diagnostics)."""
-    from .core import signals
+    from tifs_vss.core import signals
 
     period = 1.0 / rate
     summary = run["summary"]
@@ -978,8 +976,8 @@ def _merge_memory(into: dict | None, sample: dict[str, dict[str, float]], label:
 # --- lockstep ------------------------------------------------------------------------------------------------
 def bench_lockstep_rtf(plan: Plan, work: Path, progress: Progress, memory_out: dict | None = None) -> dict[str, Any]:
     """Figure 2: the lockstep graph's real-time factor at 100 Hz, the batch simulator's beside it."""
-    from .core import batch
-    from .core import scenario as scenario_mod
+    from tifs_vss.core import batch
+    from tifs_vss.core import scenario as scenario_mod
 
     env = ros_env()
     sc = scenario_mod.load(plan.lockstep_scenario)
@@ -1119,7 +1117,7 @@ def _count_with_rosbags(path: Path) -> dict[str, int]:
 
 def bench_recorder(plan: Plan, work: Path, progress: Progress, memory_out: dict | None = None) -> dict[str, Any]:
     """Figure 4: ``tifs record`` (as the rig starts it) under the rig's topics at multiples of its message rate."""
-    from .rig import recorder as record
+    from tifs_vss.rig import recorder as record
 
     sys.path.insert(0, str(BENCH_DIR))
     try:
@@ -1235,8 +1233,8 @@ def _wait_quiet(bag_dir: Path, quiet_s: float, timeout: float) -> None:
 
 # --- reduce --------------------------------------------------------------------------------------------------
 def _synth_key(plan: Plan) -> str:
-    from .core import patch_panel as pp
-    from .io import bag
+    from tifs_vss.core import patch_panel as pp
+    from tifs_vss.io import bag
 
     h = hashlib.sha256()
     h.update(f"{SYNTH_VERSION} {plan.reduce_scenario} {plan.reduce_segment} {plan.reduce_hours}".encode())
@@ -1250,7 +1248,7 @@ def synthesize_hour(segment: Path, out: Path, seconds: float, frame_rate: float,
     """A ``seconds``-long bag from a recorded segment, tiled: frame k of the output is frame k mod N of the
     segment with its header stamp, frame counter, log and publish times re-stamped to k / frame_rate, written
     through :class:`tifs_vss.io.bag.BagWriter` (the recorder's writer), one message per topic per frame."""
-    from .io import bag
+    from tifs_vss.io import bag
 
     reader = bag.BagReader(segment)
     frames: dict[int, list[Any]] = {}
@@ -1301,7 +1299,7 @@ def synthesize_hour(segment: Path, out: Path, seconds: float, frame_rate: float,
 
 def bench_reduce(plan: Plan, work: Path, progress: Progress, memory_out: dict | None = None) -> dict[str, Any]:
     """Figure 5: ``tifs reduce`` of a 1-hour bag against rosbags deserializing the same bag, same run."""
-    from .core import scenario as scenario_mod
+    from tifs_vss.core import scenario as scenario_mod
 
     env = ros_env()
     sc = scenario_mod.load(plan.reduce_scenario)
@@ -1362,7 +1360,7 @@ def bench_reduce(plan: Plan, work: Path, progress: Progress, memory_out: dict | 
         "max_rss_mb": rb.max_rss_mb,
     }
     progress(f"rosbags {rb.wall_s:.1f} s (CPU {rb.cpu_s:.1f} s), tifs reduce {rr.wall_s:.1f} s (CPU {rr.cpu_s:.1f} s)")
-    from .reduction import report as reduce_mod
+    from tifs_vss.reduction import report as reduce_mod
 
     needed_topics = sorted({_topic_of(n) for n in reduce_mod.needed_signals()} & set(rosbags["per_topic"]))
     res = {
@@ -1398,7 +1396,7 @@ def bench_reduce(plan: Plan, work: Path, progress: Progress, memory_out: dict | 
 
 
 def _topic_of(signal_name: str) -> str:
-    from .core import patch_panel as pp
+    from tifs_vss.core import patch_panel as pp
 
     return pp.default().signal(signal_name).topic
 
@@ -1475,7 +1473,7 @@ def bench_memory(plan: Plan, work: Path, progress: Progress, samples: dict | Non
 
 def composed_processes() -> dict[str, list[str]]:
     """The processes of config/rig.yaml's default layout that host more than one node: name -> nodes."""
-    from .rig import description as rig
+    from tifs_vss.rig import description as rig
 
     desc = rig.load(rig.RIG_FILE)
     return {p: list(m) for p, m in desc.processes(desc.layout).items() if len(m) > 1}
@@ -1577,6 +1575,6 @@ def run(args: argparse.Namespace) -> int:
 
 
 if __name__ == "__main__":
-    from .cli import main as _main
+    from tifs_vss.cli import main as _main
 
     sys.exit(_main(["bench", *sys.argv[1:]]))
