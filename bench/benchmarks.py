@@ -558,13 +558,13 @@ def run_rig(
 
 def _bag_timing(bag_path: Path) -> dict[str, dict[str, np.ndarray]]:
     """Per topic: frame, header stamp, log (receive) time and publish (source) time of every message [s]."""
-    from tifs_vss.io import bag
+    from tifs_vss.io import bag, cdr
 
     cols: dict[str, tuple[list, list, list, list]] = {}
     reader = bag.BagReader(bag_path)
     for m in reader.messages():
         try:
-            stamp_ns, _fid, frame = bag.peek_header(m.data)
+            stamp_ns, _fid, frame = cdr.peek_header(m.data)
         except bag.BagError:
             continue
         c = cols.setdefault(m.topic, ([], [], [], []))
@@ -1234,13 +1234,13 @@ def _wait_quiet(bag_dir: Path, quiet_s: float, timeout: float) -> None:
 # --- reduce --------------------------------------------------------------------------------------------------
 def _synth_key(plan: Plan) -> str:
     from tifs_vss.core import patch_panel as pp
-    from tifs_vss.io import bag
+    from tifs_vss.io import definitions
 
     h = hashlib.sha256()
     h.update(f"{SYNTH_VERSION} {plan.reduce_scenario} {plan.reduce_segment} {plan.reduce_hours}".encode())
     h.update((config_dir() / "scenarios" / f"{plan.reduce_scenario}.yaml").read_bytes())
     for t in sorted({t.type for t in pp.default().topics.values()}):
-        h.update(bag.message_definition(t).encode())
+        h.update(definitions.message_definition(t).encode())
     return h.hexdigest()[:16]
 
 
@@ -1248,14 +1248,14 @@ def synthesize_hour(segment: Path, out: Path, seconds: float, frame_rate: float,
     """A ``seconds``-long bag from a recorded segment, tiled: frame k of the output is frame k mod N of the
     segment with its header stamp, frame counter, log and publish times re-stamped to k / frame_rate, written
     through :class:`tifs_vss.io.bag.BagWriter` (the recorder's writer), one message per topic per frame."""
-    from tifs_vss.io import bag
+    from tifs_vss.io import bag, cdr
 
     reader = bag.BagReader(segment)
     frames: dict[int, list[Any]] = {}
     offsets: dict[str, int] = {}
     for m in sorted(reader.messages(), key=lambda m: m.log_time):
         try:
-            _s, _fid, k = bag.peek_header(m.data)
+            _s, _fid, k = cdr.peek_header(m.data)
         except bag.BagError:
             continue
         if k is None:

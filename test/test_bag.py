@@ -17,7 +17,7 @@ import yaml
 from data_synthetic import SyntheticFlight, write_bag
 
 from tifs_vss.core import patch_panel, signals
-from tifs_vss.io import bag
+from tifs_vss.io import bag, cdr, definitions
 
 PREFIXES = ["tifs", "model_tcg", "err", "servo", "vss", "gust", "air", "auto"]
 
@@ -58,7 +58,7 @@ def small_bag(tmp_path_factory, flight):
 
 def test_message_definition_is_rosbag2s_concatenation():
     """Top-level .msg text first, then each dependency once, sorted, after 80 '=' and 'MSG: pkg/Type'."""
-    text = bag.message_definition("tifs_msgs/msg/ServoStates")
+    text = definitions.message_definition("tifs_msgs/msg/ServoStates")
     parts = text.split("\n" + "=" * 80 + "\n")
     assert parts[0] == (patch_panel.msgdef.msg_dir() / "ServoStates.msg").read_text()
     names = [p.splitlines()[0] for p in parts[1:]]
@@ -73,14 +73,14 @@ def test_every_definition_parses_in_both_independent_parsers():
     from rosbags.typesys import get_types_from_msg
 
     for i, name in enumerate(patch_panel.msgdef.all_names()):
-        full = bag.normalize_type(name)
-        text = bag.message_definition(full)
+        full = definitions.normalize_type(name)
+        text = definitions.message_definition(full)
         assert DecoderFactory().decoder_for("cdr", Schema(id=i + 1, name=full, encoding="ros2msg", data=text.encode()))
         assert full in get_types_from_msg(text.split("\n" + "=" * 80)[0], full)
 
 
 def test_type_hash_is_the_generated_rihs01():
-    h = bag.type_hash("tifs_msgs/msg/AircraftState")
+    h = definitions.type_hash("tifs_msgs/msg/AircraftState")
     assert h.startswith("RIHS01_") and len(h) == 7 + 64
 
 
@@ -97,13 +97,13 @@ def test_compiled_codec_agrees_with_rclpy_both_ways(flight, prefix):
 
     rec = flight.records(17)[prefix]
     cls = convert.message_class(type(rec).__name__)
-    ours = bag.encode_record(rec)
+    ours = cdr.encode_record(rec)
     theirs = serialize_message(convert.to_msg(rec))
     assert len(ours) == len(theirs)  # same layout; only padding bytes may differ
     assert _records_equal(
         convert.from_msg(deserialize_message(ours, cls)), convert.from_msg(deserialize_message(theirs, cls))
     )
-    leaves = bag.codec(type(rec).__name__).decode(theirs)
+    leaves = cdr.codec(type(rec).__name__).decode(theirs)
     for name, value in signals.to_dict(rec).items():
         if name not in ("stamp", "frame_id", "trip_stamp"):  # times are (sec, nanosec) leaves
             assert _equal(leaves[name], value if not isinstance(value, float) else float(value)), name
@@ -115,23 +115,23 @@ def test_codec_handles_sequences_strings_and_times():
     from tifs_msgs.msg import SignalSample, VssStatus
 
     s = signals.SignalSample(stamp=1.5, frame=3, names=["tifs.q", "", "servo.elevator.position"], values=[1.0, -2.5])
-    msg = deserialize_message(bag.encode_record(s), SignalSample)
+    msg = deserialize_message(cdr.encode_record(s), SignalSample)
     assert list(msg.names) == s.names and list(msg.values) == s.values and msg.header.stamp.nanosec == 500_000_000
     v = signals.VssStatus(stamp=2.0, frame=9, state=2, signal="servo.rudder.hinge_moment", trip_stamp=1.25, message="é")
-    msg = deserialize_message(bag.encode_record(v), VssStatus)
+    msg = deserialize_message(cdr.encode_record(v), VssStatus)
     assert (msg.trip_stamp.sec, msg.trip_stamp.nanosec, msg.message, msg.signal) == (1, 250_000_000, "é", v.signal)
-    back = bag.codec("VssStatus").decode(bag.encode_record(v))
+    back = cdr.codec("VssStatus").decode(cdr.encode_record(v))
     assert back["trip_stamp.nanosec"] == 250_000_000 and back["message"] == "é"
     with pytest.raises(bag.BagError, match="shorter"):
-        bag.codec("VssStatus").decode(bag.encode_record(v)[:30])
+        cdr.codec("VssStatus").decode(cdr.encode_record(v)[:30])
 
 
 def test_peek_header_reads_stamp_frame_id_and_frame(flight):
     rec = flight.records(123)["tifs"]
-    stamp, frame_id, frame = bag.peek_header(bag.encode_record(rec))
+    stamp, frame_id, frame = cdr.peek_header(cdr.encode_record(rec))
     assert (stamp, frame_id, frame) == (1_230_000_000, "tifs/body_frd", 123)
     with pytest.raises(bag.BagError):
-        bag.peek_header(b"\x00\x00\x00\x00garbage")
+        cdr.peek_header(b"\x00\x00\x00\x00garbage")
 
 
 def test_encoding_speed_is_measured(flight):
@@ -146,12 +146,12 @@ def test_encoding_speed_is_measured(flight):
     rec = flight.records(3)["tifs"]
     name = "tifs_msgs/msg/AircraftState"
     generic = Writer(io.BytesIO(), compression=CompressionType.NONE)  # its encoder from the schema, into memory
-    schema = generic.register_msgdef(name, bag.message_definition(name))
+    schema = generic.register_msgdef(name, definitions.message_definition(name))
     paths = {
-        "compiled codec": lambda: bag.encode_record(rec),
+        "compiled codec": lambda: cdr.encode_record(rec),
         "rclpy (record -> msg -> serialize)": lambda: serialize_message(convert.to_msg(rec)),
         "mcap-ros2-support Writer (encode + write into memory)": lambda: generic.write_message(
-            "/tifs/state", schema, bag.record_to_fields(rec)
+            "/tifs/state", schema, convert.record_to_fields(rec)
         ),
     }
     times = {}
@@ -293,7 +293,7 @@ def test_drop_counting_from_received_and_frame_gaps(tmp_path, flight):
     w.add_patch_panel_topics(["tifs"])
     for k in [*range(10), *range(15, 20)]:  # frames 10..14 never arrive
         w.count_received("/tifs/state")
-        w.write("/tifs/state", bag.encode_record(flight.records(k)["tifs"]), log_time=k * 10_000_000)
+        w.write("/tifs/state", cdr.encode_record(flight.records(k)["tifs"]), log_time=k * 10_000_000)
     w.count_received("/tifs/state", 2)  # received, never written (e.g. a write error)
     stats = w.close()["/tifs/state"]
     assert (stats.received, stats.written, stats.frame_gaps, stats.dropped) == (17, 15, 5, 7)
@@ -312,7 +312,7 @@ def test_a_missing_head_or_tail_counts_against_the_expected_frame_range(tmp_path
             rec = flight.records(min(k, flight.n - 1))[prefix]
             rec.frame = k
             w.count_received(topic)
-            w.write(topic, bag.encode_record(rec), log_time=k * 10_000_000)
+            w.write(topic, cdr.encode_record(rec), log_time=k * 10_000_000)
     stats = w.close()
     s = stats["/tifs/air_data"]
     assert (s.first_frame, s.last_frame, s.frames_missing_head, s.frames_missing_tail) == (4, 17, 4, 2)

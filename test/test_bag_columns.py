@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tifs_vss.io import bag
+from tifs_vss.io import bag, cdr
 from tifs_vss.io.bag import columns as bag_columns
 from tifs_vss.reduction import data as reduce_data
 
@@ -37,7 +37,7 @@ def test_a_trip_message_is_another_layout_read_one_by_one():
     its value and limit lie further on; the columns give them as the per-message decoder does."""
     reader = bag.BagReader(BAGS / "elevator_step_q_trip_rig")
     msgs = [m.data for m in reader.messages(["/vss/status"])]
-    codec = bag.codec_for_schema(*(lambda m: (m.schema.name, m.schema.data))(next(reader.messages(["/vss/status"]))))
+    codec = cdr.codec_for_schema(*(lambda m: (m.schema.name, m.schema.data))(next(reader.messages(["/vss/status"]))))
     cols, matched = bag_columns.columns(codec, msgs, ["state", "value", "limit"])
     assert 0 < (~matched).sum() < len(msgs)  # the tripped statuses have another layout
     tripped = [codec.decode(d) for d, ok in zip(msgs, matched, strict=True) if not ok]

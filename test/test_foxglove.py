@@ -19,7 +19,7 @@ from conftest import ROOT
 from test_rig import RigRun, _no_rig_outlives_its_test, needs_every_node  # noqa: F401
 
 from tifs_vss.core import patch_panel as pp
-from tifs_vss.io import bag
+from tifs_vss.io import cdr, definitions
 from tifs_vss.stations import foxglove_bridge
 
 
@@ -154,10 +154,10 @@ def test_a_foxglove_client_sees_every_channel_tf_and_advancing_frames_and_the_ba
     for t in panel.topics.values():
         c = client.channels[t.topic]
         assert c["encoding"] == "cdr" and c["schemaEncoding"] == "ros2msg", c
-        assert c["schemaName"] == bag.normalize_type(t.type)
-        assert c["schema"] == bag.message_definition(t.type), f"{t.topic}: not the full ros2msg definition"
+        assert c["schemaName"] == definitions.normalize_type(t.type)
+        assert c["schema"] == definitions.message_definition(t.type), f"{t.topic}: not the full ros2msg definition"
     assert client.channels["/tf"]["schemaName"] == "tf2_msgs/msg/TFMessage"
-    codec = bag.codec("tifs_msgs/msg/AircraftState")
+    codec = cdr.codec("tifs_msgs/msg/AircraftState")
     frames = [codec.decode(m)["frame"] for m in client.messages["/tifs/state"]]
     assert frames[-1] > frames[0] and frames == sorted(frames), frames[:20]
     tf_schema = Schema(

@@ -33,7 +33,7 @@ from pathlib import Path
 import pytest
 from conftest import ROOT
 
-from tifs_vss.io import bag
+from tifs_vss.io import bag, cdr, definitions
 from tifs_vss.reduction import report as reduce
 from tifs_vss.rig import recorder as record
 from tifs_vss.rig import replayer as replay
@@ -292,12 +292,14 @@ def _foreign_ros2(path: Path) -> Path:
     with open(path, "wb") as fh:
         w = Writer(fh)
         w.start(profile="ros2", library="another project")
-        vss = w.register_schema("tifs_msgs/msg/VssStatus", "ros2msg", bag.message_definition("VssStatus").encode())
+        vss = w.register_schema(
+            "tifs_msgs/msg/VssStatus", "ros2msg", definitions.message_definition("VssStatus").encode()
+        )
         point = w.register_schema("geometry_msgs/msg/Point", "ros2msg", b"float64 x\nfloat64 y\nfloat64 z\n")
         c_vss, c_tifs = w.register_channel("/vss/status", "cdr", vss), w.register_channel("/tifs/state", "cdr", point)
         for k in range(20):
             t = k * 10_000_000
-            w.add_message(c_vss, t, bag.encode_record(signals.VssStatus(stamp=k * 0.01, frame=k)), t)
+            w.add_message(c_vss, t, cdr.encode_record(signals.VssStatus(stamp=k * 0.01, frame=k)), t)
             w.add_message(c_tifs, t, b"\x00\x01\x00\x00" + struct.pack("<3d", k, 0, 0), t)
         w.finish()
     return path

@@ -14,7 +14,7 @@ import pytest
 from conftest import ROOT
 from data_synthetic import SyntheticFlight, write_bag
 
-from tifs_vss.io import bag
+from tifs_vss.io import bag, cdr, definitions
 from tifs_vss.rig import recorder as record
 from tifs_vss.rig import replayer as replay
 
@@ -160,9 +160,9 @@ def test_a_bag_recorded_under_an_older_definition_is_re_encoded_under_todays(tmp
     from tifs_vss.core import signals
 
     name = "tifs_msgs/msg/VssStatus"
-    old = "\n".join(ln for ln in bag.message_definition(name).splitlines() if "input_age" not in ln)
+    old = "\n".join(ln for ln in definitions.message_definition(name).splitlines() if "input_age" not in ln)
     rec = signals.VssStatus(stamp=1.0, frame=7, input_age=5, message="disengaged")
-    data = bag.CdrCodec(name, old).encode(rec)
+    data = cdr.CdrCodec(name, old).encode(rec)
     path = tmp_path / "old.mcap"
     with open(path, "wb") as fh:
         w = Writer(fh)
@@ -175,5 +175,5 @@ def test_a_bag_recorded_under_an_older_definition_is_re_encoded_under_todays(tmp
     assert m.record().frame == 7 and m.record().input_age == 0  # read under its own definition
     msgs, _ = replay.select_messages(path)
     assert "lacks input_age" in capsys.readouterr().err
-    again = bag.codec(name).decode(msgs[0].data)
+    again = cdr.codec(name).decode(msgs[0].data)
     assert again["frame"] == 7 and again["input_age"] == 0 and again["message"] == "disengaged"

@@ -24,6 +24,8 @@ from functools import cache
 from typing import Any
 
 from ..core import signals
+from .cdr import time_fields
+from .definitions import BagError, normalize_type
 
 MAX_STRING = 256  # [characters] of any string field: names, sources and one-line messages are far shorter
 MAX_FRAME = 2**40  # frame counters beyond this (348 years at 100 Hz) are corrupt
@@ -175,3 +177,58 @@ def received(msg: Any, frame_id: str | None = None) -> Any:
     record = from_msg(msg)
     _check_fields(record)
     return record
+
+
+def record_to_fields(record: Any) -> dict:
+    """The nested field mapping of a :mod:`tifs_vss.core.signals` record, as mcap-ros2-support encodes it."""
+    out: dict[str, Any] = {}
+    for f in type(record).MSG.fields:
+        if f.type == "std_msgs/Header":
+            out[f.name] = {"stamp": time_fields(record.stamp), "frame_id": record.frame_id}
+            continue
+        value = getattr(record, f.name)
+        if f.type == "builtin_interfaces/Time":
+            out[f.name] = time_fields(value)
+        elif f.type in signals.RECORDS:
+            out[f.name] = record_to_fields(value)
+        elif f.array:
+            out[f.name] = [v.item() if hasattr(v, "item") else v for v in value]
+        else:
+            if hasattr(value, "shape") and getattr(value, "shape", ()) != ():
+                raise BagError(f"{type(record).__name__}.{f.name}: an ensemble array cannot go into a bag")
+            out[f.name] = value.item() if hasattr(value, "item") else value
+    return out
+
+
+def fields_to_record(type_name: str, decoded: Any) -> Any:
+    """The :mod:`tifs_vss.core.signals` record of a decoded message (mcap-ros2-support object)."""
+    name = normalize_type(type_name).split("/")[-1]
+    record = signals.RECORDS[name]()
+    _fill_from_fields(record, decoded)
+    return record
+
+
+def _fields_time(t: Any) -> float:
+    if t.sec == 0 and t.nanosec == 0:
+        return math.nan
+    return t.sec + t.nanosec * 1e-9
+
+
+def _fill_from_fields(record: Any, decoded: Any) -> None:
+    """A field the bag's own definition lacks (a bag recorded before the field was added) keeps the
+    record's default."""
+    for f in type(record).MSG.fields:
+        if not hasattr(decoded, f.name):
+            continue
+        value = getattr(decoded, f.name)
+        if f.type == "std_msgs/Header":
+            record.stamp = _fields_time(value.stamp)
+            record.frame_id = value.frame_id
+        elif f.type == "builtin_interfaces/Time":
+            setattr(record, f.name, _fields_time(value))
+        elif f.type in signals.RECORDS:
+            _fill_from_fields(getattr(record, f.name), value)
+        elif f.array:
+            setattr(record, f.name, list(value))
+        else:
+            setattr(record, f.name, value)

@@ -44,7 +44,7 @@ import numpy as np
 from ..core import fdr as fdr_core
 from ..core import patch_panel as patch_panel_mod
 from ..core import signals
-from ..io import bag
+from ..io import bag, cdr, definitions
 
 SUMMARY_PREFIX = "tifs-record-summary: "
 GRAPH_PREFIX = "tifs-record-graph: "
@@ -76,7 +76,7 @@ def select_topics(selection: Iterable[str] | None = None, exclude: Iterable[str]
         if t.topic in seen or t.prefix in skip or t.topic in skip:
             continue
         seen.add(t.topic)
-        out.append((t.topic, bag.normalize_type(t.type), dict(panel.qos[t.qos])))
+        out.append((t.topic, definitions.normalize_type(t.type), dict(panel.qos[t.qos])))
     return out
 
 
@@ -261,7 +261,7 @@ class Recorder:
         self._draining = False
         for topic, type_name, qos in topics:
             writer.add_topic(topic, type_name, qos)
-            cls = bag.message_class(type_name)
+            cls = definitions.message_class(type_name)
             self._classes[topic] = cls
             # the publisher's reliability and durability, but a deep history of our own: a burst while we
             # write is queued, not overwritten (a depth-1 status topic would otherwise lose frames)
@@ -369,7 +369,7 @@ class SimTime:
 
     def log_time(self, data: bytes) -> int:
         try:
-            stamp = bag.peek_header(data)[0]
+            stamp = cdr.peek_header(data)[0]
         except bag.BagError:
             return self.now
         if stamp > 0:

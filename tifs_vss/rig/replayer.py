@@ -33,7 +33,7 @@ from collections import defaultdict
 from collections.abc import Iterable, Sequence
 
 from ..core import patch_panel as patch_panel_mod
-from ..io import bag
+from ..io import bag, cdr, definitions
 
 SUMMARY_PREFIX = "tifs-replay-summary: "
 
@@ -121,21 +121,21 @@ def _current_definitions(msgs: list[bag.BagMessage]) -> list[bag.BagMessage]:
     for m in msgs:
         if m.topic in stale or m.type.split("/")[0] != "tifs_msgs":
             continue
-        if m.schema.data.decode().strip() != bag.message_definition(m.type).strip():
+        if m.schema.data.decode().strip() != definitions.message_definition(m.type).strip():
             stale[m.topic] = m.type
     if not stale:
         return msgs
     for topic, type_name in sorted(stale.items()):
-        recorded_codec = bag.codec_for_schema(type_name, _schema_of(msgs, topic))
+        recorded_codec = cdr.codec_for_schema(type_name, _schema_of(msgs, topic))
         recorded = {leaf[1] for leaf in recorded_codec.leaves} if recorded_codec else set()
-        current = [leaf[1] for leaf in bag.codec(type_name).leaves]
+        current = [leaf[1] for leaf in cdr.codec(type_name).leaves]
         missing = [n for n in current if n not in recorded] or ["(same fields, other layout)"]
         print(
             f"tifs replay: {topic}: recorded under an older {type_name} (lacks {', '.join(missing)}): "
             "re-encoded under today's definition, absent fields at their defaults",
             file=sys.stderr,
         )
-    return [dataclasses.replace(m, data=bag.encode_record(m.record())) if m.topic in stale else m for m in msgs]
+    return [dataclasses.replace(m, data=cdr.encode_record(m.record())) if m.topic in stale else m for m in msgs]
 
 
 def _schema_of(msgs: list[bag.BagMessage], topic: str) -> bytes:
@@ -206,7 +206,7 @@ class Replayer:
             if not any(m.topic == topic for m in self.messages):
                 continue
             try:
-                cls = bag.message_class(info.type)
+                cls = definitions.message_class(info.type)
             except (ImportError, AttributeError, ValueError, bag.BagError) as exc:
                 print(
                     f"tifs replay: {topic}: no message type {info.type!r} here ({exc}): not replayed", file=sys.stderr
@@ -314,7 +314,7 @@ class Replayer:
 
         def on_ack(data: bytes) -> None:
             try:
-                k = bag.peek_header(data)[2]
+                k = cdr.peek_header(data)[2]
             except bag.BagError:
                 return
             if k is not None:
@@ -326,7 +326,7 @@ class Replayer:
         ack_qos = qos or qos_from_profile(
             next((panel.qos[t.qos] for t in panel.topics.values() if t.topic == wait_topic), {"depth": 100})
         )
-        sub = self.node.create_subscription(bag.message_class(wait_type), wait_topic, on_ack, ack_qos, raw=True)
+        sub = self.node.create_subscription(definitions.message_class(wait_type), wait_topic, on_ack, ack_qos, raw=True)
         frames = group_by_frame(self.messages)
         t0 = time.perf_counter()
         first = self.messages[0].log_time if self.messages else 0
@@ -393,14 +393,14 @@ class Replayer:
 
 def _frame(m: bag.BagMessage) -> int | None:
     try:
-        return bag.peek_header(m.data)[2]
+        return cdr.peek_header(m.data)[2]
     except bag.BagError:
         return None
 
 
 def _stamp_or_log(m: bag.BagMessage) -> int:
     try:
-        stamp = bag.peek_header(m.data)[0]
+        stamp = cdr.peek_header(m.data)[0]
     except bag.BagError:
         stamp = 0
     return stamp or m.log_time
@@ -474,7 +474,7 @@ def replay(
             if node.count_publishers(wait_topic) < 1:
                 raise ReplayError(f"lockstep: nobody publishes {wait_topic}; start the consumer first")
             return player.play_lockstep(
-                executor, wait_topic, bag.normalize_type(wtype), timeout, stop, requests=requests
+                executor, wait_topic, definitions.normalize_type(wtype), timeout, stop, requests=requests
             )
         return player.play_timed(rate, stop)
     finally:

@@ -3,7 +3,7 @@
 ``python -m tifs_vss.stations.foxglove_bridge [--port 8765]`` (started by ``tifs rig --foxglove``) advertises
 
 * every patch-panel topic (config/patch_panel.yaml) with its ``ros2msg`` schema (the complete definition, as
-  rosbag2 embeds it: :func:`tifs_vss.io.bag.message_definition`) and passes on the CDR bytes as they arrive;
+  rosbag2 embeds it: :func:`tifs_vss.io.definitions.message_definition`) and passes on the CDR bytes as they arrive;
 * ``/tf`` (``tf2_msgs/msg/TFMessage``): REP-105 frames ``map`` (ENU) -> ``tifs/base_link`` and ``map`` ->
   ``model/base_link`` (FLU), from ``/tifs/state`` and ``/model/state``, so Foxglove's 3D panel shows both
   airplanes. The messages' own axes stay NED/FRD (the declared exception); the transform is where they meet
@@ -27,7 +27,7 @@ from pathlib import Path
 from typing import Any
 
 from ..core import patch_panel as pp
-from ..io import bag
+from ..io import cdr, definitions
 
 READY_LINE = "tifs foxglove: serving"
 LAYOUT_FILE = Path("layouts") / "foxglove_tifs_rig.json"
@@ -39,9 +39,9 @@ MAP = "map"
 
 def tf_definition() -> str:
     """The ros2msg text of tf2_msgs/msg/TFMessage (not installed from PyPI), with its dependencies."""
-    dep = bag.message_definition("geometry_msgs/TransformStamped")
+    dep = definitions.message_definition("geometry_msgs/TransformStamped")
     head = "geometry_msgs/TransformStamped[] transforms\n"
-    return head + bag.DELIMITER + "MSG: geometry_msgs/TransformStamped\n" + dep
+    return head + definitions.DELIMITER + "MSG: geometry_msgs/TransformStamped\n" + dep
 
 
 def enu_flu_pose(state: Any) -> tuple[tuple[float, float, float], tuple[float, float, float, float]]:
@@ -73,11 +73,11 @@ class Bridge:
         chosen = topics or {t.topic: t.type for t in panel.topics.values()}
         prefixes = {t.topic: p for p, t in panel.topics.items()}
         for topic, type_name in chosen.items():
-            full = bag.normalize_type(type_name)
-            schema = foxglove.Schema(name=full, encoding="ros2msg", data=bag.message_definition(full).encode())
+            full = definitions.normalize_type(type_name)
+            schema = foxglove.Schema(name=full, encoding="ros2msg", data=definitions.message_definition(full).encode())
             self.channels[topic] = foxglove.Channel(topic, schema=schema, message_encoding="cdr")
             qos = topic_qos(prefixes[topic]) if topic in prefixes else 10
-            cls = bag.message_class(full)
+            cls = definitions.message_class(full)
             self.client.node.create_subscription(cls, topic, self._forward(topic), qos, raw=True)
         tf_schema = foxglove.Schema(name=TF_TYPE, encoding="ros2msg", data=tf_definition().encode())
         self.tf = foxglove.Channel("/tf", schema=tf_schema, message_encoding="cdr")
@@ -107,7 +107,7 @@ class Bridge:
         if now - self._tf_sent[prefix] < TF_PERIOD:
             return
         self._tf_sent[prefix] = now
-        rec = bag.codec("tifs_msgs/msg/AircraftState").decode(data)
+        rec = cdr.codec("tifs_msgs/msg/AircraftState").decode(data)
         state = argparse.Namespace(**rec)
         if not all(math.isfinite(getattr(state, k)) for k in ("north", "east", "down", "phi", "theta", "psi")):
             return
@@ -163,8 +163,8 @@ def serve_records(port: int, topics: dict[str, str], host: str = "127.0.0.1") ->
     server = foxglove.start_server(name="tifs_vss", host=host, port=port)
     channels = {}
     for topic, type_name in topics.items():
-        full = bag.normalize_type(type_name)
-        schema = foxglove.Schema(name=full, encoding="ros2msg", data=bag.message_definition(full).encode())
+        full = definitions.normalize_type(type_name)
+        schema = foxglove.Schema(name=full, encoding="ros2msg", data=definitions.message_definition(full).encode())
         channels[topic] = foxglove.Channel(topic, schema=schema, message_encoding="cdr")
     return server, channels
 

@@ -4,7 +4,7 @@ Two paths of the rig leave the DDS graph (docs/zenoh.md): the servo box (the ser
 emulation, on another host, where the servo amplifiers would be) and the ground station (the quick look of
 Section VIII: "any 8 of the 58 channels ... on the strip chart"). Both run over Eclipse Zenoh; DDS stays on
 the VSS host. Keys are ``tifs/<rig>/servo/*``, ``tifs/<rig>/heartbeat/*`` and ``tifs/<rig>/telemetry``;
-payloads are the bytes DDS carries (XCDR1), encoded by :func:`tifs_vss.io.bag.encode_record` and decoded here,
+payloads are the bytes DDS carries (XCDR1), encoded by :func:`tifs_vss.io.cdr.encode_record` and decoded here,
 strictly, because a link's input is untrusted. ``open_session`` refuses an insecure configuration with
 :class:`LinkSecurityError` before any socket is opened.
 
@@ -179,12 +179,12 @@ def _join_time(sec: int, nanosec: int) -> float:
 def encode(record: Any) -> bytes:
     """CDR bytes of a signals record (the payload DDS would carry for its tifs_msgs message).
 
-    The project's one encoder, :func:`tifs_vss.io.bag.encode_record` (no ROS runtime, zero padding).
+    The project's one encoder, :func:`tifs_vss.io.cdr.encode_record` (no ROS runtime, zero padding).
     """
-    from ..io import bag
+    from ..io import bag, cdr
 
     try:
-        return bag.encode_record(record)
+        return cdr.encode_record(record)
     except bag.BagError as exc:
         raise CdrError(str(exc)) from None
 

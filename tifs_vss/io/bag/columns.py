@@ -1,7 +1,7 @@
 """Columns of many CDR messages of one type at once: the messages that share the first one's layout (the same
 string and sequence lengths, so every field at the same offset) are read as numpy columns straight from their
-bytes, one strided view per field; the others are left to the per-message decoder (:class:`tifs_vss.io.bag.CdrCodec`).
-The reduction's fast path (docs/data.md)."""
+bytes, one strided view per field; the others are left to the per-message decoder
+(:class:`tifs_vss.io.cdr.CdrCodec`). The reduction's fast path (docs/data.md)."""
 
 from __future__ import annotations
 
@@ -10,8 +10,12 @@ import struct
 import numpy as np
 
 from ...core import patch_panel as patch_panel_mod
-from .. import bag
-from . import BagError, CdrCodec
+from .. import cdr
+from ..cdr import CdrCodec
+from ..definitions import BagError
+from . import series
+from .reader import BagReader
+from .scanner import BagMessage
 
 _DTYPES = {"d": "<f8", "f": "<f4", "q": "<i8", "Q": "<u8", "i": "<i4", "I": "<u4", "h": "<i2", "H": "<u2"}
 _DTYPES.update({"b": "i1", "B": "u1", "?": "?"})
@@ -84,18 +88,18 @@ def columns(codec: CdrCodec, payloads: list[bytes], paths: list[str]) -> tuple[d
     return out, matched
 
 
-def read_signals(reader: bag.BagReader, names: list[str]) -> dict[str, bag.Series]:
-    """:func:`tifs_vss.io.bag.read_signals` of patch-panel names, decoded by columns: the bag is read once, each
+def read_signals(reader: BagReader, names: list[str]) -> dict[str, series.Series]:
+    """:func:`tifs_vss.io.bag.series.read_signals` of patch-panel names, decoded by columns: the bag is read once, each
     topic's messages gathered, then decoded at once (:func:`columns`), the rare message of another layout one by
     one. Same series, same read problems; a topic whose schema the compiled codec does not cover, and FDR
-    channels, go through :func:`tifs_vss.io.bag.read_signals`."""
+    channels, go through :func:`tifs_vss.io.bag.series.read_signals`."""
     panel = patch_panel_mod.default()
-    meta = {n: bag._resolve_signal(n, panel) for n in names if not n.startswith("fdr:")}
+    meta = {n: series.resolve_signal(n, panel) for n in names if not n.startswith("fdr:")}
     by_topic: dict[str, list[str]] = {}
     for n, (topic, *_rest) in meta.items():
         by_topic.setdefault(topic, []).append(n)
-    foreign = bag.ForeignTopics(reader, panel)
-    gathered: dict[str, tuple[list[bytes], bag.BagMessage]] = {}
+    foreign = series.ForeignTopics(reader, panel)
+    gathered: dict[str, tuple[list[bytes], BagMessage]] = {}
     for msg in reader.messages(by_topic.keys()):
         got = gathered.get(msg.topic)
         if got is not None:
@@ -104,24 +108,24 @@ def read_signals(reader: bag.BagReader, names: list[str]) -> dict[str, bag.Serie
         if foreign.refuses(msg):
             continue
         gathered[msg.topic] = ([msg.data], msg)
-    out: dict[str, bag.Series] = {}
+    out: dict[str, series.Series] = {}
     generic: list[str] = [n for n in names if n.startswith("fdr:")]
     for topic, topic_names in by_topic.items():
         if topic not in gathered:
             out.update({n: _series(n, meta[n], np.empty(0), np.empty(0), np.empty(0, np.int64)) for n in topic_names})
             continue
         payloads, first = gathered[topic]
-        codec = bag.codec_for_schema(first.schema.name, first.schema.data)
+        codec = cdr.codec_for_schema(first.schema.name, first.schema.data)
         if codec is None:
             generic += topic_names
             continue
         out.update(_topic_series(reader, codec, topic, payloads, {n: meta[n] for n in topic_names}))
     if generic:
-        out.update(bag.read_signals(reader, generic, panel=panel))
+        out.update(series.read_signals(reader, generic, panel=panel))
     return {n: out[n] for n in names}
 
 
-def _topic_series(reader, codec: CdrCodec, topic: str, payloads: list[bytes], meta: dict) -> dict[str, bag.Series]:
+def _topic_series(reader, codec: CdrCodec, topic: str, payloads: list[bytes], meta: dict) -> dict[str, series.Series]:
     fields = [m[1] for m in meta.values()]
     have = {path for kind, path, _ in codec.leaves}
     stamped = "header.stamp" in have
@@ -157,6 +161,6 @@ def _topic_series(reader, codec: CdrCodec, topic: str, payloads: list[bytes], me
     return {n: _series(n, m, t[order], cols[m[1]][order], k[order]) for n, m in meta.items()}
 
 
-def _series(name: str, meta: tuple, t, values, frame) -> bag.Series:
+def _series(name: str, meta: tuple, t, values, frame) -> series.Series:
     topic, field, unit, desc = meta
-    return bag.Series(name, unit, t, values, frame, topic, field, desc)
+    return series.Series(name, unit, t, values, frame, topic, field, desc)
