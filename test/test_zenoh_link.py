@@ -27,7 +27,7 @@ from hypothesis import strategies as st
 
 from tifs_vss.core import msgdef, signals
 from tifs_vss.core.config import ConfigError
-from tifs_vss.io import convert
+from tifs_vss.io import cdr, convert
 from tifs_vss.rig.graph_client import wait_for
 from tifs_vss.stations import zenoh_link as zl
 
@@ -102,9 +102,9 @@ def test_cdr_is_byte_compatible_with_rclpy_serialization(type_name):
     cls = message_class(f"tifs_msgs/{type_name}")
     msg = populate(cls())
     theirs = serialize_message(msg)
-    ours = zl.encode(convert.from_msg(msg))
+    ours = cdr.encode_record(convert.from_msg(msg))
     pads: list = []
-    record = zl.decode(type_name, theirs, padding=pads)
+    record = cdr.decode_record(type_name, theirs, padding=pads)
     assert len(ours) == len(theirs)
     mask = _mask(pads, len(ours))
     assert [i for i in range(len(ours)) if not mask[i] and ours[i] != theirs[i]] == []
@@ -117,15 +117,17 @@ def test_cdr_special_values_round_trip():
     from rclpy.serialization import deserialize_message
 
     s = signals.SignalSample(stamp=12.5, frame=2**64 - 1, names=["tifs.q", "é✈", ""], values=[math.inf, -0.0, 1e-308])
-    back = zl.decode("SignalSample", zl.encode(s))
+    back = cdr.decode_record("SignalSample", cdr.encode_record(s))
     assert back.names == s.names and back.frame == 2**64 - 1 and back.stamp == 12.5
     assert back.values[0] == math.inf and math.copysign(1.0, back.values[1]) < 0
     empty = signals.SignalSample()
-    assert zl.decode("SignalSample", zl.encode(empty)).names == []
+    assert cdr.decode_record("SignalSample", cdr.encode_record(empty)).names == []
     cmd = signals.SurfaceCommands(elevator=math.nan, source="model_following")
-    msg = deserialize_message(zl.encode(cmd), message_class("tifs_msgs/SurfaceCommands"))
+    msg = deserialize_message(cdr.encode_record(cmd), message_class("tifs_msgs/SurfaceCommands"))
     assert math.isnan(msg.elevator) and msg.source == "model_following"
-    assert zl.decode("SurfaceCommands", zl.encode(cmd)).stamp == 0.0  # as tifs_vss.io.convert reads a zero stamp
+    assert (
+        cdr.decode_record("SurfaceCommands", cdr.encode_record(cmd)).stamp == 0.0
+    )  # as tifs_vss.io.convert reads a zero stamp
 
 
 _floats = st.floats(allow_nan=False, width=64)
@@ -143,16 +145,16 @@ def test_cdr_round_trip_property(names, values, frame, frame_id):
     from rclpy.serialization import deserialize_message
 
     rec = signals.SignalSample(stamp=frame % 1000 * 0.01, frame_id=frame_id, frame=frame, names=names, values=values)
-    data = zl.encode(rec)
-    back = zl.decode("SignalSample", data)
+    data = cdr.encode_record(rec)
+    back = cdr.decode_record("SignalSample", data)
     assert (back.names, back.values, back.frame, back.frame_id) == (names, values, frame, frame_id)
     msg = deserialize_message(data, message_class("tifs_msgs/SignalSample"))
     assert list(msg.names) == names and list(msg.values) == values
 
 
 def test_decode_refuses_bad_payloads():
-    good = zl.encode(signals.EngageEnable(stamp=1.0, frame=3, engage=True, sequence=9))
-    off = zl.encode(signals.EngageEnable(stamp=1.0, frame=3, engage=False, sequence=9))
+    good = cdr.encode_record(signals.EngageEnable(stamp=1.0, frame=3, engage=True, sequence=9))
+    off = cdr.encode_record(signals.EngageEnable(stamp=1.0, frame=3, engage=False, sequence=9))
     at = next(i for i, (a, b) in enumerate(zip(good, off, strict=True)) if a != b)  # the bool's byte
     bad = {
         "empty": b"",
@@ -161,41 +163,41 @@ def test_decode_refuses_bad_payloads():
         "bool byte 2": good[:at] + b"\x02" + good[at + 1 :],
     }
     for what, data in bad.items():
-        with pytest.raises(zl.CdrError):
-            zl.decode("EngageEnable", data)
+        with pytest.raises(cdr.CdrError):
+            cdr.decode_record("EngageEnable", data)
             pytest.fail(what)
     for n in range(len(good)):  # every truncation
-        with pytest.raises(zl.CdrError):
-            zl.decode("EngageEnable", good[:n])
-    with pytest.raises(zl.CdrError, match="left over"):  # another type's bytes
-        zl.decode("EngageEnable", zl.encode(signals.ServoStates()))
-    s = bytearray(zl.encode(signals.SurfaceCommands(source="abc")))
+        with pytest.raises(cdr.CdrError):
+            cdr.decode_record("EngageEnable", good[:n])
+    with pytest.raises(cdr.CdrError, match="left over"):  # another type's bytes
+        cdr.decode_record("EngageEnable", cdr.encode_record(signals.ServoStates()))
+    s = bytearray(cdr.encode_record(signals.SurfaceCommands(source="abc")))
     s[-1] = ord("x")  # string no longer NUL-terminated
-    with pytest.raises(zl.CdrError, match="NUL"):
-        zl.decode("SurfaceCommands", bytes(s))
+    with pytest.raises(cdr.CdrError, match="NUL"):
+        cdr.decode_record("SurfaceCommands", bytes(s))
     s[-1], s[-2] = 0, 0xFF  # not UTF-8
-    with pytest.raises(zl.CdrError, match="UTF-8"):
-        zl.decode("SurfaceCommands", bytes(s))
-    huge = bytearray(zl.encode(signals.SignalSample()))
+    with pytest.raises(cdr.CdrError, match="UTF-8"):
+        cdr.decode_record("SurfaceCommands", bytes(s))
+    huge = bytearray(cdr.encode_record(signals.SignalSample()))
     huge[-8:-4] = (10**9).to_bytes(4, "little")  # a billion names in a few bytes
-    with pytest.raises(zl.CdrError, match="truncated"):
-        zl.decode("SignalSample", bytes(huge))
+    with pytest.raises(cdr.CdrError, match="truncated"):
+        cdr.decode_record("SignalSample", bytes(huge))
 
 
 @settings(max_examples=300, deadline=None)
 @given(data=st.binary(max_size=400), type_name=st.sampled_from(TYPES))
 def test_decode_of_arbitrary_bytes_never_raises_anything_but_cdr_error(data, type_name):
     try:
-        zl.decode(type_name, b"\x00\x01\x00\x00" + data)
-    except zl.CdrError:
+        cdr.decode_record(type_name, b"\x00\x01\x00\x00" + data)
+    except cdr.CdrError:
         pass
 
 
 def test_encode_refuses_values_that_do_not_fit_their_field():
-    with pytest.raises(zl.CdrError):
-        zl.encode(signals.EngageEnable(sequence=-1))
-    with pytest.raises(zl.CdrError):
-        zl.encode(signals.AircraftState(reference=300))
+    with pytest.raises(cdr.CdrError):
+        cdr.encode_record(signals.EngageEnable(sequence=-1))
+    with pytest.raises(cdr.CdrError):
+        cdr.encode_record(signals.AircraftState(reference=300))
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -320,7 +322,9 @@ def test_cdr_over_zenoh_with_rclpy_in_the_other_process():
         pub = zl.declare_publisher(link.session, zl.key_expr("tifs", "servo/cmd"))
 
         def send(k):
-            pub.put(zl.encode(signals.SurfaceCommands(stamp=0.01 * k, frame=k, elevator=-0.0123 * k, source="t")))
+            pub.put(
+                cdr.encode_record(signals.SurfaceCommands(stamp=0.01 * k, frame=k, elevator=-0.0123 * k, source="t"))
+            )
 
         # matched both ways: our publisher sees the echo's subscriber, and (no API shows the echo's publisher
         # matching ours) frame 1 is sent until its answer comes back; then every frame is answered
@@ -334,7 +338,7 @@ def test_cdr_over_zenoh_with_rclpy_in_the_other_process():
         for frame, (record, raw) in got.items():
             assert record.elevator.command == pytest.approx(-0.0123 * frame, abs=0, rel=0)
             assert record.stamp == pytest.approx(0.01 * frame, abs=1e-9)
-            assert zl.decode("ServoStates", raw).frame == frame
+            assert cdr.decode_record("ServoStates", raw).frame == frame
         sub.undeclare()
         pub.undeclare()
     finally:

@@ -179,7 +179,7 @@ t0 = time.monotonic()
 k = 0
 while time.monotonic() - t0 < float(sys.argv[3]) and not got:
     k += 1
-    s.put("tifs/tifs/servo/cmd", zl.encode(signals.SurfaceCommands(frame=k, elevator=0.3)))
+    s.put("tifs/tifs/servo/cmd", cdr.encode_record(signals.SurfaceCommands(frame=k, elevator=0.3)))
     time.sleep(0.02)
 print(json.dumps({"replies": len(got), "peers": len(s.info.peers_zid()), "sent": k}), flush=True)
 sub.undeclare()

@@ -11,6 +11,7 @@ from typing import Any
 
 from ..core import factory
 from ..core.config import ConfigError
+from ..io import cdr
 from ..stations import zenoh_link as zl
 from ..stations.servo_box import ATTACHMENT_NAMES, DEFAULT_LISTEN, INPUTS, ServoBox
 
@@ -61,7 +62,7 @@ def _serve(args, link, settings, rig: str, rate: float, emulator, say) -> int:
 
     def publish(record: Any) -> None:
         try:
-            pub.put(zl.encode(record))
+            pub.put(cdr.encode_record(record))
         except Exception as exc:  # a session closing under us at shutdown
             if not stop.is_set():
                 say("error", text=f"publishing servo/state: {exc}")

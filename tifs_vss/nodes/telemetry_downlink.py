@@ -31,6 +31,7 @@ from typing import Any
 
 from ..core import signals
 from ..core.config import ConfigError
+from ..io import cdr
 from ..stations import zenoh_link as zl
 from .base import Frame, Input, ParamSpec, RingStats, VssNode, run_node
 
@@ -163,7 +164,7 @@ class TelemetryDownlinkNode(VssNode):
                 sample = self.queue.popleft()
             t0 = time.perf_counter()
             try:
-                self.zpub.put(zl.encode(sample))
+                self.zpub.put(cdr.encode_record(sample))
                 self.sent += 1
             except Exception as exc:  # a closing session; counted, never raised into the graph
                 self.send_errors += 1

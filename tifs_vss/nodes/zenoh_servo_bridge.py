@@ -42,6 +42,7 @@ from typing import Any
 from diagnostic_msgs.msg import DiagnosticStatus
 
 from ..core import signals
+from ..io import cdr
 from ..stations import zenoh_link as zl
 from .base import Frame, Input, ParamSpec, RingStats, VssNode, run_node
 
@@ -142,7 +143,7 @@ class ZenohServoBridgeNode(VssNode):
         # the newest inputs the box has: the surfaces go to the last safety-pilot positions, not stay put
         frames = {**self.last_frames, "enable": k}
         try:
-            self._zpubs["servo/enable"].put(zl.encode(off), attachment=zl.frames_attachment(frames))
+            self._zpubs["servo/enable"].put(cdr.encode_record(off), attachment=zl.frames_attachment(frames))
         except Exception as exc:  # shutting down: the box's silence fail-safe covers it
             self.get_logger().warning(f"could not send the disengage to the servo box: {exc}")
 
@@ -156,7 +157,7 @@ class ZenohServoBridgeNode(VssNode):
             name = key.split("/")[1]
             frames[name] = None if rec is None else int(rec.frame)
             if rec is not None:
-                self._zpubs[key].put(zl.encode(rec))
+                self._zpubs[key].put(cdr.encode_record(rec))
         enable = ins["enable"]
         if enable is not None and ages["enable"] == 0:
             self.last_enable = enable
@@ -175,7 +176,7 @@ class ZenohServoBridgeNode(VssNode):
             if len(self.sent_at) > 256:
                 for old in sorted(self.sent_at)[:-128]:
                     del self.sent_at[old]
-        self._zpubs["servo/enable"].put(zl.encode(trigger), attachment=zl.frames_attachment(frames))
+        self._zpubs["servo/enable"].put(cdr.encode_record(trigger), attachment=zl.frames_attachment(frames))
         return {}
 
     def _on_state(self, record: Any, raw: bytes) -> None:

@@ -11,6 +11,7 @@ from collections.abc import Callable
 
 from ..core import signals
 from ..core.config import ConfigError
+from ..io.cdr import encode_record
 from .zenoh_link import (
     Detection,
     Link,
@@ -20,7 +21,6 @@ from .zenoh_link import (
     StopFlag,
     add_link_arguments,
     declare_publisher,
-    encode,
     key_expr,
     open_from_args,
     subscribe_records,
@@ -94,7 +94,7 @@ def cmd_ping(link: Link, rig: str, count: int, rate: float, timeout: float, stop
 
     def send(k: int) -> None:
         cmd.frame, cmd.stamp, cmd.elevator = k, k * 0.01, 0.001 * k
-        pub.put(encode(cmd))
+        pub.put(encode_record(cmd))
 
     try:
         return _ping_loop(send, replies, event, count, rate, timeout, stop)
@@ -125,7 +125,7 @@ def cmd_echo(link: Link, rig: str, codec: str, stop: StopFlag) -> None:
         def on_record(record, _raw) -> None:
             out = signals.ServoStates(frame=record.frame, stamp=record.stamp)
             out.elevator.command = record.elevator
-            pub.put(encode(out))
+            pub.put(encode_record(out))
 
         sub = subscribe_records(link.session, key_expr(rig, "servo/cmd"), "SurfaceCommands", on_record)
     print(json.dumps({"event": "ready", "listen": link.listen, "connect": link.connect}), flush=True)

@@ -4,9 +4,9 @@ Two paths of the rig leave the DDS graph (docs/zenoh.md): the servo box (the ser
 emulation, on another host, where the servo amplifiers would be) and the ground station (the quick look of
 Section VIII: "any 8 of the 58 channels ... on the strip chart"). Both run over Eclipse Zenoh; DDS stays on
 the VSS host. Keys are ``tifs/<rig>/servo/*``, ``tifs/<rig>/heartbeat/*`` and ``tifs/<rig>/telemetry``;
-payloads are the bytes DDS carries (XCDR1), encoded by :func:`tifs_vss.io.cdr.encode_record` and decoded here,
-strictly, because a link's input is untrusted. ``open_session`` refuses an insecure configuration with
-:class:`LinkSecurityError` before any socket is opened.
+payloads are the bytes DDS carries (XCDR1), encoded and decoded by the project's one codec
+(:mod:`tifs_vss.io.cdr`), strictly, because a link's input is untrusted. ``open_session`` refuses an insecure
+configuration with :class:`LinkSecurityError` before any socket is opened.
 
 Design notes (the key expressions, heartbeats, payloads, security rules): docs/zenoh.md.
 """
@@ -19,17 +19,16 @@ import logging
 import math
 import os
 import re
-import struct
 import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from functools import cache
 from pathlib import Path
 from typing import Any
 
-from ..core import msgdef, signals
+from ..core import signals
 from ..core.config import ConfigError, Section, config_dir
+from ..io import cdr
 
 log = logging.getLogger("tifs_vss.stations.zenoh_link")
 
@@ -70,234 +69,6 @@ def key_expr(rig: str, suffix: str) -> str:
 def key_type(suffix: str) -> str:
     """The tifs_msgs type carried under a key suffix."""
     return KEYS[suffix][0]
-
-
-# ---------------------------------------------------------------------------------------------------------
-# CDR (XCDR1, little endian), the wire format of ROS 2 over DDS
-# ---------------------------------------------------------------------------------------------------------
-
-
-class CdrError(ValueError):
-    """A payload that is not a valid CDR encoding of the expected message type."""
-
-
-CDR_LE = b"\x00\x01\x00\x00"  # encapsulation: CDR, little endian, no options
-CDR_BE = b"\x00\x00\x00\x00"
-
-_PRIMITIVES: dict[str, tuple[str, int]] = {
-    "bool": ("?", 1),
-    "byte": ("B", 1),
-    "char": ("B", 1),
-    "int8": ("b", 1),
-    "uint8": ("B", 1),
-    "int16": ("h", 2),
-    "uint16": ("H", 2),
-    "int32": ("i", 4),
-    "uint32": ("I", 4),
-    "int64": ("q", 8),
-    "uint64": ("Q", 8),
-    "float32": ("f", 4),
-    "float64": ("d", 8),
-}
-_U32 = {e: struct.Struct(e + "I") for e in "<>"}
-_TIME = {e: struct.Struct(e + "iI") for e in "<>"}  # builtin_interfaces/Time: int32 sec, uint32 nanosec
-
-
-@dataclass(frozen=True)
-class _Op:
-    """One step of a type's plan: a run of primitives, a string, a time, a nested record or a sequence."""
-
-    kind: str  # "prims", "string", "time", "record", "seq", "strings"
-    names: tuple[str, ...] = ()
-    codes: tuple[tuple[str, int], ...] = ()  # (struct code, size) per name for "prims"; element for "seq"
-    sub: str = ""  # nested record type for "record"
-
-
-@cache
-def _plan(type_name: str) -> tuple[_Op, ...]:
-    """The decoding plan of a tifs_msgs type, from its ``.msg`` definition, with primitive runs merged."""
-    ops: list[_Op] = []
-    run_names: list[str] = []
-    run_codes: list[tuple[str, int]] = []
-
-    def flush() -> None:
-        if run_names:
-            ops.append(_Op("prims", tuple(run_names), tuple(run_codes)))
-            run_names.clear()
-            run_codes.clear()
-
-    for f in msgdef.load(type_name).fields:
-        if f.type == "std_msgs/Header":
-            flush()
-            ops += [_Op("time", ("stamp",)), _Op("string", ("frame_id",))]
-        elif f.array:
-            flush()
-            if f.type == "string":
-                ops.append(_Op("strings", (f.name,)))
-            elif f.type in _PRIMITIVES:
-                ops.append(_Op("seq", (f.name,), (_PRIMITIVES[f.type],)))
-            else:
-                raise TypeError(f"{type_name}.{f.name}: sequences of {f.type} are not supported by the link codec")
-        elif f.type in _PRIMITIVES:
-            run_names.append(f.name)
-            run_codes.append(_PRIMITIVES[f.type])
-        elif f.type == "string":
-            flush()
-            ops.append(_Op("string", (f.name,)))
-        elif f.type == "builtin_interfaces/Time":
-            flush()
-            ops.append(_Op("time", (f.name,)))
-        elif f.type in signals.RECORDS:
-            flush()
-            _plan(f.type)  # checks the nested type now, not at the first message
-            ops.append(_Op("record", (f.name,), sub=f.type))
-        else:
-            raise TypeError(f"{type_name}.{f.name}: type {f.type} is not supported by the link codec")
-    flush()
-    return tuple(ops)
-
-
-@cache
-def _run_struct(codes: tuple[tuple[str, int], ...], mod8: int, endian: str) -> tuple[struct.Struct, tuple]:
-    """A struct for a run of primitives starting at an offset ≡ mod8 (mod 8); also its padding (start, len)."""
-    fmt, off, pads = [endian], mod8, []
-    for code, size in codes:
-        pad = -off % size
-        if pad:
-            fmt.append("x" * pad)
-            pads.append((off - mod8, pad))
-        fmt.append("B" if code == "?" else code)  # a bool is read as its byte, so that 2..255 can be refused
-        off += pad + size
-    return struct.Struct("".join(fmt)), tuple(pads)
-
-
-def _join_time(sec: int, nanosec: int) -> float:
-    """(sec, nanosec) to seconds, the rule of :mod:`tifs_vss.io.convert` (a zero stamp is t = 0: frame 0)."""
-    return sec + nanosec * 1e-9
-
-
-def encode(record: Any) -> bytes:
-    """CDR bytes of a signals record (the payload DDS would carry for its tifs_msgs message).
-
-    The project's one encoder, :func:`tifs_vss.io.cdr.encode_record` (no ROS runtime, zero padding).
-    """
-    from ..io import bag, cdr
-
-    try:
-        return cdr.encode_record(record)
-    except bag.BagError as exc:
-        raise CdrError(str(exc)) from None
-
-
-class _Reader:
-    __slots__ = ("data", "pos", "endian", "type_name", "pads")
-
-    def __init__(self, data: bytes, type_name: str, pads: list | None = None):
-        if len(data) < 4:
-            raise CdrError(f"{type_name}: {len(data)} bytes, shorter than the encapsulation header")
-        head = bytes(data[:4])
-        if head[:2] == CDR_LE[:2]:
-            self.endian = "<"
-        elif head[:2] == CDR_BE[:2]:
-            self.endian = ">"
-        else:
-            raise CdrError(f"{type_name}: encapsulation {head[:2].hex()} is not plain CDR (0000 or 0001)")
-        self.data = memoryview(data)
-        self.pos = 4
-        self.type_name = type_name
-        self.pads = pads
-
-    def need(self, n: int) -> None:
-        if self.pos + n > len(self.data):
-            raise CdrError(f"{self.type_name}: truncated at byte {self.pos} (need {n} more of {len(self.data)})")
-
-    def align(self, n: int) -> None:
-        pad = -(self.pos - 4) % n
-        if pad and self.pads is not None:
-            self.pads.append((self.pos, pad))
-        self.pos += pad
-
-    def unpack(self, st: struct.Struct) -> tuple:
-        self.need(st.size)
-        out = st.unpack_from(self.data, self.pos)
-        self.pos += st.size
-        return out
-
-    def uint32(self) -> int:
-        self.align(4)
-        return self.unpack(_U32[self.endian])[0]
-
-    def string(self) -> str:
-        n = self.uint32()
-        if n == 0:
-            return ""
-        self.need(n)
-        raw = bytes(self.data[self.pos : self.pos + n])
-        self.pos += n
-        if raw[-1] != 0:
-            raise CdrError(f"{self.type_name}: string not NUL-terminated at byte {self.pos}")
-        try:
-            return raw[:-1].decode("utf-8")
-        except UnicodeDecodeError:
-            raise CdrError(f"{self.type_name}: string is not UTF-8 at byte {self.pos - n}") from None
-
-
-def _decode_into(r: _Reader, record: Any, type_name: str) -> None:
-    for op in _plan(type_name):
-        if op.kind == "prims":
-            st, pads = _run_struct(op.codes, (r.pos - 4) % 8, r.endian)
-            if r.pads is not None:
-                r.pads.extend((r.pos + a, n) for a, n in pads)
-            values = r.unpack(st)
-            for name, (code, _size), v in zip(op.names, op.codes, values, strict=True):
-                if code == "?":
-                    if v > 1:
-                        raise CdrError(f"{type_name}.{name}: bool byte {v} is neither 0 nor 1")
-                    v = bool(v)
-                setattr(record, name, v)
-        elif op.kind == "string":
-            setattr(record, op.names[0], r.string())
-        elif op.kind == "time":
-            r.align(4)
-            setattr(record, op.names[0], _join_time(*r.unpack(_TIME[r.endian])))
-        elif op.kind == "record":
-            _decode_into(r, getattr(record, op.names[0]), op.sub)
-        elif op.kind == "seq":
-            n = r.uint32()
-            code, size = op.codes[0]
-            if n:
-                r.align(size)
-                r.need(n * size)
-                values = struct.unpack_from(f"{r.endian}{n}{code}", r.data, r.pos)
-                r.pos += n * size
-            else:
-                values = ()
-            setattr(record, op.names[0], list(values))
-        else:  # strings
-            n = r.uint32()
-            r.need(n * 5)  # every string takes at least its length and a NUL
-            setattr(record, op.names[0], [r.string() for _ in range(n)])
-
-
-def decode(type_name: str, data: bytes, *, padding: list | None = None) -> Any:
-    """The signals record of CDR bytes of ``tifs_msgs/<type_name>``; :class:`CdrError` if they are not that.
-
-    Strict, because a link's input is untrusted: every length is checked against the bytes left, a bool
-    must be 0 or 1, strings NUL-terminated UTF-8, and nothing but end padding may follow the message.
-    ``padding``, if given, receives the (offset, length) of every alignment gap the decoder skipped.
-    """
-    if type_name not in signals.RECORDS:
-        raise KeyError(f"no tifs_msgs type {type_name!r}")
-    record = signals.RECORDS[type_name]()
-    r = _Reader(data, type_name, padding)
-    try:
-        _decode_into(r, record, type_name)
-    except struct.error as exc:
-        raise CdrError(f"{type_name}: {exc}") from None
-    trailing = len(r.data) - r.pos
-    if trailing > 3:  # serializers may pad the end to 4 bytes; more is not this type
-        raise CdrError(f"{type_name}: {trailing} bytes left over after the message (another type?)")
-    return record
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -668,8 +439,8 @@ def subscribe_records(
     def callback(sample) -> None:
         raw = sample.payload.to_bytes()
         try:
-            record = decode(type_name, raw)
-        except CdrError as exc:
+            record = cdr.decode_record(type_name, raw)
+        except cdr.CdrError as exc:
             c.count(str(exc))
             (on_error or log.error)(f"{key}: refused payload: {exc}")
             return
@@ -908,7 +679,7 @@ class LinkWatchdog:
             beat.frame = int(self._frame())
             beat.stamp = time.time()
             try:
-                self._pub.put(encode(beat), attachment=self._info)
+                self._pub.put(cdr.encode_record(beat), attachment=self._info)
             except Exception as exc:  # a closed session ends the watchdog
                 if self._stop.is_set():
                     break
