@@ -1,4 +1,4 @@
-"""The nodes' compiled wire codec (tifs_vss/nodes/wire.py) against rclpy's own serialization and the intake
+"""The nodes' compiled wire codec (tifs_vss/io/wire.py) against rclpy's own serialization and the intake
 checks of tifs_vss.io.convert.received, for every tifs_msgs type a node reads or writes."""
 
 from __future__ import annotations
@@ -12,8 +12,7 @@ from node_harness import same
 from rclpy.serialization import deserialize_message, serialize_message
 
 from tifs_vss.core import signals
-from tifs_vss.io import convert
-from tifs_vss.nodes import wire
+from tifs_vss.io import convert, wire
 
 TYPES = [n for n in signals.RECORDS if n != "SignalSample"]  # SignalSample (sequences) stays on rclpy's path
 

@@ -978,8 +978,7 @@ class VssNode(_LifecycleNode):  # type: ignore[misc,valid-type]
             rejoin_rate=self.REJOIN_SPEEDUP * self.params["frame_rate"],
             upstream_ages=not isinstance(self, FrameMasterNode),
         )
-        from ..io import convert
-        from . import wire
+        from ..io import convert, wire
 
         local = self._local_topics(inputs)
         for i in inputs:
@@ -994,7 +993,7 @@ class VssNode(_LifecycleNode):  # type: ignore[misc,valid-type]
                 cb = lambda payload, p=i.prefix: self._on_input(p, payload)  # noqa: E731
                 self._local_subs.append(self.local_bus.subscribe(topic, cb))
                 continue
-            sub = self.create_subscription(  # raw: the CDR bytes, decoded by the compiled codec (nodes/wire.py)
+            sub = self.create_subscription(  # raw: the CDR bytes, decoded by the compiled codec (io/wire.py)
                 message_type(i.prefix, self.panel),
                 t.topic,
                 lambda msg, p=i.prefix: self._on_input(p, msg),
@@ -1200,8 +1199,7 @@ class VssNode(_LifecycleNode):  # type: ignore[misc,valid-type]
         """Publish in the order of OUTPUTS: a downstream node triggers on the last one (real time). In a composed
         process the same bytes go to the local subscribers (local_bus), delivered once every output is published
         (``deliver``; the frame master delivers after it has timed its own publication)."""
-        from ..io import convert
-        from . import wire
+        from ..io import convert, wire
 
         order = [p for p in self.OUTPUTS if p in outputs] + [p for p in outputs if p not in self.OUTPUTS]
         for prefix in order:
@@ -1211,7 +1209,7 @@ class VssNode(_LifecycleNode):  # type: ignore[misc,valid-type]
                 continue
             codec = wire.codec(type(rec).__name__)
             try:
-                msg = codec.encode(rec)  # CDR bytes (nodes/wire.py)
+                msg = codec.encode(rec)  # CDR bytes (io/wire.py)
             except wire.ENCODE_ERRORS:
                 try:
                     msg = convert.to_msg(rec)

@@ -1,7 +1,7 @@
 """The rig's own listening: VSS status, following errors, frames, and the stick-to-servo latency.
 
 A node of its own (``tifs_rig_monitor``) on the rig's client context, with rclpy's EventsExecutor in a thread
-of its own, and raw subscriptions decoded by the nodes' compiled codec (:mod:`tifs_vss.nodes.wire`): the
+of its own, and raw subscriptions decoded by the nodes' compiled codec (:mod:`tifs_vss.io.wire`): the
 monitor reads six topics every frame, and through the client's single-threaded executor and rclpy's message
 objects it was the costliest process of the real-time rig (14 CPU-seconds in a 72-s flight, more than any
 node). It keeps what the rig needs: the status history, the following errors of the engaged frames, the
@@ -22,8 +22,7 @@ from rclpy.serialization import deserialize_message
 
 from ..core import analysis, signals, units
 from ..core import patch_panel as pp
-from ..io import convert
-from ..nodes import wire
+from ..io import convert, wire
 from ..nodes.base import message_type, topic_qos
 
 ERROR_DISPLAY = {  # FollowingErrors field -> (display unit, factor from SI)

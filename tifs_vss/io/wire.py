@@ -28,7 +28,7 @@ from functools import cache
 from typing import Any
 
 from ..core import msgdef, signals
-from ..io import convert
+from . import convert
 
 _CODES = msgdef.STRUCT_CODES
 _FLOAT_CODES = {"d", "f"}
