@@ -264,7 +264,7 @@ def test_a_broken_yaml_file_stops_its_tool_with_one_line(rel, kind, tmp_path, mo
     root = broken_config(tmp_path, rel, text)
     if rel in ZENOH_LINK:
         from tifs_vss.core.config import ConfigError
-        from tifs_vss.stations import zenoh_link
+        from tifs_vss.io import zenoh_link
 
         monkeypatch.setenv("TIFS_CONFIG_DIR", str(root))
         with pytest.raises(ConfigError) as exc:
@@ -280,7 +280,7 @@ def test_a_broken_yaml_file_stops_its_tool_with_one_line(rel, kind, tmp_path, mo
 @pytest.mark.parametrize("kind", ("malformed", "unknown_key", "wrong_type", "out_of_range"))
 def test_a_broken_zenoh_profile_is_refused_before_a_session_opens(rel, kind, tmp_path, monkeypatch):
     from tifs_vss.core.config import ConfigError
-    from tifs_vss.stations import zenoh_link
+    from tifs_vss.io import zenoh_link
 
     f = json5_fault(rel, kind)
     text, key, value = f

@@ -94,6 +94,19 @@ def test_no_import_cycle_inside_the_package():
         raise AssertionError("import cycle:\n  " + "\n  ".join(hops))
 
 
+# the packages from the bottom up: each imports only those before it (docs/architecture.md, the package map)
+LAYERS = ("core", "io", "nodes", "rig", "reduction", "stations", "cli")
+
+
+def test_every_package_imports_only_the_layers_below_it():
+    def layer(module: str) -> int:
+        return LAYERS.index(module.split(".")[1]) if module.count(".") else len(LAYERS)
+
+    graph = import_graph()
+    up = [f"{a} -> {b} (line {line})" for a, deps in graph.items() for b, line in deps.items() if layer(b) > layer(a)]
+    assert not up, "imports of a higher layer:\n  " + "\n  ".join(up)
+
+
 def test_the_cycle_finder_finds_a_cycle(tmp_path):
     """The check itself, on a package with a three-module cycle through a late import."""
     pkg = tmp_path / PACKAGE / "core"

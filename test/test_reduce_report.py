@@ -15,9 +15,9 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from tifs_vss.cli import sim as sim_cli
 from tifs_vss.core import batch, reduction
 from tifs_vss.core.config import config_dir
+from tifs_vss.io.bag import batch_run
 from tifs_vss.reduction import report as reduce
 
 pytestmark = pytest.mark.slow
@@ -137,7 +137,7 @@ def test_a_surface_on_its_travel_stop_is_flagged_as_saturation(tmp_path):
     servos = tmp_path / "servos_elevator_stop.yaml"
     servos.write_text(text)
     r = batch.run_scenario("elevator_step", batch.Settings(servo_config=str(servos), duration=6.0))
-    path = sim_cli.write_bag(r, tmp_path / "elevator_stop")
+    path = batch_run.write_bag(r, tmp_path / "elevator_stop")
     index = reduce.reduce([path], tmp_path / "report", progress=False)
     rep = json.loads((tmp_path / "report" / "report.json").read_text())
     elevator = next(s for s in rep["bags"][0]["surfaces"] if s["surface"] == "elevator")

@@ -30,9 +30,9 @@ from test_zenoh_link import free_port, read_event
 
 from tifs_vss.core import patch_panel, servo
 from tifs_vss.io import convert
+from tifs_vss.io import zenoh_link as zl
 from tifs_vss.nodes.base import message_type, topic_qos
 from tifs_vss.rig.graph_client import GraphClient, wait_for
-from tifs_vss.stations import zenoh_link as zl
 
 pytestmark = pytest.mark.ros
 BRIDGE = "zenoh_servo_bridge"

@@ -1,4 +1,4 @@
-"""The Zenoh link layer (tifs_vss/stations/zenoh_link.py): CDR byte-compatible with rclpy.serialization, strict decoding
+"""The Zenoh link layer (tifs_vss/io/zenoh_link.py): CDR byte-compatible with rclpy.serialization, strict decoding
 of untrusted payloads, key expressions, settings, the heartbeat logic, and real sessions in separate processes
 (plain TCP on 127.0.0.1, random free ports, scouting off).
 
@@ -28,8 +28,8 @@ from hypothesis import strategies as st
 from tifs_vss.core import msgdef, signals
 from tifs_vss.core.config import ConfigError
 from tifs_vss.io import cdr, convert
+from tifs_vss.io import zenoh_link as zl
 from tifs_vss.rig.graph_client import wait_for
-from tifs_vss.stations import zenoh_link as zl
 
 TYPES = msgdef.all_names()
 

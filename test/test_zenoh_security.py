@@ -16,8 +16,8 @@ import pytest
 from conftest import ROOT
 from test_zenoh_link import free_port, link_cmd, read_event, spawn, stop
 
+from tifs_vss.io import zenoh_link as zl
 from tifs_vss.stations import certs
-from tifs_vss.stations import zenoh_link as zl
 
 # ---------------------------------------------------------------------------------------------------------
 # The rules, without sessions

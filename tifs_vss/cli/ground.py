@@ -12,7 +12,7 @@ import time
 from typing import Any
 
 from ..core import patch_panel
-from ..stations import zenoh_link as zl
+from ..io import zenoh_link as zl
 from ..stations.ground import DEFAULT_CONNECT, TOPIC, StripChart, open_recorder, serve_web
 
 HELP = "ground station: live strip chart (terminal and/or web page on 127.0.0.1) of the telemetry downlink, MCAP"

@@ -6,6 +6,7 @@ import argparse
 import json
 
 from ..core import patch_panel
+from ..rig.generated import markdown_topics
 
 HELP = "print the VSS patch panel: topics, signals, units and source nodes"
 
@@ -14,13 +15,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--topics", action="store_true", help="only the topic table")
     p.add_argument("--format", choices=["markdown", "json"], default="markdown")
     p.add_argument("--filter", default="", help="only signals whose name starts with this")
-
-
-def markdown_topics(panel: patch_panel.PatchPanel) -> str:
-    rows = ["| prefix | topic | type | source | QoS | what |", "|---|---|---|---|---|---|"]
-    for t in panel.topics.values():
-        rows.append(f"| `{t.prefix}` | `{t.topic}` | `tifs_msgs/{t.type}` | {t.source} | {t.qos} | {t.description} |")
-    return "\n".join(rows)
 
 
 def markdown_signals(panel: patch_panel.PatchPanel, prefix: str = "") -> str:

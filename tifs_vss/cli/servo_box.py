@@ -12,7 +12,7 @@ from typing import Any
 from ..core import factory
 from ..core.config import ConfigError
 from ..io import cdr
-from ..stations import zenoh_link as zl
+from ..io import zenoh_link as zl
 from ..stations.servo_box import ATTACHMENT_NAMES, DEFAULT_LISTEN, INPUTS, ServoBox
 
 HELP = "run the servo emulation (Table 4.1) as a separate servo box over Zenoh, with its own fail-safe"

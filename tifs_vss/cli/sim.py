@@ -33,12 +33,12 @@ from ..core import batch, factory
 from ..core import scenario as scenario_mod
 from ..core.config import ConfigError, exit_on_config_error
 from ..core.signals import VssStatus
+from ..io.bag.batch_run import jsonable, write_bag
 from . import progress as progress_mod
 
 HELP = "fly scenarios through the closed-loop batch simulator (no ROS); print following errors; write bags"
 
 CAUSES = {v: k[len("CAUSE_") :].lower() for k, v in vars(VssStatus).items() if k.startswith("CAUSE_")}
-BAG_PREFIXES = tuple(p for p in batch.FRAME_PREFIXES if p != "model_gust")  # a patch, not a topic of its own
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -85,33 +85,6 @@ def settings_from_args(args: argparse.Namespace) -> batch.Settings:
     )
 
 
-def write_bag(result: batch.Result, directory: str | Path) -> Path:
-    """The run as a rosbag2 MCAP bag: every record on its patch-panel topic, log time = stamp (simulated)."""
-    from ..io import bag
-
-    sc = result.scenario
-    cond = sc.flight_condition()
-    custom = {
-        "tifs.scenario": sc.name,
-        "tifs.flight_condition": cond.description or cond.name,
-        "tifs.label": f"{sc.name} (tifs sim, seed {sc.seed})",
-        "tifs.source": "tifs sim (tifs_vss.core.batch)",
-        "tifs.seed": str(sc.seed),
-        "tifs.frame_rate": f"{sc.frame_rate:g}",
-        "tifs.gains": result.gains_name or "synthesized",
-        "tifs.servo_config": str(result.settings.servo_config),
-    }
-    path = Path(directory)
-    with bag.BagWriter(path, custom_data=custom, overwrite=True) as writer:
-        assert result.records is not None
-        writer.add_patch_panel_topics([p for p in BAG_PREFIXES if p in result.records])
-        for _k, prefix, record in result.iter_records():
-            if prefix in BAG_PREFIXES:
-                writer.write_record(prefix, record)
-        writer.set_custom("tifs_sim_summary", _jsonable(result.following_summary()))
-    return path
-
-
 def run_report(result: batch.Result, bag_path: Path | None = None) -> dict[str, Any]:
     """The JSON report of one run."""
     sc = result.scenario
@@ -140,7 +113,7 @@ def run_report(result: batch.Result, bag_path: Path | None = None) -> dict[str, 
         "engage_frame_requested": sc.engage_frame,
         "engaged_frame": result.first_following_frame - 1 if result.first_following_frame > 0 else -1,
         "trips": trips,
-        "following_errors": _jsonable(result.following_summary()),
+        "following_errors": jsonable(result.following_summary()),
         "wall_time_s": result.wall_time,
         "frames_per_second": result.frames_per_second,
         "real_time_factor": result.real_time_factor,
@@ -188,18 +161,6 @@ def ensemble_report(ens: batch.EnsembleResult) -> dict[str, Any]:
 def _nan_stat(fn, x) -> float:
     a = np.asarray(x, dtype=float)
     return float(fn(a)) if np.any(np.isfinite(a)) else math.nan
-
-
-def _jsonable(x: Any) -> Any:
-    if isinstance(x, dict):
-        return {k: _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return x.tolist()
-    if isinstance(x, np.generic):
-        return x.item()
-    return x
 
 
 def print_run(rep: dict[str, Any], out: TextIO) -> None:
@@ -278,7 +239,7 @@ def run(args: argparse.Namespace) -> int:
         status = 1 if tripped else status
         reports.append(rep)
     if args.json:
-        print(json.dumps({"runs": reports, "status": status}, indent=1, default=_jsonable, allow_nan=True))
+        print(json.dumps({"runs": reports, "status": status}, indent=1, default=jsonable, allow_nan=True))
     return status
 
 

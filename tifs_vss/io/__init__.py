@@ -1,2 +1,2 @@
-"""Data in and out of the VSS without a ROS runtime: rosbag2 MCAP bags, the CDR codec and the record-message
-converter (report Section VIII, the data system)."""
+"""Data in and out of the VSS: the one CDR codec and the nodes' compiled wire path, message definitions, the
+record-message converter, rosbag2 MCAP bags and the Zenoh link layer (report Section VIII, the data system)."""

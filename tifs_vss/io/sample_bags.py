@@ -82,8 +82,8 @@ def _rig(scenario: str, duration: float, *params: str) -> Callable[[Path, Path],
 
 def _sim(scenario: str, duration: float | None, alleviation: bool | None = None, topics=None):
     def make(work: Path, out: Path) -> Path:
-        from ..cli.sim import write_bag
         from ..core import batch, model_following
+        from .bag.batch_run import write_bag
 
         sim = batch.BatchSimulator(scenario, batch.Settings(duration=duration))
         if alleviation is False:  # the VSS's gust-compensation switches open (model following, eq. 5.5)

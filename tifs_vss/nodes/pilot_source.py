@@ -37,8 +37,9 @@ from typing import Any
 
 from ..core import batch, factory, units
 from ..core.config import ConfigError
-from ..stations.cockpit import PILOT_INPUT_TOPIC
 from .base import Frame, Input, ParamSpec, VssNode, message_type, run_node
+
+PILOT_INPUT_TOPIC = "/cockpit/pilot_input"  # the cockpit page's forces (tifs_msgs/PilotForces)
 
 AXES = ("column_force", "wheel_force", "pedal_force")
 

@@ -32,7 +32,7 @@ from typing import Any
 from ..core import signals
 from ..core.config import ConfigError
 from ..io import cdr
-from ..stations import zenoh_link as zl
+from ..io import zenoh_link as zl
 from .base import Frame, Input, ParamSpec, RingStats, VssNode, run_node
 
 DEFAULT_LISTEN = "tcp/127.0.0.1:7448"

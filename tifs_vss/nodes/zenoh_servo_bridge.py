@@ -7,7 +7,7 @@ come back on ``/vss/servo_states``.
 
 Down, per frame k, in this order: ``servo/cmd``, ``servo/safety_pilot``, ``servo/flight_condition`` (tifs[k]:
 q-bar and alpha for the hinge moments, airspeed and altitude for the thrust), then ``servo/enable``, whose
-attachment names the frame of each input the bridge used (:func:`tifs_vss.stations.zenoh_link.frames_attachment`:
+attachment names the frame of each input the bridge used (:func:`tifs_vss.io.zenoh_link.frames_attachment`:
 Zenoh does not keep the order of samples across keys). When the safety trip's engage-enable for frame k is
 missing (late in real time, lost in lockstep) the bridge still sends frame k's trigger, with ``"enable": null``
 in the attachment: the box then steps with no heartbeat, exactly as the servo_emulator node does, and its
@@ -19,7 +19,7 @@ link is up and the state is at most ``max_state_lag`` frames behind the newest f
 the states of frames the bridge never sent (the box stepping on its own clock after a hold longer than
 ``lockstep_silence``) are dropped and counted, because the graph would take their frame numbers for frames
 of its own; in real time they are the servos' present states and pass. On link loss
-(the box's heartbeat silent for the timeout, :class:`tifs_vss.stations.zenoh_link.LinkWatchdog`) the bridge stops
+(the box's heartbeat silent for the timeout, :class:`tifs_vss.io.zenoh_link.LinkWatchdog`) the bridge stops
 publishing servo states and says so on ``/diagnostics`` (ERROR "servo link lost", at once, not at the next
 report). It does not trip anything itself: the safety trip trips on the age of the servo states it no
 longer gets (docs/architecture.md: data age, not liveliness), within its ``stale_after_frames`` in real
@@ -43,7 +43,7 @@ from diagnostic_msgs.msg import DiagnosticStatus
 
 from ..core import signals
 from ..io import cdr
-from ..stations import zenoh_link as zl
+from ..io import zenoh_link as zl
 from .base import Frame, Input, ParamSpec, RingStats, VssNode, run_node
 
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"

@@ -1,12 +1,12 @@
-"""``tifs reduce <bag>...``: data reduction of recorded flights into an HTML report, PNG plots, JSON and CSV.
+"""The report of ``tifs reduce <bag>...``: data reduction of recorded flights into HTML, PNG plots, JSON and CSV.
 
 What the report's overnight reduction produced (Sections V, VI and VIII), from one bag or several side by
 side, read without ROS: findings in words first (drift against the following-error limits, surfaces at a
 limit, band powers compared), then time histories as Figures 5.1 to 5.7 with the surfaces beside them,
 following-error statistics, spectra as Figures 6.2 to 6.12 with confidence bands, natural frequency and
 damping, least-squares fits and harmonic analysis, and gust exceedances against Rice (Section 4.4.4). A figure
-that would mean nothing is a dash with its reason. This module runs the parts: ``reduce_data`` (the flights),
-``reduce_tables``, ``reduce_figures``, ``reduce_findings`` and ``reduce_html`` (the page).
+that would mean nothing is a dash with its reason. This module runs the parts: ``data`` (the flights), ``tables``,
+``figures``, ``findings`` and ``html`` (the page).
 """
 
 from __future__ import annotations

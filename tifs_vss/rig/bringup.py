@@ -99,7 +99,7 @@ class Rig:
         self.servo_box: Child | None = None  # --servos zenoh: the rig's own servo box process
         self._servo_plan: Any = None
         self.client: Any = None
-        self.monitor: Any = None  # rig_monitor.Monitor, from bring-up
+        self.monitor: Any = None  # monitor.Monitor, from bring-up
         self.recorder: Any = None
         self.stop_requested = threading.Event()
         self.trip: Any = None

@@ -68,16 +68,17 @@ def graph_markdown(desc: RigDescription) -> str:
         lines.append(f'  {src} {arrow}|"{label}"| {dst}')
     lines.append('  rig[/tifs rig/] -. "/vss/engage, /vss/disengage, /vss/reset_trip" .-> safety_trip')
     lines.append("```")
-    lines += ["", "## Topics", "", _topic_table(panel)]
+    lines += ["", "## Topics", "", markdown_topics(panel)]
     if missing:
         lines += ["", f"Not yet drawn (node not written): {', '.join(missing)}."]
     return "\n".join(lines) + "\n"
 
 
-def _topic_table(panel: pp.PatchPanel) -> str:
-    from ..cli.patch_panel import markdown_topics
-
-    return markdown_topics(panel)
+def markdown_topics(panel: pp.PatchPanel) -> str:
+    rows = ["| prefix | topic | type | source | QoS | what |", "|---|---|---|---|---|---|"]
+    for t in panel.topics.values():
+        rows.append(f"| `{t.prefix}` | `{t.topic}` | `tifs_msgs/{t.type}` | {t.source} | {t.qos} | {t.description} |")
+    return "\n".join(rows)
 
 
 # ----------------------------------------------------------------------------------------------------------

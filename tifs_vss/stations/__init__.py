@@ -1,2 +1,2 @@
-"""The stations off the VSS host and the live views: the servo box, the ground station, the Zenoh link between
-them and its certificates, the evaluation cockpit and the Foxglove bridge (report Section VIII)."""
+"""The stations off the VSS host and the live views: the servo box, the ground station, the link check tool and
+the links' certificates, the evaluation cockpit and the Foxglove bridge (report Section VIII)."""

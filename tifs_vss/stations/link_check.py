@@ -12,7 +12,7 @@ from collections.abc import Callable
 from ..core import signals
 from ..core.config import ConfigError
 from ..io.cdr import encode_record
-from .zenoh_link import (
+from ..io.zenoh_link import (
     Detection,
     Link,
     LinkSecurityError,

@@ -4,7 +4,7 @@ The box runs the same core block as the graph's ``servo_emulator`` node, :class:
 (Table 4.1), built by the same factory, where the servo amplifiers would be, through the same step function
 (:func:`tifs_vss.core.batch.servo_emulator_step`), with no DDS and no ROS runtime. Each ``servo/enable`` of
 frame k from the VSS side's ``zenoh_servo_bridge`` steps it once and ``servo/state`` of frame k goes back
-(key expressions: :mod:`tifs_vss.stations.zenoh_link`). When the VSS link is lost or falls silent, the box steps on its
+(key expressions: :mod:`tifs_vss.io.zenoh_link`). When the VSS link is lost or falls silent, the box steps on its
 own clock with no engage-enable, so the block's own heartbeat logic hands the surfaces to the safety pilot;
 the box adds no fail-safe logic of its own.
 
@@ -103,14 +103,14 @@ class ServoBox:
 
     def trigger(self, enable: Any, wanted: dict[str, int | None] | None = None) -> None:
         """The engage-enable of frame k: step frame k with the input frames ``wanted`` (the VSS's attachment,
-        :func:`tifs_vss.stations.zenoh_link.frames_attachment`, ``"enable": null`` for a missing heartbeat; None:
+        :func:`tifs_vss.io.zenoh_link.frames_attachment`, ``"enable": null`` for a missing heartbeat; None:
         the inputs of frame k and the engage-enable as received)."""
         with self._cond:
             self._triggers.append((enable, wanted, time.monotonic()))
             self._cond.notify()
 
     def set_link(self, up: bool, detection: Any = None) -> None:
-        """The link's state from the watchdog (``detection``: a :class:`~tifs_vss.stations.zenoh_link.Detection`)."""
+        """The link's state from the watchdog (``detection``: a :class:`~tifs_vss.io.zenoh_link.Detection`)."""
         with self._cond:
             self.link_lost_at = None if up else time.monotonic()
             self.link_delay = 0.0 if up or detection is None else detection.own_delay

@@ -26,7 +26,8 @@ from collections import OrderedDict
 from pathlib import Path
 from typing import Any
 
-from . import PILOT_INPUT_TOPIC, STATION
+from ...nodes.pilot_source import PILOT_INPUT_TOPIC
+from . import STATION
 from . import settings as settings_mod
 
 READY_LINE = "tifs cockpit: serving"

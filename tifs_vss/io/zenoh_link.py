@@ -28,9 +28,9 @@ from typing import Any
 
 from ..core import signals
 from ..core.config import ConfigError, Section, config_dir
-from ..io import cdr
+from . import cdr
 
-log = logging.getLogger("tifs_vss.stations.zenoh_link")
+log = logging.getLogger("tifs_vss.io.zenoh_link")
 
 # ---------------------------------------------------------------------------------------------------------
 # Key expressions
