@@ -122,8 +122,6 @@ OPTIONAL = {  # imported only inside a guard that says what is missing
     "lz4": "mcap's own lz4 import, guarded",
     "backports": "zstd in mcap's reader, guarded",
     "compression": "zstd in mcap's reader on Python 3.14, guarded",
-    "rosbags": "the benchmarks' baseline, run from a checkout",
-    "flood": "the benchmarks' own helper, run from a checkout",
 }
 
 
