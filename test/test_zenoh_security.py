@@ -170,7 +170,7 @@ def test_station_command_refuses_plain_tcp_off_loopback():
 ATTACKER = r"""
 import json, sys, time, zenoh
 sys.path.insert(0, sys.argv[2])
-from tifs_vss import zenoh_link as zl
+from tifs_vss.io import cdr
 from tifs_vss.core import signals
 s = zenoh.open(zenoh.Config.from_json5(sys.argv[1]))
 got = []
