@@ -1,11 +1,6 @@
 # PYTHON_ARGCOMPLETE_OK
 """The ``tifs`` command: one module per subcommand, named as the command, and the helpers they share.
-
-Each subcommand module has ``HELP``, ``add_arguments(parser)`` and ``run(args) -> int``.
-A subcommand whose module is not written yet says so and exits with status 2; it never pretends. Shell
-completion of the subcommands, their options and the scenario names: argcomplete
-(``eval "$(register-python-argcomplete tifs)"``).
-"""
+Each has ``HELP``, ``add_arguments(parser)`` and ``run(args) -> int``; completion by argcomplete."""
 
 from __future__ import annotations
 

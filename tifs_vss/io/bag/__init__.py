@@ -1,12 +1,5 @@
-"""rosbag2-compatible MCAP bags, written and read without a ROS runtime (report Section VIII, data system).
-
-A bag is a directory, as rosbag2 makes it (``metadata.yaml`` and one MCAP file per split, profile ``ros2``,
-ros2msg schemas, CDR payloads), so ``ros2 bag info``, ``ros2 bag play``, the Foxglove app and the ``rosbags``
-library open it. One module per job: the writer, the raw scanner with recovery, the reader, the signal series
-and the column decoder of the reduction; the message definitions and the CDR codec they share with the Zenoh
-links and the nodes are :mod:`tifs_vss.io.definitions` and :mod:`tifs_vss.io.cdr`. This package exports the
-bag API. Design notes (the format record by record, crash safety, the producers): docs/data.md.
-"""
+"""rosbag2-compatible MCAP bags without a ROS runtime (report Section VIII, data system): one module per job, and
+the bag API exported here. The format, crash safety and the producers: docs/data.md."""
 
 from ..definitions import BagError
 from .reader import BagReader, TopicInfo, copy_bag
