@@ -1360,7 +1360,7 @@ def bench_reduce(plan: Plan, work: Path, progress: Progress, memory_out: dict | 
         "max_rss_mb": rb.max_rss_mb,
     }
     progress(f"rosbags {rb.wall_s:.1f} s (CPU {rb.cpu_s:.1f} s), tifs reduce {rr.wall_s:.1f} s (CPU {rr.cpu_s:.1f} s)")
-    from tifs_vss.reduction import report as reduce_mod
+    from tifs_vss.reduction import data as reduce_mod
 
     needed_topics = sorted({_topic_of(n) for n in reduce_mod.needed_signals()} & set(rosbags["per_topic"]))
     res = {

@@ -76,7 +76,7 @@ def _watch(args, link, settings, rig: str, chart: StripChart, recorder, say) -> 
 
     fox = None
     if getattr(args, "foxglove", None) is not None:
-        from .foxglove_bridge import serve_records
+        from ..stations.foxglove_bridge import serve_records
 
         fox = serve_records(args.foxglove, {TOPIC: "tifs_msgs/SignalSample"})
 

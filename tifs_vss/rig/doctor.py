@@ -354,7 +354,7 @@ def check_links(
     publishes the servo emulator's topics)."""
     from rclpy.qos import QoSCompatibility, qos_check_compatible
 
-    from ..io.bag import type_hash
+    from ..io.definitions import type_hash
     from ..nodes.base import qos_profile
 
     panel = panel or pp.default()

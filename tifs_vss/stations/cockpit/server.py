@@ -63,7 +63,8 @@ class CockpitHub:
         self.pages = 0
 
     def _on_raw(self, prefix: str):
-        from ...io.bag import BagError, peek_header
+        from ...io.cdr import peek_header
+        from ...io.definitions import BagError
 
         def on_message(data: bytes) -> None:
             try:
