@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import ast
 import graphlib
+import importlib
 from pathlib import Path
 
 from conftest import ROOT
@@ -105,6 +106,27 @@ def test_every_package_imports_only_the_layers_below_it():
     graph = import_graph()
     up = [f"{a} -> {b} (line {line})" for a, deps in graph.items() for b, line in deps.items() if layer(b) > layer(a)]
     assert not up, "imports of a higher layer:\n  " + "\n  ".join(up)
+
+
+def test_every_import_names_what_is_there():
+    """Every name a module imports from the package, at its top or inside a function, exists (a late import
+    runs only when its function does, so a moved name would otherwise fail in the field)."""
+    modules = _modules(ROOT)
+    missing = []
+    for name, path in sorted(modules.items()):
+        package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+        for node in ast.walk(ast.parse(path.read_text(), str(path))):
+            if not isinstance(node, ast.ImportFrom):
+                continue
+            base = package.split(".")[: len(package.split(".")) - node.level + 1] if node.level else []
+            source = ".".join(base + [node.module]) if node.module and node.level else node.module or ".".join(base)
+            if source.split(".")[0] != PACKAGE:
+                continue
+            module = importlib.import_module(source)
+            for alias in node.names:
+                if not hasattr(module, alias.name) and f"{source}.{alias.name}" not in modules:
+                    missing.append(f"{name} (line {node.lineno}): {source}.{alias.name}")
+    assert not missing, "imports of names that are not there:\n  " + "\n  ".join(missing)
 
 
 def test_the_cycle_finder_finds_a_cycle(tmp_path):
