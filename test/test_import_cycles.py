@@ -118,6 +118,9 @@ def test_every_import_names_what_is_there():
         for node in ast.walk(ast.parse(path.read_text(), str(path))):
             if not isinstance(node, ast.ImportFrom):
                 continue
+            if node.level > len(package.split(".")):
+                missing.append(f"{name} (line {node.lineno}): a relative import beyond the package")
+                continue
             base = package.split(".")[: len(package.split(".")) - node.level + 1] if node.level else []
             source = ".".join(base + [node.module]) if node.module and node.level else node.module or ".".join(base)
             if source.split(".")[0] != PACKAGE:

@@ -32,7 +32,7 @@ def run(args: argparse.Namespace) -> int:
         return 0
     sc = None
     if args.scenario:
-        from ...core import scenario as scenario_mod
+        from ..core import scenario as scenario_mod
 
         sc = scenario_mod.load(args.scenario)
     port = cfg.port if args.port is None else int(args.port)
