@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 from importlib import metadata
 
@@ -63,7 +64,8 @@ def _complete_scenarios(p: argparse.ArgumentParser) -> None:
             action.completer = _scenario_names  # type: ignore[attr-defined]
 
 
-def build_parser() -> tuple[argparse.ArgumentParser, dict[str, object]]:
+def build_parser(only: str | None = None) -> tuple[argparse.ArgumentParser, dict[str, object]]:
+    """The parser of every subcommand, or of ``only`` that one (its module alone is imported: start-up time)."""
     parser = argparse.ArgumentParser(
         prog="tifs",
         description="TIFS variable-stability system (AFFDL-TR-72-39): simulation, rig, data and planning tools.",
@@ -72,6 +74,8 @@ def build_parser() -> tuple[argparse.ArgumentParser, dict[str, object]]:
     sub = parser.add_subparsers(dest="command", metavar="<command>")
     modules: dict[str, object] = {}
     for name, module_name in SUBCOMMANDS.items():
+        if only is not None and name != only:
+            continue
         module = _load(module_name)
         modules[name] = module
         helptext = getattr(module, "HELP", None) if module else "(not available yet)"
@@ -85,7 +89,9 @@ def build_parser() -> tuple[argparse.ArgumentParser, dict[str, object]]:
 def main(argv: list[str] | None = None) -> int:
     from ..core.config import ConfigError
 
-    parser, modules = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    completing = "_ARGCOMPLETE" in os.environ
+    parser, modules = build_parser(argv[0] if argv and argv[0] in SUBCOMMANDS and not completing else None)
     argcomplete.autocomplete(parser)  # returns at once unless the shell asks for completions
     args = parser.parse_args(argv)
     if not args.command:
