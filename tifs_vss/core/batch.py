@@ -42,7 +42,7 @@ from .airframe import Airframe
 from .config import ConfigError
 from .factory import Settings, build_blocks, prepare_scenario
 from .model_computer import EnsembleModelComputer
-from .safety import SafetyTrip, TripRecord
+from .safety import SafetyTrip, TripRecord, pending_engage_frame
 from .units import DEG
 
 ENGAGED = signals.VssStatus.STATE_ENGAGED
@@ -132,13 +132,22 @@ def engaged_members(vss: Any, shape: tuple[int, ...] = ()) -> Any:
     return bool(e) if not shape else np.broadcast_to(e, shape)
 
 
+def engage_requests(vss: Any, shape: tuple[int, ...] = ()) -> Any:
+    """The frame an engage request pending in ``vss`` (frame k-1) is for, -1 if none, per member."""
+    if vss is None:
+        return -1 if not shape else np.full(shape, -1, dtype=np.int64)
+    p = pending_engage_frame(vss)
+    return int(p) if not shape else np.broadcast_to(p, shape)
+
+
 def model_computer_step(
     computer: Any, dt: float, k: int, model_ctl: Any, auto: Any, model_gust: Any, vss_previous: Any, tifs: Any,
     tifs_controls: Mapping[str, float],
 ) -> tuple[Any, Any]:  # fmt: skip
     """Step 4: ``(model[k], model_tcg[k])``. Engaged is ``vss[k-1]`` ENGAGED; on its first engaged frame the
     model initializes from ``tifs[k]`` in its own trim (smooth engagement, Section 2.5), while disengaged it
-    tracks the TIFS. ``tifs_controls`` are the TIFS trim positions of the controls the model file holds."""
+    tracks the TIFS; the trim is computed ahead, for the engage request pending in ``vss[k-1]``.
+    ``tifs_controls`` are the TIFS trim positions of the controls the model file holds."""
     shape = getattr(computer, "batch_shape", ())
     return computer.step(
         dt,
@@ -150,6 +159,7 @@ def model_computer_step(
         engaged=engaged_members(vss_previous, shape),
         tifs_state=tifs,
         tifs_controls=tifs_controls,
+        engage_frame=engage_requests(vss_previous, shape),
     )
 
 

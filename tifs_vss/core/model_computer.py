@@ -16,10 +16,15 @@ u_m[k], then integrates x_m[k] -> x_m[k+1] with u_m[k] held. Order of effects in
 1. **Engagement.** While ``engaged`` is false the model tracks the TIFS: its outputs are the TIFS state (its
    accelerations included) at the TIFS c.g. and moved to the model c.g. (``tifs_state`` required); nothing is
    integrated. On the first engaged frame it is initialized
-   from the TIFS state (:meth:`initialize_from`): position, attitude, airspeed, flight path and rates from the
-   TIFS, the model's own trim at that flight condition for alpha, beta, theta and the trim controls, so that
+   from the TIFS state (:meth:`initialize_from`): position and heading from the TIFS, the model's own trim at
+   the TIFS's flight condition (airspeed, altitude, flight path) for the rest and the trim controls, so that
    the model starts in equilibrium and the engagement is smooth (Section 2.5: "the initial conditions
-   supplied to the model in flight are signals from the plant sensor output").
+   supplied to the model in flight are signals from the plant sensor output"). The trim is computed ahead
+   (:meth:`prepare_engagement`), from the TIFS state of the frame :data:`ENGAGEMENT_TRIM_LEAD` before the
+   frame the pending engage request is for (``engage_frame``, from the safety trip's status of frame k-1), or
+   of the first frame the request is seen if that is later, and again every :data:`ENGAGEMENT_TRIM_REFRESH`
+   while the request stays pending, so that the engaged frame costs no more than any other (the trim is
+   20 to 50 ms of CPU). Without a prepared trim (no request seen) the engaged frame computes it.
 2. **Controls.** u_m = the feel-system deflections (ModelControls fields mapped by the model file's
    ``model.inputs``; absolute positions; NaN means "the trim value") + the automatic inputs (increments, NaN
    is 0); controls the model does not take from ModelControls are held (``model.held``: a value, or ``trim``).
@@ -42,6 +47,11 @@ from . import signals, transforms
 from .aircraft import AircraftModel, load_aircraft
 from .rigid_body import FlightDynamics, Gust, nan_state
 from .trim import FlightCondition, TrimError, TrimResult, trim
+
+# The engagement trim's lead before the requested frame, and its refresh while the request stays pending [s]:
+# the lead lets a real-time chain catch up on the trim's frame before the safety trip's engage decision.
+ENGAGEMENT_TRIM_LEAD = 0.1
+ENGAGEMENT_TRIM_REFRESH = 1.0
 
 
 class ModelComputer:
@@ -75,6 +85,7 @@ class ModelComputer:
         self.engaged = False
         self.diverged = False
         self.last_trim: TrimResult | None = None
+        self.prepared: tuple[int, TrimResult | None] | None = None  # (frame, engagement trim), ahead
         self.held_values: dict[str, float] = {
             n: v for n, v in self.aircraft.model.held.items() if v != "trim"
         }  # completed at engagement
@@ -110,24 +121,15 @@ class ModelComputer:
         self.x = self.dynamics.state_from_record(rec)
         self.engaged = False
 
-    def initialize_from(self, tifs_state, *, retrim: bool = True, tifs_controls: dict | None = None) -> None:
-        """Smooth engagement (module doc, step 1): the model at the TIFS's flight condition, in its own trim.
-
-        ``tifs_controls`` [SI by TIFS control name] give the values of the controls the model file holds at
-        ``trim`` (the identity model holds the DLF, SFS, Fowler flap and gear where the TIFS has them); without
-        them those controls are held at zero (gear up)."""
-        self.track(tifs_state)
-        self.engaged = True
-        self.diverged = False
-        spec = self.aircraft.model
+    def _held_at_engagement(self, tifs_controls: dict | None) -> dict[str, float]:
         hold = {}
-        for n, v in spec.held.items():
+        for n, v in self.aircraft.model.held.items():
             hold[n] = v if v != "trim" else float((tifs_controls or {}).get(n, self.aircraft.default_controls()[n]))
-        self.held_values = hold
-        if not retrim:
-            return
+        return hold
+
+    def _engagement_condition(self, tifs_state, hold: dict[str, float]) -> FlightCondition:
         rec = self._tifs_to_model_cg(tifs_state)
-        cond = FlightCondition(
+        return FlightCondition(
             altitude=float(rec.altitude),
             airspeed=float(rec.airspeed),
             airspeed_kind="tas",
@@ -136,11 +138,47 @@ class ModelComputer:
             fixed={n: v for n, v in hold.items() if n not in self.aircraft.configuration_controls},
             configuration={n: v for n, v in hold.items() if n in self.aircraft.configuration_controls},
         )
+
+    def _engagement_trim(self, cond: FlightCondition) -> TrimResult | None:
         try:
             res = trim(self.aircraft, cond, equations=self.equations)
         except TrimError:
-            res = None
-        if res is None or not res.converged:
+            return None
+        return res if res.converged else None
+
+    def prepare_engagement(self, tifs_state, *, frame: int = 0, tifs_controls: dict | None = None) -> None:
+        """The engagement trim of :meth:`initialize_from`, computed ahead from this TIFS state (module doc)."""
+        cond = self._engagement_condition(tifs_state, self._held_at_engagement(tifs_controls))
+        self.prepared = (frame, self._engagement_trim(cond))
+
+    def _track_request(self, dt: float, frame: int, engage_frame: int, tifs_state, tifs_controls) -> None:
+        """While disengaged: prepare, refresh or drop the engagement trim for a pending request (module doc)."""
+        if engage_frame < 0:
+            self.prepared = None
+        elif _trim_due(dt, frame, engage_frame, self.prepared):
+            self.prepare_engagement(tifs_state, frame=frame, tifs_controls=tifs_controls)
+
+    def initialize_from(self, tifs_state, *, retrim: bool = True, tifs_controls: dict | None = None) -> None:
+        """Smooth engagement (module doc, step 1): the model at the TIFS's flight condition, in its own trim.
+
+        ``tifs_controls`` [SI by TIFS control name] give the values of the controls the model file holds at
+        ``trim`` (the identity model holds the DLF, SFS, Fowler flap and gear where the TIFS has them); without
+        them those controls are held at zero (gear up). A trim of :meth:`prepare_engagement` is used (and
+        consumed) in place of one at this state's flight condition."""
+        self.track(tifs_state)
+        self.engaged = True
+        self.diverged = False
+        hold = self._held_at_engagement(tifs_controls)
+        self.held_values = hold
+        if not retrim:
+            self.prepared = None
+            return
+        if self.prepared is not None:
+            res = self.prepared[1]
+        else:
+            res = self._engagement_trim(self._engagement_condition(tifs_state, hold))
+        self.prepared = None
+        if res is None:
             return  # keep the tracked state and the previous trim controls: the model departs, visibly
         self.last_trim = res
         self.trim_controls = dict(res.controls)
@@ -191,13 +229,18 @@ class ModelComputer:
         engaged: bool = True,
         tifs_state=None,
         tifs_controls: dict | None = None,
+        engage_frame: int = -1,
     ):
-        """(model state at its c.g., model state at the TIFS c.g.) of frame k; then integrate to k+1."""
+        """(model state at its c.g., model state at the TIFS c.g.) of frame k; then integrate to k+1.
+
+        ``engage_frame``: the frame a pending engage request is for (vss[k-1]; -1: none), for the
+        engagement trim computed ahead (module doc, step 1)."""
         if not (dt > 0 and math.isfinite(dt)):
             raise ValueError(f"dt = {dt!r}: expected a finite time step > 0 s")
         if not engaged:
             if tifs_state is None:
                 raise ValueError("a disengaged model computer tracks the TIFS: tifs_state is required")
+            self._track_request(dt, frame, engage_frame, tifs_state, tifs_controls)
             self.track(tifs_state)
             ref = signals.AircraftState
             model = self._tifs_to_model_cg(tifs_state)
@@ -232,6 +275,13 @@ class ModelComputer:
                 self.diverged = True
         self.controls = u
         return model, at_tcg
+
+
+def _trim_due(dt: float, frame: int, engage_frame: int, prepared: tuple | None) -> bool:
+    """Frame ``frame`` prepares the engagement trim for a request pending for ``engage_frame`` (module doc)."""
+    if frame < engage_frame - round(ENGAGEMENT_TRIM_LEAD / dt):
+        return False
+    return prepared is None or frame - prepared[0] >= round(ENGAGEMENT_TRIM_REFRESH / dt)
 
 
 def _scalar(x):
@@ -292,12 +342,34 @@ class EnsembleModelComputer:
         self.engaged = np.zeros(self.batch_shape, dtype=bool)
         self.diverged = False
         self._started = False
+        self._prepared: dict[tuple, tuple] = {}  # member index -> its engagement trim, ahead
 
     def reset(self) -> None:
         """Every member disengaged: the next engaged frame initializes it again."""
         self.engaged = np.zeros(self.batch_shape, dtype=bool)
         self._started = False
+        self._prepared = {}
         self.model.engaged = False
+
+    def _scalar_computer(self) -> ModelComputer:
+        if self._scalar is None:
+            self._scalar = self._make()
+        return self._scalar
+
+    def _prepare(self, dt: float, frame: int, requests: np.ndarray, tifs_state: Any, tifs_controls: Mapping) -> None:
+        """The engagement trims of the members with a pending request (``requests``: the frame each is for, -1:
+        none), as a single run prepares its own; members in the same TIFS state share one."""
+        done: dict[bytes, tuple] = {}
+        for idx in zip(*np.nonzero(requests >= 0), strict=True):
+            if not _trim_due(dt, frame, int(requests[idx]), self._prepared.get(idx)):
+                continue
+            rec = member_record(tifs_state, idx)
+            key = _record_key(rec)
+            if key not in done:
+                one = self._scalar_computer()
+                one.prepare_engagement(rec, frame=frame, tifs_controls=dict(tifs_controls))
+                done[key] = one.prepared
+            self._prepared[idx] = done[key]
 
     def _initialize(self, members: np.ndarray, tifs_state: Any, tifs_controls: Mapping[str, float]) -> None:
         mc = self.model
@@ -306,18 +378,18 @@ class EnsembleModelComputer:
             mc.trim_controls = {n: np.broadcast_to(np.asarray(v, float), self.batch_shape).copy() for n, v in
                                 mc.trim_controls.items()}  # fmt: skip
             self._started = True
-        if self._scalar is None:
-            self._scalar = self._make()
         full = mc.dynamics.to_full(mc.x).copy()
         origin = mc.dynamics.altitude_origin
         held: dict[str, Any] = {}
-        done: dict[bytes, tuple] = {}  # members in the same TIFS state share one trim (25 ms each)
+        done: dict[tuple, tuple] = {}  # members in the same TIFS state share one trim (25 ms each)
         for idx in zip(*np.nonzero(members), strict=True):
             rec = member_record(tifs_state, idx)
-            key = _record_key(rec)
+            prepared = self._prepared.pop(idx, None)
+            key = (_record_key(rec), id(prepared))
             if key not in done:
-                one = self._scalar
+                one = self._scalar_computer()
                 one.engaged = False
+                one.prepared = prepared
                 one.initialize_from(rec, tifs_controls=dict(tifs_controls))
                 x = one.dynamics.to_full(one.x).copy()
                 done[key] = (x, one.dynamics.altitude_origin - x[2], dict(one.trim_controls), dict(one.held_values))
@@ -338,9 +410,15 @@ class EnsembleModelComputer:
     def step(
         self, dt: float, pilot=None, auto=None, gust=None, *, frame: int = 0, stamp: float = math.nan,
         engaged: Any = False, tifs_state=None, tifs_controls: Mapping[str, float] | None = None,
+        engage_frame: Any = -1,
     ) -> tuple[Any, Any]:  # fmt: skip
-        """As :meth:`.ModelComputer.step`, with ``engaged`` per member."""
+        """As :meth:`.ModelComputer.step`, with ``engaged`` and ``engage_frame`` per member."""
         e = np.broadcast_to(np.asarray(engaged, dtype=bool), self.batch_shape)
+        requests = np.where(e, -1, np.broadcast_to(np.asarray(engage_frame, dtype=np.int64), self.batch_shape))
+        for idx in [i for i in self._prepared if requests[i] < 0 and not e[i]]:
+            del self._prepared[idx]  # neither pending nor engaging: the request is gone
+        if np.any(requests >= 0):
+            self._prepare(dt, frame, requests, tifs_state, tifs_controls or {})
         new = e & ~self.engaged
         if new.any():
             self._initialize(new, tifs_state, tifs_controls or {})

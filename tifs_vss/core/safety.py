@@ -58,6 +58,25 @@ class State(enum.IntEnum):
 
 
 _DISENGAGED, _ENGAGED, _TRIPPED, _PENDING = (int(s) for s in State)  # plain ints: enum lookups are slow per frame
+PENDING_MESSAGE = "engage pending from frame"  # VssStatus.message of a pending engage (published DISENGAGED)
+
+
+def pending_engage_frame(status: Any) -> Any:
+    """The frame an engage request pending in ``status`` (a VssStatus record) is for, -1 if none; per member
+    for an ensemble. The request is internal to the safety trip; its status says it in ``message``."""
+    if isinstance(status.message, str):
+        return _pending_frame(status.message)
+    message = np.asarray(status.message, dtype=object)
+    if not message.ndim:
+        return _pending_frame(str(message.item()))
+    return np.frompyfunc(lambda m: _pending_frame(str(m)), 1, 1)(message).astype(np.int64)
+
+
+def _pending_frame(message: str) -> int:
+    if not message.startswith(PENDING_MESSAGE):
+        return -1
+    head = message[len(PENDING_MESSAGE) :].split(":", 1)[0].strip()
+    return int(head) if head.isdigit() else -1
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -980,7 +999,7 @@ class SafetyTrip:
             if tripped[idx] or state[idx] == _ENGAGED:
                 continue
             if pending[idx]:
-                msg[idx] = f"engage pending from frame {self.pending_at[idx]}: " + (reason[idx] or "ready")
+                msg[idx] = f"{PENDING_MESSAGE} {self.pending_at[idx]}: " + (reason[idx] or "ready")
             elif timeout[idx]:
                 msg[idx] = f"engage request timed out: {reason[idx]}"
             else:
