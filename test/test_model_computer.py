@@ -85,6 +85,28 @@ def test_tracking_and_smooth_engagement_of_the_bomber(tifs_trim):
     assert at_tcg.reference == signals.AircraftState.REFERENCE_MODEL_AT_TIFS_CG
 
 
+def test_the_engagement_trim_is_computed_ahead_of_the_engaged_frame():
+    """The trim at the TIFS's flight condition is computed ahead (module doc, step 1): in the batch simulator the
+    safety trip's status says from frame 1 that the engage is pending for frame 100; the model computer trims on
+    frame 90 (0.1 s ahead) from that frame's TIFS state, and the first engaged frame (101, vss[100] ENGAGED)
+    uses that trim instead of trimming again."""
+    from tifs_vss.core import batch, safety
+
+    sim = batch.BatchSimulator("elevator_step", batch.Settings(duration=1.2))
+    mc = sim.blocks.model_computer
+    prepared_at = []
+    for k in range(102):
+        out = sim.step()
+        if k >= 1:
+            assert safety.pending_engage_frame(out["vss"]) == (100 if k < 100 else -1), k
+        if mc.prepared is not None and not prepared_at:
+            prepared_at.append(k)
+            ahead = mc.prepared[1]
+    assert prepared_at == [90] and mc.prepared is None
+    assert ahead.converged and mc.last_trim is ahead  # the engaged frame took the prepared trim
+    assert out["vss"].state == signals.VssStatus.STATE_ENGAGED and mc.engaged
+
+
 def test_frame_rule_outputs_x_k_with_derivatives_at_u_k():
     """docs/architecture.md step 4: model[k] is x_m[k] with derivatives at u_m[k]; integration follows."""
     mc = ModelComputer("models/bomber_table_3_1.yaml")
