@@ -5,7 +5,8 @@ inputs), ``model_gust[k]`` (the patch panel's choice: measured, canned or nothin
 ``tifs[k]`` into :class:`tifs_vss.core.model_computer.ModelComputer`; out ``model[k]`` and ``model_tcg[k]``.
 
 While ``vss[k-1]`` is not ENGAGED the model tracks the TIFS; on the first frame it is, the block initializes
-from ``tifs[k]`` in its own trim (smooth engagement, Section 2.5). The feel system's controls are increments
+from ``tifs[k]`` in its own trim (smooth engagement, Section 2.5), the trim computed ahead for the engage that
+``vss[k-1]`` says is pending. The feel system's controls are increments
 from the model's trim (``model_controls: incremental``, the feel system's neutral), as in the batch simulator.
 The gust input exists only when the scenario patches one in; the rig remaps /model/gust_input to it.
 """
