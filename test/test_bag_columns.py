@@ -1,5 +1,5 @@
-"""``tifs_vss.bag_columns``: the reduction's column decoder gives the same series as the per-message reader
-(``tifs_vss.bag.read_signals``) on the shipped bags, including the safety trip's status messages, whose strings
+"""``tifs_vss.io.bag.columns``: the reduction's column decoder gives the same series as the per-message reader
+(``tifs_vss.io.bag.read_signals``) on the shipped bags, including the safety trip's status messages, whose strings
 change length at the trip (fields after a string then move: the other layout is decoded one by one)."""
 
 from __future__ import annotations
@@ -9,7 +9,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tifs_vss import bag, bag_columns, reduce_data
+from tifs_vss.io import bag, cdr
+from tifs_vss.io.bag import columns as bag_columns
+from tifs_vss.reduction import data as reduce_data
 
 BAGS = Path(__file__).resolve().parents[1] / "bags"
 AFTER_STRINGS = ["vss.state", "/vss/status:value", "/vss/status:limit", "/vss/status:trip_frame"]
@@ -35,7 +37,7 @@ def test_a_trip_message_is_another_layout_read_one_by_one():
     its value and limit lie further on; the columns give them as the per-message decoder does."""
     reader = bag.BagReader(BAGS / "elevator_step_q_trip_rig")
     msgs = [m.data for m in reader.messages(["/vss/status"])]
-    codec = bag.codec_for_schema(*(lambda m: (m.schema.name, m.schema.data))(next(reader.messages(["/vss/status"]))))
+    codec = cdr.codec_for_schema(*(lambda m: (m.schema.name, m.schema.data))(next(reader.messages(["/vss/status"]))))
     cols, matched = bag_columns.columns(codec, msgs, ["state", "value", "limit"])
     assert 0 < (~matched).sum() < len(msgs)  # the tripped statuses have another layout
     tripped = [codec.decode(d) for d, ok in zip(msgs, matched, strict=True) if not ok]

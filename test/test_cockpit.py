@@ -20,8 +20,8 @@ from argparse import Namespace
 import pytest
 from test_rig import RigRun, _no_rig_outlives_its_test, needs_every_node  # noqa: F401
 
-from tifs_vss.cockpit import panel, settings
 from tifs_vss.core.contract import units
+from tifs_vss.stations.cockpit import panel, settings
 
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 CHROMIUM_ARGS = [
@@ -119,9 +119,9 @@ class Listener:
     """The test's own view of the graph: states by frame, pilot forces, cockpit controls and VSS status."""
 
     def __init__(self):
-        from tifs_vss import convert
-        from tifs_vss.graph_client import GraphClient
+        from tifs_vss.io import convert
         from tifs_vss.nodes.base import message_type, topic_qos
+        from tifs_vss.rig.graph_client import GraphClient
 
         self.client = GraphClient("test_cockpit")
         self.data = {p: {} for p in ("tifs", "model", "pilot", "cockpit", "vss")}
@@ -154,7 +154,7 @@ def _read_panel(page):
 
 
 def _check_instruments(page, listener, source):
-    from tifs_vss.graph_client import wait_for
+    from tifs_vss.rig.graph_client import wait_for
 
     page.click(f"#mfrf-{source}")
     assert wait_for(lambda: _read_panel(page)["source"] == source, 30), _read_panel(page)
@@ -176,7 +176,7 @@ def test_a_browser_flies_the_rig_disengages_and_loses_the_pilot_input(tmp_path, 
 
     from tifs_msgs.srv import Engage, ResetTrip
     from tifs_vss.core.contract.signals import VssStatus
-    from tifs_vss.graph_client import wait_for
+    from tifs_vss.rig.graph_client import wait_for
 
     port = _free_port()
     # the lost-input bound of this run is 3 s (the feel system's stall_timeout): a 1-s stall of a headless

@@ -1,4 +1,4 @@
-"""The live Foxglove view (tifs_vss/foxglove_bridge.py) and the simulated-time bags of a lockstep rig.
+"""The live Foxglove view (tifs_vss/stations/foxglove_bridge.py) and the simulated-time bags of a lockstep rig.
 
 A WebSocket client speaking the Foxglove protocol connects to `tifs rig --foxglove` while it flies: it gets the
 server info, every patch-panel channel with its ros2msg schema, /tf, and frames of /tifs/state whose counters
@@ -18,13 +18,14 @@ import pytest
 from conftest import ROOT
 from test_rig import RigRun, _no_rig_outlives_its_test, needs_every_node  # noqa: F401
 
-from tifs_vss import bag, foxglove_bridge
 from tifs_vss.core.contract import patch_panel as pp
+from tifs_vss.io import cdr, definitions
+from tifs_vss.stations import foxglove_bridge
 
 
 def test_the_layout_file_is_the_generated_one_and_names_real_signals():
     text = (ROOT / foxglove_bridge.LAYOUT_FILE).read_text()
-    assert text == foxglove_bridge.layout(), "run `python -m tifs_vss.foxglove_bridge --write-layout`"
+    assert text == foxglove_bridge.layout(), "run `python -m tifs_vss.stations.foxglove_bridge --write-layout`"
     panel = pp.default()
     topics = {t.topic: t for t in panel.topics.values()}
     values = [v for v in _values(json.loads(text)) if isinstance(v, str) and v.startswith("/")]
@@ -136,7 +137,7 @@ def test_a_foxglove_client_sees_every_channel_tf_and_advancing_frames_and_the_ba
     from mcap_ros2.decoder import DecoderFactory
     from rosbags.highlevel import AnyReader
 
-    from tifs_vss.graph_client import wait_for
+    from tifs_vss.rig.graph_client import wait_for
 
     port = _free_port()
     run = RigRun(["--duration", "4", "--foxglove", "--foxglove-port", str(port)], ros_env, tmp_path / "run")
@@ -153,10 +154,10 @@ def test_a_foxglove_client_sees_every_channel_tf_and_advancing_frames_and_the_ba
     for t in panel.topics.values():
         c = client.channels[t.topic]
         assert c["encoding"] == "cdr" and c["schemaEncoding"] == "ros2msg", c
-        assert c["schemaName"] == bag.normalize_type(t.type)
-        assert c["schema"] == bag.message_definition(t.type), f"{t.topic}: not the full ros2msg definition"
+        assert c["schemaName"] == definitions.normalize_type(t.type)
+        assert c["schema"] == definitions.message_definition(t.type), f"{t.topic}: not the full ros2msg definition"
     assert client.channels["/tf"]["schemaName"] == "tf2_msgs/msg/TFMessage"
-    codec = bag.codec("tifs_msgs/msg/AircraftState")
+    codec = cdr.codec("tifs_msgs/msg/AircraftState")
     frames = [codec.decode(m)["frame"] for m in client.messages["/tifs/state"]]
     assert frames[-1] > frames[0] and frames == sorted(frames), frames[:20]
     tf_schema = Schema(

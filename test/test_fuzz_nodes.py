@@ -17,7 +17,7 @@ exact). Rounds continue until every topic has had :data:`TARGET` messages (10,00
 Checked per node: the process is alive at the end and exits 0 on SIGINT (no crash); its log has no Python
 traceback and no failed frame (no unhandled exception; ``frames_failed`` on /diagnostics is 0); every message
 that must not be used (Inf, bad stamp, corrupt counter, oversized string, wrong frame id:
-tifs_vss.convert.received) is counted in ``<input>.rejected`` on /diagnostics, one for one. NaN is the
+tifs_vss.io.convert.received) is counted in ``<input>.rejected`` on /diagnostics, one for one. NaN is the
 messages' "unknown" (AircraftState.msg, AirData.msg, GustEstimate.msg, SurfaceCommands.msg): it passes the
 intake, and the safety trip trips on it where a monitored signal carries it (its own fuzz run shows the
 CAUSE_NON_FINITE trips). The per-topic figures are printed and written to ``$TIFS_FUZZ_REPORT`` (JSON) if set.
@@ -40,8 +40,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from tifs_vss import convert
 from tifs_vss.core.contract import patch_panel, signals
+from tifs_vss.io import convert
 
 LONG = os.environ.get("TIFS_LONG_TESTS") == "1"
 TARGET = int(os.environ.get("TIFS_FUZZ_MESSAGES", 50_000 if LONG else 10_000))  # messages per topic
@@ -66,7 +66,7 @@ COUNTERS = ("in_order", "duplicate", "skip", "reverse", "shuffle", "jump", "far_
 
 def node_inputs(name: str) -> list[str]:
     """The input prefixes of a node class, as it subscribes them (model_gust: the scenario patches one)."""
-    from tifs_vss.rig import node_class
+    from tifs_vss.rig.bringup import node_class
 
     return [i.prefix for i in node_class(name).INPUTS]
 
@@ -284,7 +284,7 @@ def _taken(diag: dict | None, prefix: str) -> int:
 def _node_args(name: str, tmp: Path) -> list[str]:
     """The node's command line: lockstep, fast diagnostics, short stalls, every output on a private topic (the
     nodes under test must hear only this process, not each other)."""
-    from tifs_vss.rig import node_class
+    from tifs_vss.rig.bringup import node_class
 
     panel = patch_panel.default()
     cls = node_class(name)
@@ -317,8 +317,8 @@ class Campaign:
 
 
 def run_campaign(env: dict, tmp: Path) -> Campaign:
-    from tifs_vss.graph_client import GraphClient, wait_for
     from tifs_vss.nodes.base import message_type, topic_qos
+    from tifs_vss.rig.graph_client import GraphClient, wait_for
 
     panel = patch_panel.default()
     inputs = {n: node_inputs(n) for n in NODES}

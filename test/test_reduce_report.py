@@ -15,10 +15,11 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from tifs_vss import reduce, sim_cli
 from tifs_vss.core.contract.config import config_dir
 from tifs_vss.core.data import reduction
 from tifs_vss.core.sim import batch
+from tifs_vss.io.bag import batch_run
+from tifs_vss.reduction import report as reduce
 
 pytestmark = pytest.mark.slow
 BAGS = Path(__file__).resolve().parents[1] / "bags"
@@ -137,7 +138,7 @@ def test_a_surface_on_its_travel_stop_is_flagged_as_saturation(tmp_path):
     servos = tmp_path / "servos_elevator_stop.yaml"
     servos.write_text(text)
     r = batch.run_scenario("elevator_step", batch.Settings(servo_config=str(servos), duration=6.0))
-    path = sim_cli.write_bag(r, tmp_path / "elevator_stop")
+    path = batch_run.write_bag(r, tmp_path / "elevator_stop")
     index = reduce.reduce([path], tmp_path / "report", progress=False)
     rep = json.loads((tmp_path / "report" / "report.json").read_text())
     elevator = next(s for s in rep["bags"][0]["surfaces"] if s["surface"] == "elevator")

@@ -33,7 +33,10 @@ from pathlib import Path
 import pytest
 from conftest import ROOT
 
-from tifs_vss import bag, record, reduce, replay
+from tifs_vss.io import bag, cdr, definitions
+from tifs_vss.reduction import report as reduce
+from tifs_vss.rig import recorder as record
+from tifs_vss.rig import replayer as replay
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
@@ -59,7 +62,7 @@ def _source_messages(path) -> dict[str, list[bytes]]:
 def _published_messages(path) -> dict[str, list[bytes]]:
     """What ``tifs replay`` puts on DDS from a bag, per topic in its publishing order, as a subscriber
     receives it: its messages sorted by log time, those recorded under an older tifs_msgs definition
-    re-encoded under today's (:func:`tifs_vss.replay.select_messages`), each CDR payload padded with zeros to a
+    re-encoded under today's (:func:`tifs_vss.rig.replayer.select_messages`), each CDR payload padded with zeros to a
     multiple of 4 bytes as Fast DDS sends it (rclpy serializes a 97-byte PilotForces; the recorder receives 100)."""
     out: dict[str, list[bytes]] = {}
     for m in replay.select_messages(path)[0]:
@@ -289,12 +292,14 @@ def _foreign_ros2(path: Path) -> Path:
     with open(path, "wb") as fh:
         w = Writer(fh)
         w.start(profile="ros2", library="another project")
-        vss = w.register_schema("tifs_msgs/msg/VssStatus", "ros2msg", bag.message_definition("VssStatus").encode())
+        vss = w.register_schema(
+            "tifs_msgs/msg/VssStatus", "ros2msg", definitions.message_definition("VssStatus").encode()
+        )
         point = w.register_schema("geometry_msgs/msg/Point", "ros2msg", b"float64 x\nfloat64 y\nfloat64 z\n")
         c_vss, c_tifs = w.register_channel("/vss/status", "cdr", vss), w.register_channel("/tifs/state", "cdr", point)
         for k in range(20):
             t = k * 10_000_000
-            w.add_message(c_vss, t, bag.encode_record(signals.VssStatus(stamp=k * 0.01, frame=k)), t)
+            w.add_message(c_vss, t, cdr.encode_record(signals.VssStatus(stamp=k * 0.01, frame=k)), t)
             w.add_message(c_tifs, t, b"\x00\x01\x00\x00" + struct.pack("<3d", k, 0, 0), t)
         w.finish()
     return path

@@ -1,4 +1,4 @@
-"""`tifs sim` (tifs_vss/sim_cli.py): text and JSON summaries, several scenarios per command, bags read back by an
+"""`tifs sim` (tifs_vss/cli/sim.py): text and JSON summaries, several scenarios per command, bags read back by an
 independent reader (rosbags), the progress bar, ensembles, and the exit statuses (0 flown, 1 tripped, 2 bad input).
 Runs are short (--duration just past the 1 s engage) to keep the suite fast; test_batch.py flies them in full."""
 
@@ -12,9 +12,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tifs_vss import bag, sim_cli
+from tifs_vss.cli import sim as sim_cli
 from tifs_vss.core.contract.config import config_dir
 from tifs_vss.core.sim import batch
+from tifs_vss.io import bag
 
 SHORT = ["--duration", "1.5"]
 

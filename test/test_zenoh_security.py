@@ -16,8 +16,8 @@ import pytest
 from conftest import ROOT
 from test_zenoh_link import free_port, link_cmd, read_event, spawn, stop
 
-from tifs_vss import certs
-from tifs_vss import zenoh_link as zl
+from tifs_vss.io import zenoh_link as zl
+from tifs_vss.stations import certs
 
 # ---------------------------------------------------------------------------------------------------------
 # The rules, without sessions
@@ -170,7 +170,7 @@ def test_station_command_refuses_plain_tcp_off_loopback():
 ATTACKER = r"""
 import json, sys, time, zenoh
 sys.path.insert(0, sys.argv[2])
-from tifs_vss import zenoh_link as zl
+from tifs_vss.io import cdr
 from tifs_vss.core.contract import signals
 s = zenoh.open(zenoh.Config.from_json5(sys.argv[1]))
 got = []
@@ -179,7 +179,7 @@ t0 = time.monotonic()
 k = 0
 while time.monotonic() - t0 < float(sys.argv[3]) and not got:
     k += 1
-    s.put("tifs/tifs/servo/cmd", zl.encode(signals.SurfaceCommands(frame=k, elevator=0.3)))
+    s.put("tifs/tifs/servo/cmd", cdr.encode_record(signals.SurfaceCommands(frame=k, elevator=0.3)))
     time.sleep(0.02)
 print(json.dumps({"replies": len(got), "peers": len(s.info.peers_zid()), "sent": k}), flush=True)
 sub.undeclare()

@@ -747,7 +747,7 @@ def topic_qos(prefix: str, panel: pp.PatchPanel | None = None):
 
 
 def message_type(prefix: str, panel: pp.PatchPanel | None = None):
-    from .. import convert
+    from ..io import convert
 
     panel = panel or pp.default()
     return convert.message_class(panel.topics[prefix].type)
@@ -988,8 +988,7 @@ class VssNode(_LifecycleNode):  # type: ignore[misc,valid-type]
             rejoin_rate=self.REJOIN_SPEEDUP * self.params["frame_rate"],
             upstream_ages=not isinstance(self, FrameMasterNode),
         )
-        from .. import convert
-        from . import wire
+        from ..io import convert, wire
 
         local = self._local_topics(inputs)
         for i in inputs:
@@ -1004,7 +1003,7 @@ class VssNode(_LifecycleNode):  # type: ignore[misc,valid-type]
                 cb = lambda payload, p=i.prefix: self._on_input(p, payload)  # noqa: E731
                 self._local_subs.append(self.local_bus.subscribe(topic, cb))
                 continue
-            sub = self.create_subscription(  # raw: the CDR bytes, decoded by the compiled codec (nodes/wire.py)
+            sub = self.create_subscription(  # raw: the CDR bytes, decoded by the compiled codec (io/wire.py)
                 message_type(i.prefix, self.panel),
                 t.topic,
                 lambda msg, p=i.prefix: self._on_input(p, msg),
@@ -1108,7 +1107,7 @@ class VssNode(_LifecycleNode):  # type: ignore[misc,valid-type]
         input, the last reason on /diagnostics). An unusable message never reaches the block: the frame goes on
         without it (its age grows, and the safety trip trips on the age), so bad input is neither a crash nor
         silent. Bytes the compiled codec refuses take rclpy's path, which gives the reason."""
-        from .. import convert
+        from ..io import convert
 
         codec, frame_id, cls = self._intake[prefix]
         try:
@@ -1210,8 +1209,7 @@ class VssNode(_LifecycleNode):  # type: ignore[misc,valid-type]
         """Publish in the order of OUTPUTS: a downstream node triggers on the last one (real time). In a composed
         process the same bytes go to the local subscribers (local_bus), delivered once every output is published
         (``deliver``; the frame master delivers after it has timed its own publication)."""
-        from .. import convert
-        from . import wire
+        from ..io import convert, wire
 
         order = [p for p in self.OUTPUTS if p in outputs] + [p for p in outputs if p not in self.OUTPUTS]
         for prefix in order:
@@ -1221,7 +1219,7 @@ class VssNode(_LifecycleNode):  # type: ignore[misc,valid-type]
                 continue
             codec = wire.codec(type(rec).__name__)
             try:
-                msg = codec.encode(rec)  # CDR bytes (nodes/wire.py)
+                msg = codec.encode(rec)  # CDR bytes (io/wire.py)
             except wire.ENCODE_ERRORS:
                 try:
                     msg = convert.to_msg(rec)
@@ -1325,7 +1323,7 @@ def _deserialize(data: bytes, cls: type) -> Any:
     """rclpy's message of CDR bytes; InputRejectedError if they are not one."""
     from rclpy.serialization import deserialize_message
 
-    from .. import convert
+    from ..io import convert
 
     try:
         return deserialize_message(data, cls)

@@ -12,7 +12,7 @@ The same :class:`tifs_vss.core.sim.scenario.InputPlayer` feeds the batch simulat
 the terminal: w/s column push/pull, a/d wheel left/right, q/e pedals left/right, space releases all forces;
 each key press adds one force step, forces hold until released) or ``joystick`` (pygame, if installed:
 axes 0/1/3 = wheel/column/pedals at full scale = the Table 7.1 maximum forces) or ``cockpit`` (the browser
-evaluation cockpit, :mod:`tifs_vss.cockpit`: the page's forces arrive on ``/cockpit/pilot_input``). The
+evaluation cockpit, :mod:`tifs_vss.stations.cockpit`: the page's forces arrive on ``/cockpit/pilot_input``). The
 interactive sources replace the scenario's ``pilot.*`` forces; the safety pilot, automatic inputs and canned
 gusts still play.
 
@@ -35,11 +35,12 @@ import time
 import tty
 from typing import Any
 
-from ..cockpit import PILOT_INPUT_TOPIC
 from ..core.contract import units
 from ..core.contract.config import ConfigError
 from ..core.sim import batch, factory
 from .base import Frame, Input, ParamSpec, VssNode, message_type, run_node
+
+PILOT_INPUT_TOPIC = "/cockpit/pilot_input"  # the cockpit page's forces (tifs_msgs/PilotForces)
 
 AXES = ("column_force", "wheel_force", "pedal_force")
 

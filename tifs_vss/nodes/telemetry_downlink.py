@@ -1,5 +1,5 @@
 """The `telemetry_downlink` node: selected patch-panel channels, sampled to SignalSample, put on Zenoh for the
-ground station (``tifs ground``, :mod:`tifs_vss.ground`; docs/zenoh.md).
+ground station (``tifs ground``, :mod:`tifs_vss.stations.ground`; docs/zenoh.md).
 
 The modern form of the report's quick look (Section VIII: "any 8 of the 58 channels ... played back on the strip
 chart"; in flight, the VSS's Brush recorder): up to 8 channels named as in ``config/patch_panel.yaml``
@@ -29,9 +29,10 @@ import time
 from collections import deque
 from typing import Any
 
-from .. import zenoh_link as zl
 from ..core.contract import signals
 from ..core.contract.config import ConfigError
+from ..io import cdr
+from ..io import zenoh_link as zl
 from .base import Frame, Input, ParamSpec, RingStats, VssNode, run_node
 
 DEFAULT_LISTEN = "tcp/127.0.0.1:7448"
@@ -163,7 +164,7 @@ class TelemetryDownlinkNode(VssNode):
                 sample = self.queue.popleft()
             t0 = time.perf_counter()
             try:
-                self.zpub.put(zl.encode(sample))
+                self.zpub.put(cdr.encode_record(sample))
                 self.sent += 1
             except Exception as exc:  # a closing session; counted, never raised into the graph
                 self.send_errors += 1
