@@ -15,7 +15,7 @@ from __future__ import annotations
 import json
 import os
 import traceback
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -157,3 +157,34 @@ def run_distributed(
             lost.append(futures[fut])
         fut.release()
     return lost
+
+
+def serial_map(fn: Callable[[Any], Any], items: Sequence[Any]) -> list[Any]:
+    """``fn`` over ``items`` in this process, in order: the oracle of :func:`cluster_map`."""
+    return [fn(x) for x in items]
+
+
+def cluster_map(client: Any, on_done: Callable[[], None] | None = None) -> Callable[..., list[Any]]:
+    """A map over ``client``'s cluster: ``map(fn, items)`` submits one task per item and returns the results in
+    the order of ``items`` (``on_done()`` as each finishes). A task that raised raises here, as it would have
+    serially; one the cluster gave up on (it killed every worker it ran on) is a one-line error."""
+    from dask.distributed import as_completed
+
+    def run(fn: Callable[[Any], Any], items: Sequence[Any]) -> list[Any]:
+        futures = client.map(fn, list(items), pure=False)
+        for fut in as_completed(futures):
+            if fut.status == "finished" and on_done is not None:
+                on_done()
+        try:
+            return client.gather(futures)
+        except Exception as exc:
+            if type(exc).__name__ != "KilledWorker":
+                raise
+            raise ConfigError(
+                "<command line>", "--workers", "cluster", f"workers that survive the task ({exc})"
+            ) from None
+        finally:
+            for fut in futures:
+                fut.release()
+
+    return run

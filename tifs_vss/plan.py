@@ -8,6 +8,8 @@ Examples::
     tifs plan ... --quick                 # the report's method only (no 6-DOF trim sweeps)
     tifs plan ... --monte-carlo           # exceedance rates measured with the batch simulator beside Rice's
     tifs plan ... --verify                # fly the batch simulator at each predicted edge and just beyond it
+    tifs plan ... --monte-carlo --verify --workers 2      # both on a Dask LocalCluster of 2 workers
+    tifs plan ... --monte-carlo --scheduler tcp://host:8786   # on a running Dask cluster
 
 The analysis is :mod:`tifs_vss.core.planner` (docs/planner.md); this module reads the inputs, writes the
 report -- ``<out>/plan.html`` with PNG figures in ``<out>/figures/`` and ``<out>/plan.json`` (SI values and the
@@ -88,6 +90,17 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--quick", action="store_true", help="the report's method only: no 6-DOF trim sweeps")
     p.add_argument("--monte-carlo", action="store_true", help="measure the exceedance rates with the batch simulator")
     p.add_argument("--verify", action="store_true", help="fly the batch simulator at each predicted edge and beyond")
+    dask = p.add_mutually_exclusive_group()
+    dask.add_argument(
+        "--workers",
+        type=int,
+        metavar="K",
+        help="--monte-carlo as the single runs of seeds seed..seed+N-1 and --verify's runs, on a Dask LocalCluster "
+        "of K workers",
+    )
+    dask.add_argument(
+        "--scheduler", metavar="ADDRESS", help="as --workers, on a running Dask scheduler (tcp://host:port)"
+    )
     p.add_argument("-o", "--out", metavar="DIR", help="report directory (default: plan-<model>-<condition>)")
     p.add_argument("--no-report", action="store_true", help="do not write the HTML/PNG/JSON report")
     p.add_argument("--json", action="store_true", help="print the plan as JSON (SI and shown values) to stdout")
@@ -116,6 +129,7 @@ def run(args) -> int:
         bad = [s for s in sections if s not in planner.SECTIONS]
         if bad:
             raise ConfigError("<command line>", "--sections", ",".join(bad), f"names among {list(planner.SECTIONS)}")
+    _check_dask_args(args)
     inputs = inputs_from_args(args)
     quiet = args.json
 
@@ -126,7 +140,7 @@ def run(args) -> int:
     report = planner.plan(inputs, sections=sections, with_trims=not args.quick, progress=progress)
     extras: dict[str, Any] = {}
     if args.monte_carlo or args.verify:
-        extras.update(_simulate(inputs, report, monte_carlo=args.monte_carlo, verify=args.verify, quiet=quiet))
+        extras.update(_simulate(inputs, report, args, quiet=quiet))
     doc = report.to_dict()
     doc.update(extras)
     if not args.no_report:
@@ -150,13 +164,44 @@ def _json_default(x):
     raise TypeError(type(x).__name__)
 
 
-def _simulate(inputs, report, *, monte_carlo: bool, verify: bool, quiet: bool) -> dict[str, Any]:
-    """Monte Carlo exceedance rates and the --verify runs: the batch simulator (tifs_vss.core.batch)."""
+def _check_dask_args(args) -> None:
+    """--workers/--scheduler only with what flies the batch simulator, and in range (one line, exit 2)."""
+    from .campaign_runner import check_scheduler
+
+    if args.workers is None and args.scheduler is None:
+        return
+    opt = "--workers" if args.workers is not None else "--scheduler"
+    if not (args.monte_carlo or args.verify):
+        raise ConfigError("<command line>", opt, args.workers or args.scheduler, "--monte-carlo or --verify with it")
+    if args.workers is not None and not 1 <= args.workers <= 256:
+        raise ConfigError("<command line>", "--workers", args.workers, "a number of workers in [1, 256]")
+    if args.scheduler is not None:
+        check_scheduler(args.scheduler)
+
+
+def _simulate(inputs, report, args, *, quiet: bool) -> dict[str, Any]:
+    """Monte Carlo exceedance rates and the --verify runs: the batch simulator (tifs_vss.core.batch), here or on
+    a Dask cluster (--workers, --scheduler: :mod:`tifs_vss.campaign_runner`)."""
+    progress = None if quiet else _stderr
+    if args.workers is None and args.scheduler is None:
+        return _simulate_on(inputs, report, args, None, progress)
+    from . import campaign_runner
+
+    client, cluster = campaign_runner.connect(args.scheduler, args.workers or 1)
+    try:
+        return _simulate_on(inputs, report, args, campaign_runner.cluster_map(client), progress)
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def _simulate_on(inputs, report, args, runner, progress) -> dict[str, Any]:
     out: dict[str, Any] = {}
-    if monte_carlo:
-        out["monte_carlo"] = planner.monte_carlo(inputs, report, progress=None if quiet else _stderr)
-    if verify:
-        out["verify"] = planner.verify(inputs, report, progress=None if quiet else _stderr)
+    if args.monte_carlo:
+        out["monte_carlo"] = planner.monte_carlo(inputs, report, progress=progress, runner=runner)
+    if args.verify:
+        out["verify"] = planner.verify(inputs, report, progress=progress, runner=runner)
     return out
 
 
@@ -494,6 +539,8 @@ def _table_html(tab: dict[str, Any]) -> str:
 def _extra_html(block: dict[str, Any]) -> str:
     e = html.escape
     parts = [f"<h2>{e(block.get('title', ''))}</h2>"]
+    if block.get("summary"):
+        parts.append("<ul>" + "".join(f"<li>{e(line)}</li>" for line in block["summary"]) + "</ul>")
     for tab in block.get("tables", []):
         parts.append(_table_html(tab))
     for n in block.get("notes", []):

@@ -868,14 +868,14 @@ class SafetyTrip:
         reason = fail.text.copy()
         if not_fresh:
             reason[reason == ""] = not_fresh
-        if not np.all(self.state == _ENGAGED):
+        if not np.all(self.state == _ENGAGED):  # an engaged member's readiness is its single run's (no conditions)
             for text, mask in self._engage_conditions(f, records):
                 if not shape:
                     if bool(mask) and reason[()] == "":
                         reason[()] = text
                         break
                 else:
-                    reason[np.broadcast_to(mask, shape) & (reason == "")] = text
+                    reason[np.broadcast_to(mask, shape) & (self.state != _ENGAGED) & (reason == "")] = text
 
         # 4. state machine
         state = self.state.copy()

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Protocol
 
 import numpy as np
@@ -676,12 +676,19 @@ class TurbulenceGenerator:
         self.retunes = 0
 
     def _tune(self, spec: TurbulenceSpec, V: np.ndarray, dt: float) -> None:
+        """The discrete filters at airspeed V and the spec's intensities, retuned when one of them moved by
+        more than ``retune_rtol``. In an ensemble each member is retuned on its own moves alone, so a member's
+        turbulence is that of its single run whatever the other members fly (a tripped member slowing down
+        must not retune the others)."""
         if self._tuned is not None and self._tuned[0] == dt:
             if spec is self._tuned[1] and np.array_equal(V, self._tuned[2]):
                 return  # the common case: nothing moved
-            old = self._tuned[3:]
             new = (V, *spec.params())
-            if all(np.all(np.abs(a - b) <= self.retune_rtol * np.abs(b)) for a, b in zip(new, old, strict=True)):
+            moved = self._moved(new, self._tuned[3:])
+            if not np.any(moved):
+                return
+            if self._Phi.ndim > 2 and np.ndim(moved) > 0 and not np.all(moved):
+                self._retune_members(spec, V, dt, moved)
                 return
         key = (dt, spec, V.copy(), V.copy(), *(np.array(p, dtype=float) for p in spec.params()))
         sys = gust_system(spec, V)
@@ -690,6 +697,31 @@ class TurbulenceGenerator:
         self._S = _sqrtm_psd(Q)
         self._C = sys.C
         self._tuned = key
+        self.retunes += 1
+
+    def _moved(self, new: tuple, old: tuple) -> Any:
+        """Per member (or for the whole run): a value moved beyond ``retune_rtol`` since it was tuned."""
+        moved = np.zeros(self.shape, dtype=bool)
+        for a, b in zip(new, old, strict=True):
+            d = np.abs(np.asarray(a, dtype=float) - b) > self.retune_rtol * np.abs(b)
+            moved = moved | np.broadcast_to(d, np.broadcast_shapes(d.shape, self.shape))
+        return moved
+
+    def _retune_members(self, spec: TurbulenceSpec, V: np.ndarray, dt: float, moved: np.ndarray) -> None:
+        """Retune only the ``moved`` members (their filters at their own V and intensities)."""
+        sel = np.broadcast_to(moved, self.shape)
+        fields = ("sigma_u", "sigma_v", "sigma_w", "L_u", "L_v", "L_w", "wingspan")
+        part = {f: np.broadcast_to(np.asarray(getattr(spec, f), dtype=float), self.shape)[sel] for f in fields}
+        sub = gust_system(replace(spec, **part), np.broadcast_to(V, self.shape)[sel])
+        Phi, Q = discretize(sub.A, sub.B, dt)
+        self._Phi, self._S = self._Phi.copy(), self._S.copy()
+        self._Phi[sel], self._S[sel] = Phi, _sqrtm_psd(Q)
+        tuned_V = np.where(sel, V, self._tuned[3])
+        params = tuple(
+            np.where(sel, np.asarray(p, dtype=float), old)
+            for p, old in zip(spec.params(), self._tuned[4:], strict=True)
+        )
+        self._tuned = (dt, spec, V.copy(), tuned_V, *params)
         self.retunes += 1
 
     def step(self, dt: float, airspeed: Any, altitude: Any = None) -> GustSample:

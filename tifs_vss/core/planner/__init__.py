@@ -61,8 +61,8 @@ from .sideslip import (
     sideslip_margins,
     trim_sideslip_range,
 )
+from .simulation import MC_PIECE, monte_carlo, monte_carlo_scenario, one_to_one_condition, planned_scenario
 from .simulation import _poisson_interval as _poisson_interval
-from .simulation import monte_carlo, monte_carlo_scenario, one_to_one_condition, planned_scenario
 from .structural_modes import servo_response, sinusoid_requirement, structural
 from .verification import SAFETY_CHECKS, safety_checks_for, verify
 
@@ -116,6 +116,7 @@ __all__ = [
     "mismatch_steady",
     "model_condition",
     "model_sideslip",
+    "MC_PIECE",
     "monte_carlo",
     "monte_carlo_scenario",
     "normal_acceleration",

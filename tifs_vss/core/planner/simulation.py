@@ -100,6 +100,91 @@ def monte_carlo_scenario(inputs: PlanInputs, *, seed: int, duration: float, sett
     return sc, int(round((engage + settle) / sc.dt))
 
 
+@dataclass
+class MonteCarloFlight:
+    """The signals :func:`monte_carlo` reduces, of some members, from the first counted frame: engaged
+    (frames, members), each surface's rate and rate-saturated flag, the members that tripped (trip rows of
+    :func:`_trip_rows`, member numbers of the whole ensemble), the TIFS trim DLF, the frame period [s], the
+    frames flown and the flight's frames/s."""
+
+    engaged: np.ndarray
+    rate: dict[str, np.ndarray]
+    saturated: dict[str, np.ndarray]
+    trips: list[list[Any]]
+    dlf_trim: float
+    dt: float
+    frames: int
+    frames_per_second: float
+
+    @classmethod
+    def join(cls, parts: Sequence[MonteCarloFlight], frames_per_second: float) -> MonteCarloFlight:
+        """The members of ``parts`` side by side, in order (one ensemble flown in pieces)."""
+        first = parts[0]
+        return cls(
+            np.concatenate([p.engaged for p in parts], axis=1),
+            {s: np.concatenate([p.rate[s] for p in parts], axis=1) for s in first.rate},
+            {s: np.concatenate([p.saturated[s] for p in parts], axis=1) for s in first.saturated},
+            [r for p in parts for r in p.trips],
+            first.dlf_trim,
+            first.dt,
+            first.frames,
+            frames_per_second,
+        )
+
+
+MC_SURFACES = ("direct_lift_flap", "side_force_surface")
+
+
+def fly_monte_carlo(
+    inputs: PlanInputs,
+    *,
+    seed: int,
+    duration: float,
+    ensemble: int | None = None,
+    member_seeds: Sequence[int] | None = None,
+    first_member: int = 0,
+    settle: float = 2.0,
+) -> MonteCarloFlight:
+    """The closed loop of :func:`monte_carlo` flown as one vectorized ensemble: ``ensemble`` realizations of
+    ``seed``, or one member for each of ``member_seeds`` (member i draws what the single run of its seed draws,
+    so an ensemble of seeds flown in pieces is the same ensemble, seed for seed); ``first_member`` numbers the
+    trip rows of a piece within the whole."""
+    from .. import batch
+
+    sc, k0 = monte_carlo_scenario(inputs, seed=seed, duration=duration, settle=settle)
+    names = [f"servo.{s}.{f}" for s in MC_SURFACES for f in ("rate", "rate_saturated")]
+    settings = batch.Settings(member_seeds=tuple(member_seeds)) if member_seeds else None
+    n = len(member_seeds) if member_seeds else ensemble
+    sim = batch.BatchSimulator(
+        sc,
+        settings,
+        ensemble=n,
+        signals=[*names, "vss.state", "vss.trip_latched", "vss.trip_frame", "vss.cause", "vss.value", "vss.limit"],
+        keep_records=False,
+    )
+    res = sim.run()
+
+    def members(x):
+        x = np.asarray(x)[k0:]
+        return x if x.ndim > 1 else x[:, None]
+
+    trips = [[r[0] + first_member, *r[1:]] for r in _trip_rows(res, sim.blocks.safety, sc.dt)]
+    return MonteCarloFlight(
+        members(res.engaged).astype(bool),
+        {s: members(res.signals[f"servo.{s}.rate"]) for s in MC_SURFACES},
+        {s: members(res.signals[f"servo.{s}.rate_saturated"]) > 0.5 for s in MC_SURFACES},
+        trips,
+        float(sim.blocks.tifs_trim.controls["direct_lift_flap"]),
+        sc.dt,
+        res.n_frames,
+        res.frames_per_second,
+    )
+
+
+Runner = Callable[[Callable[[Any], Any], Sequence[Any]], list[Any]]  # map(fn, items) in order: serial or a cluster
+MC_PIECE = 8  # members per vectorized piece on a cluster: the same pieces (so the same numbers) on any cluster
+
+
 def monte_carlo(
     inputs: PlanInputs,
     report: PlanReport | None = None,
@@ -109,56 +194,82 @@ def monte_carlo(
     seed: int | None = None,
     settle: float = 2.0,
     progress: Callable[[str], None] | None = None,
+    runner: Runner | None = None,
+    piece: int = MC_PIECE,
 ) -> dict[str, Any]:
     """Section 4.4.4's exceedance rates measured: the closed loop flown by the batch simulator as one
     vectorized ensemble, the model in the canned turbulence of the plan (Dryden, sigma and L of
     config/planner.yaml; v and w; no output filter, as (4.35)), the TIFS in still air, velocity matched --
     the gust simulation of (4.36), (4.37). The DLF and SFS surface rates are counted against each level and
     shown beside Rice's prediction for the same levels (from the plan's ``rice`` section, or computed), and
-    beside Rice's equation with the measured sigma and N_0 (is the measured process Gaussian?)."""
-    from .. import batch
+    beside Rice's equation with the measured sigma and N_0 (is the measured process Gaussian?).
+
+    With a ``runner`` (``tifs plan --workers``: a Dask cluster) the ensemble is the single runs of the seeds
+    seed..seed+N-1, flown by ``runner`` in vectorized pieces of ``piece`` members; the members are independent
+    (each draws and flies as the single run of its seed), and the pieces are cut the same on any cluster, so a
+    serial runner gives the same numbers, seed for seed."""
+    import functools
+    import time
 
     st = inputs.settings
     n = st.mc_ensemble if ensemble is None else int(ensemble)
     dur = st.mc_duration if duration is None else float(duration)
-    sc, k0 = monte_carlo_scenario(inputs, seed=st.mc_seed if seed is None else int(seed), duration=dur, settle=settle)
-    if progress:
-        progress(f"Monte Carlo: {n} runs x {dur:g} s in turbulence (one vectorized batch)")
-    names = [f"servo.{s}.{f}" for s in ("direct_lift_flap", "side_force_surface") for f in ("rate", "rate_saturated")]
-    sim = batch.BatchSimulator(
-        sc,
-        ensemble=n,
-        signals=[*names, "vss.state", "vss.trip_latched", "vss.trip_frame", "vss.cause", "vss.value", "vss.limit"],
-        keep_records=False,
-    )
-    res = sim.run()
-    safety = sim.blocks.safety  # the latched trip of each member: which check (its signal name)
-    engaged = np.asarray(res.engaged)[k0:]
-    engaged = engaged if engaged.ndim > 1 else engaged[:, None]
-    exposure = float(np.sum(engaged)) * sc.dt  # engaged time only: a tripped run counts until its trip
+    seed = st.mc_seed if seed is None else int(seed)
+    fly = functools.partial(fly_monte_carlo, inputs, seed=seed, duration=dur, settle=settle)
+    if runner is None:
+        if progress:
+            progress(f"Monte Carlo: {n} runs x {dur:g} s in turbulence (one vectorized batch)")
+        flight = fly(ensemble=n)
+    else:
+        seeds = [seed + i for i in range(n)]
+        size = max(1, int(piece))
+        starts = list(range(0, n, size))
+        if progress:
+            progress(
+                f"Monte Carlo: {n} runs x {dur:g} s in turbulence (seeds {seed}..{seed + n - 1}, {len(starts)} pieces)"
+            )
+        t0 = time.perf_counter()
+        parts = runner(lambda i: fly(member_seeds=seeds[i : i + size], first_member=i), starts)
+        flight = MonteCarloFlight.join(parts, parts[0].frames / max(time.perf_counter() - t0, 1e-9))
+    return _monte_carlo_section(inputs, report, flight, n, dur, None if runner is None else (seed, seed + n - 1))
+
+
+def _monte_carlo_section(
+    inputs: PlanInputs,
+    report: PlanReport | None,
+    flight: MonteCarloFlight,
+    n: int,
+    dur: float,
+    seeds: tuple[int, int] | None,
+) -> dict[str, Any]:
+    """The ``monte_carlo`` extra of the plan from a flown ensemble: exceedances beside Rice's, trips, summary
+    (``seeds``: the first and last seed of an ensemble of single runs; None: realizations of one seed)."""
+    engaged = flight.engaged
+    exposure = float(np.sum(engaged)) * flight.dt  # engaged time only: a tripped run counts until its trip
     if report is not None and "rice" in report.sections and not report["rice"].error:
         rice = report["rice"]
     else:
         rice = rice_section(inputs, trim_operating_point(matched_trim(inputs, inputs.equivalent_airspeed)[1]))
-    dlf_trim = float(sim.blocks.tifs_trim.controls["direct_lift_flap"])
-    rows, points, summary = _exceedances(inputs, res, rice, k0, engaged, exposure, dlf_trim)
-    trip_rows = _trip_rows(res, safety, sc.dt)
+    rows, points, summary = _exceedances(inputs, flight, rice, exposure)
+    trip_rows = flight.trips
     whole = int(np.sum(engaged.all(axis=0)))
     trip_text = ", ".join(f"{r[2]} ({r[1]}) at {r[5]:.1f} s" for r in trip_rows) or "none"
+    runs = f"runs (seeds {seeds[0]}..{seeds[1]})" if seeds else "runs"
     return {
         "title": "Monte Carlo exceedance rates (batch simulator) beside Rice's equation (Section 4.4.4)",
         "ensemble": n,
+        "member_seeds": list(seeds) if seeds else None,
         "duration_s": dur,
         "exposure_s": exposure,
         "members_engaged_throughout": whole,
         "members_tripped": len(trip_rows),
         "trips": trip_rows,
-        "frames_per_second": res.frames_per_second,
+        "frames_per_second": flight.frames_per_second,
         "points": points,
         "summary": [
             *summary,
-            f"{whole} of {n} runs engaged throughout; trips: {trip_text}; "
-            f"{res.frames_per_second:.0f} frames/s for the whole ensemble",
+            f"{whole} of {n} {runs} engaged throughout; trips: {trip_text}; "
+            f"{flight.frames_per_second:.0f} frames/s for the whole ensemble",
         ],
         "tables": _exceedance_tables(rows, trip_rows),
         "notes": [
@@ -225,24 +336,17 @@ def _canned_gust(inputs: PlanInputs) -> Any:
 
 
 def _exceedances(
-    inputs: PlanInputs,
-    res: Any,
-    rice: PlanSection,
-    k0: int,
-    engaged: np.ndarray,
-    exposure: float,
-    dlf_trim: float,
+    inputs: PlanInputs, flight: MonteCarloFlight, rice: PlanSection, exposure: float
 ) -> tuple[list, list, list]:
-    """The DLF and SFS rate exceedances of :func:`monte_carlo` per level (engaged frames from ``k0``), beside Rice's
-    (4.37) and, for the DLF trimmed at ``dlf_trim``, Rice's through the (3.12) lift shape (:func:`shaped_flap_rate`)."""
+    """The DLF and SFS rate exceedances of :func:`monte_carlo` per level (the counted engaged frames), beside
+    Rice's (4.37) and, for the DLF at its trim, Rice's through the (3.12) lift shape (:func:`shaped_flap_rate`)."""
     st = inputs.settings
+    engaged = flight.engaged
     pair = engaged[1:] & engaged[:-1]
+    dlf_trim = flight.dlf_trim
     rows, points, summary = [], [], []
     for surface, tag in (("direct_lift_flap", "dlf"), ("side_force_surface", "sfs")):
-        rate = np.asarray(res.signals[f"servo.{surface}.rate"])[k0:]
-        rate = rate if rate.ndim > 1 else rate[:, None]
-        sat = np.asarray(res.signals[f"servo.{surface}.rate_saturated"])[k0:]
-        sat = (sat if sat.ndim > 1 else sat[:, None]) > 0.5
+        rate, sat = flight.rate[surface], flight.saturated[surface]
         live = rate[engaged]
         sigma = float(np.sqrt(np.mean(live**2))) if live.size else math.nan
         zero_up = float(np.sum((rate[1:] > 0) & (rate[:-1] <= 0) & pair)) / exposure if exposure > 0 else math.nan

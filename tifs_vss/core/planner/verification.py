@@ -100,6 +100,7 @@ def verify(
     *,
     duration: float | None = None,
     progress: Callable[[str], None] | None = None,
+    runner: Callable[[Callable[[Any], Any], Sequence[Any]], list[Any]] | None = None,
 ) -> dict[str, Any]:
     """``tifs plan --verify``: fly the batch simulator just inside and just beyond each predicted edge that a
     steady or an abrupt run can show, and report which safety-trip limit (or servo saturation) is reached
@@ -108,6 +109,9 @@ def verify(
     * the one-to-one speed range (6-DOF trims, 3.3.1): steady flight at the edge speed -/+ the settings'
       ``beyond`` fraction of its distance from the condition;
     * the largest abrupt model elevator step (4.4.1 with the c.g. offset, 4.22): the step at (1 -/+ beyond).
+
+    The runs are independent: a ``runner`` (``map(fn, cases)`` in order; ``tifs plan --workers``: a Dask
+    cluster) flies them, each as it would be flown here.
     """
     st = inputs.settings
     dur = st.verify_duration if duration is None else float(duration)
@@ -116,10 +120,17 @@ def verify(
     cases.extend(_speed_cases(inputs, report, frac))
     cases.extend(_elevator_step_cases(inputs, report, frac))
     rows, summary = [], []
-    for c in cases:
+    if runner is not None:
         if progress:
-            progress(f"verify {c['edge']} {c['where']}: {to_display(c['value'], c['unit']):.4g} {c['unit']}")
-        ev, messages = _fly_case(inputs, c, dur)
+            progress(f"verify: {len(cases)} runs on the cluster")
+        flown = runner(lambda c: _fly_case(inputs, c, dur), cases)
+    for i, c in enumerate(cases):
+        if runner is None:
+            if progress:
+                progress(f"verify {c['edge']} {c['where']}: {to_display(c['value'], c['unit']):.4g} {c['unit']}")
+            ev, messages = _fly_case(inputs, c, dur)
+        else:
+            ev, messages = flown[i]
         expected = safety_checks_for(c["limit"])
         verdict, agrees, reached = _verdict(c["where"], expected, ev, messages)
         row = {
