@@ -47,7 +47,7 @@ def _node_setup(name: str):
     import rclpy
     from rclpy.experimental import EventsExecutor
 
-    from tifs_vss.nodes.base import topic_qos
+    from tifs_vss.nodes.framework import topic_qos
 
     rclpy.init()
     node = rclpy.create_node(name)

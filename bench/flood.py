@@ -33,7 +33,7 @@ def flood(rate: float, duration: float, topics: list[str] | None = None, match_t
     from tifs_vss.core.contract import patch_panel as pp
     from tifs_vss.core.contract import signals
     from tifs_vss.io import convert
-    from tifs_vss.nodes.base import message_type, topic_qos
+    from tifs_vss.nodes.framework import message_type, topic_qos
 
     panel = pp.default()
     by_topic = {t.topic: prefix for prefix, t in panel.topics.items()}

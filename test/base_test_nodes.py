@@ -1,4 +1,4 @@
-"""A small real node built on tifs_vss.nodes.base, run as a separate process by test_node_base.py.
+"""A small real node built on tifs_vss.nodes.framework, run as a separate process by test_node_base.py.
 
 ``relay``: inputs tifs[k] (trigger), air[k] and vss[k-1]; output gust[k] whose fields record what the frame
 synchronizer handed over (which frame of each input, and its age), so the test can check the protocol.
@@ -12,7 +12,7 @@ import math
 import sys
 
 from tifs_vss.core.contract import signals
-from tifs_vss.nodes.base import Frame, FrameMasterNode, Input, ParamSpec, VssNode, run_node
+from tifs_vss.nodes.framework import Frame, FrameMasterNode, Input, ParamSpec, VssNode, run_node
 
 
 class Relay(VssNode):

@@ -14,7 +14,7 @@ from typing import Any
 
 from tifs_vss.core.contract import patch_panel, signals
 from tifs_vss.io import convert
-from tifs_vss.nodes.base import message_type, topic_qos
+from tifs_vss.nodes.framework import message_type, topic_qos
 from tifs_vss.rig.graph_client import GraphClient, wait_for
 
 

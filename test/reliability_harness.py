@@ -94,7 +94,7 @@ class Bounds:
     """Fault-to-disengage bounds in lockstep [s], from the configured staleness limits (docs/reliability.md)."""
 
     stall_timeout: float  # config/nodes.yaml: a started frame waits this long for a missing input
-    poll_period: float  # the stall timer's period: max(0.02, min(0.25, stall_timeout / 4)) (nodes/base.py)
+    poll_period: float  # the stall timer's period: max(0.02, min(0.25, stall_timeout / 4)) (nodes/framework/)
     stale_after_frames: int  # config/safety.yaml: an input this many frames old trips
     heartbeat_timeout_frames: int  # config/servos.yaml: the servos revert after this many frames
     frame_watchdog: float  # the safety trip's frame watchdog (nodes/safety_trip.py)
@@ -198,7 +198,7 @@ class Observer:
 
     def __init__(self, client: Any, env: dict[str, str] | None = None):
         from tifs_vss.io import convert
-        from tifs_vss.nodes.base import message_type, topic_qos
+        from tifs_vss.nodes.framework import message_type, topic_qos
 
         self.convert = convert
         self.lock = threading.Lock()
@@ -361,7 +361,7 @@ def probe() -> int:
     from rclpy.experimental import EventsExecutor
     from rclpy.signals import SignalHandlerOptions
 
-    from tifs_vss.nodes.base import message_type, topic_qos
+    from tifs_vss.nodes.framework import message_type, topic_qos
 
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node("reliability_probe")
@@ -898,7 +898,7 @@ def babble(prefixes: list[str], duration: float) -> int:
     import rclpy
     from rclpy.signals import SignalHandlerOptions
 
-    from tifs_vss.nodes.base import message_type, topic_qos
+    from tifs_vss.nodes.framework import message_type, topic_qos
 
     go = threading.Event()
     signal.signal(signal.SIGUSR1, lambda *_: go.set())

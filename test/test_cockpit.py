@@ -120,7 +120,7 @@ class Listener:
 
     def __init__(self):
         from tifs_vss.io import convert
-        from tifs_vss.nodes.base import message_type, topic_qos
+        from tifs_vss.nodes.framework import message_type, topic_qos
         from tifs_vss.rig.graph_client import GraphClient
 
         self.client = GraphClient("test_cockpit")

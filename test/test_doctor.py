@@ -115,7 +115,7 @@ def test_the_graph_checks_pass_on_a_healthy_graph_and_fail_on_each_fault_with_it
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from reliability_harness import shared_graph
 
-    from tifs_vss.nodes.base import message_type
+    from tifs_vss.nodes.framework import message_type
     from tifs_vss.rig.graph_client import wait_for
 
     g = shared_graph(ros_env, tmp_path_factory.mktemp("graph"))

@@ -263,7 +263,7 @@ class Fuzzer:
 # The nodes under test: all at once, each fed every input topic, their outputs remapped out of the way
 # ------------------------------------------------------------------------------------------------------------
 def topic_depth(prefix: str) -> int:
-    from tifs_vss.nodes.base import topic_qos
+    from tifs_vss.nodes.framework import topic_qos
 
     return topic_qos(prefix).depth
 
@@ -317,7 +317,7 @@ class Campaign:
 
 
 def run_campaign(env: dict, tmp: Path) -> Campaign:
-    from tifs_vss.nodes.base import message_type, topic_qos
+    from tifs_vss.nodes.framework import message_type, topic_qos
     from tifs_vss.rig.graph_client import GraphClient, wait_for
 
     panel = patch_panel.default()

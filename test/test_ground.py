@@ -27,7 +27,7 @@ from test_zenoh_link import free_port, read_event
 from tifs_vss.core.contract import patch_panel, signals
 from tifs_vss.io import bag, convert
 from tifs_vss.io import zenoh_link as zl
-from tifs_vss.nodes.base import message_type, topic_qos
+from tifs_vss.nodes.framework import message_type, topic_qos
 from tifs_vss.nodes.telemetry_downlink import resolve_channels, sample_value
 from tifs_vss.rig.graph_client import GraphClient, wait_for
 

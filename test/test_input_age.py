@@ -15,7 +15,7 @@ from node_harness import NodeUnderTest
 
 from tifs_vss.core.blocks import safety, safety_config
 from tifs_vss.core.contract import signals
-from tifs_vss.nodes.base import LOCKSTEP, FrameSync, Input
+from tifs_vss.nodes.framework import LOCKSTEP, FrameSync, Input
 
 
 def _rec(k: int, input_age: int = 0):

@@ -1,4 +1,4 @@
-"""tifs_vss.nodes.base: the frame synchronizer, parameters, lifecycle and diagnostics.
+"""tifs_vss.nodes.framework: the frame synchronizer, parameters, lifecycle and diagnostics.
 
 The synchronizer is checked directly against the frame protocol of docs/architecture.md (frame k waits
 for every input of frame k and the k-1 feedbacks; real time takes the latest), then the same rules are
@@ -18,7 +18,7 @@ import pytest
 from conftest import ROOT
 
 from tifs_vss.core.contract import signals
-from tifs_vss.nodes.base import LOCKSTEP, REALTIME, FrameSync, Input, ParamSpec
+from tifs_vss.nodes.framework import LOCKSTEP, REALTIME, FrameSync, Input, ParamSpec
 
 RELAY = [sys.executable, str(ROOT / "test" / "base_test_nodes.py")]
 
@@ -237,7 +237,7 @@ class Harness:
 
     def __init__(self, client):
         from tifs_vss.io import convert
-        from tifs_vss.nodes.base import message_type, topic_qos
+        from tifs_vss.nodes.framework import message_type, topic_qos
 
         self.client, self.convert = client, convert
         self.pubs = {
@@ -445,7 +445,7 @@ def test_frame_master_lockstep_holds_runs_and_survives_a_dead_loop(client, ros_e
     from rosgraph_msgs.msg import Clock
 
     from tifs_vss.io import convert
-    from tifs_vss.nodes.base import message_type, topic_qos
+    from tifs_vss.nodes.framework import message_type, topic_qos
     from tifs_vss.rig.graph_client import wait_for
 
     echo = _start_named("echo", ros_env, "-p", "clock_mode:=lockstep")
@@ -504,7 +504,7 @@ def test_frame_master_lockstep_holds_runs_and_survives_a_dead_loop(client, ros_e
 @pytest.mark.ros
 def test_frame_master_realtime_keeps_the_wall_clock_schedule(client, ros_env):
     from tifs_vss.io import convert
-    from tifs_vss.nodes.base import message_type, topic_qos
+    from tifs_vss.nodes.framework import message_type, topic_qos
     from tifs_vss.rig.graph_client import wait_for
 
     echo = _start_named("echo", ros_env, "-p", "clock_mode:=realtime")

@@ -79,7 +79,7 @@ def test_pilot_source_plays_the_canned_tape(ros_env, tmp_path):
 def test_keyboard_pilot_on_a_real_terminal(ros_env):
     """A pseudo-terminal stands in for the keyboard: 's' pulls, 'd' rolls right, space releases."""
     from tifs_vss.io import convert
-    from tifs_vss.nodes.base import message_type, topic_qos
+    from tifs_vss.nodes.framework import message_type, topic_qos
     from tifs_vss.rig.graph_client import GraphClient, wait_for
 
     master, slave = pty.openpty()

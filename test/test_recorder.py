@@ -150,7 +150,7 @@ def test_a_recorder_started_late_counts_the_head_and_tail_it_missed(tmp_path, ro
 
     from tifs_vss.core.contract import patch_panel
     from tifs_vss.io import convert
-    from tifs_vss.nodes.base import message_type, topic_qos
+    from tifs_vss.nodes.framework import message_type, topic_qos
     from tifs_vss.rig.graph_client import GraphClient, wait_for
 
     flight = SyntheticFlight(duration=1.0)

@@ -1,4 +1,4 @@
-"""Recovery of the lockstep frame synchronizer after faults (tifs_vss/nodes/base.py FrameSync).
+"""Recovery of the lockstep frame synchronizer after faults (tifs_vss/nodes/framework/ FrameSync).
 
 The fault-injection trials (test_reliability_faults.py) found four ways a lockstep node could fail to recover
 after a node was frozen, killed, restarted or flooded; each rule is checked here on the synchronizer alone,
@@ -38,7 +38,7 @@ import pytest
 from conftest import ROOT
 
 from tifs_vss.core.contract import signals
-from tifs_vss.nodes.base import LOCKSTEP, FrameSync, Input
+from tifs_vss.nodes.framework import LOCKSTEP, FrameSync, Input
 
 INPUTS = (Input("air", trigger=True), Input("tifs"))
 
@@ -217,7 +217,7 @@ def test_a_held_frame_master_resends_its_frame_until_the_graph_answers_however_l
     timeouts; a subscriber that matches only then still receives frame 0, the servo loop that starts only then
     closes it, and frame 0 is integrated with the servo states (nothing was lost while held)."""
     from tifs_vss.io import convert
-    from tifs_vss.nodes.base import message_type, topic_qos
+    from tifs_vss.nodes.framework import message_type, topic_qos
     from tifs_vss.rig.graph_client import GraphClient, wait_for
 
     def start(which, *params):

@@ -320,7 +320,7 @@ def test_no_frame_flies_before_a_late_recorder_hears_every_topic(tmp_path, ros_e
     while it is frozen, and the bag holds every frame from 0 to the last of every topic that was published. (A rig
     that released the graph without waiting lost the head of every topic and still said "no drops".)"""
     from tifs_vss.io import bag
-    from tifs_vss.nodes.base import message_type, topic_qos
+    from tifs_vss.nodes.framework import message_type, topic_qos
     from tifs_vss.rig.graph_client import GraphClient, wait_for
 
     n = 300
@@ -368,7 +368,7 @@ def test_no_frame_flies_before_a_late_recorder_hears_every_topic(tmp_path, ros_e
 def test_a_dump_trips_and_disengages(tmp_path, ros_env):
     from tifs_msgs.srv import Disengage
     from tifs_vss.io import convert
-    from tifs_vss.nodes.base import message_type, topic_qos
+    from tifs_vss.nodes.framework import message_type, topic_qos
     from tifs_vss.rig.graph_client import GraphClient, wait_for
 
     run = RigRun(["--scenario", "elevator_step", "--duration", "6", "--no-record"], ros_env, tmp_path / "run")
@@ -400,7 +400,7 @@ def test_a_dump_trips_and_disengages(tmp_path, ros_env):
 @needs_every_node
 def test_killing_a_node_trips_within_a_bounded_number_of_frames(tmp_path, ros_env):
     from tifs_vss.io import convert
-    from tifs_vss.nodes.base import message_type, topic_qos
+    from tifs_vss.nodes.framework import message_type, topic_qos
     from tifs_vss.rig.graph_client import GraphClient, wait_for
 
     args = ["--scenario", "elevator_step", "--duration", "6", "--no-record", "--layout", rig_description.SEPARATE]
@@ -426,7 +426,7 @@ def test_killing_a_node_trips_within_a_bounded_number_of_frames(tmp_path, ros_en
     # config/safety.yaml stale_after_frames (3), plus the frame the trip acts in, plus FrameSync.resync_frames (10):
     # the frames the graph may run ahead of a node waiting out a lost input before that node jumps. The last gust
     # frame is the one this observer received, and frames the safety trip jumped over to rejoin the graph
-    # (nodes/base.py FrameSync._resync) are not computed by it. Measured here: 2 to 12 computed frames.
+    # (nodes/framework/ FrameSync._resync) are not computed by it. Measured here: 2 to 12 computed frames.
     bound = 3 + 1 + 10
     jumped = int(summary["diagnostics"]["safety_trip"].get("frames_jumped", 0))
     assert tripped[0] - last_gust - jumped <= bound, (last_gust, tripped[0], jumped, status[tripped[0]].message)
@@ -443,7 +443,7 @@ def test_killing_the_composed_process_trips_on_the_frame_watchdog(tmp_path, ros_
     """A killed process is every node it hosted: the frame master with the data nodes. No frame comes at all, so
     the safety trip's frame watchdog trips (its own process, as the servo emulation's) and the servos revert."""
     from tifs_vss.io import convert
-    from tifs_vss.nodes.base import message_type, topic_qos
+    from tifs_vss.nodes.framework import message_type, topic_qos
     from tifs_vss.rig.graph_client import GraphClient, wait_for
 
     run = RigRun(["--scenario", "elevator_step", "--duration", "6", "--no-record"], ros_env, tmp_path / "run")

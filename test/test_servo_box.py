@@ -32,7 +32,7 @@ from tifs_vss.core.blocks import servo
 from tifs_vss.core.contract import patch_panel
 from tifs_vss.io import convert
 from tifs_vss.io import zenoh_link as zl
-from tifs_vss.nodes.base import message_type, topic_qos
+from tifs_vss.nodes.framework import message_type, topic_qos
 from tifs_vss.rig.graph_client import GraphClient, wait_for
 
 pytestmark = pytest.mark.ros

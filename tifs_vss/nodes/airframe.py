@@ -3,7 +3,7 @@
 Steps 0 and 8 of the frame (docs/architecture.md): it publishes ``tifs[k]`` (the inertial state from the
 sensors) and ``air[k]`` (vanes and pitot-static) of :class:`tifs_vss.core.blocks.airframe.Airframe`, and integrates
 x_p[k] -> x_p[k+1] with ``servo[k]``. The clock, the hold at a frame, the re-send of an incomplete frame and
-the real-time deadline loop are the :class:`~tifs_vss.nodes.base.FrameMasterNode`'s; this file is the wiring.
+the real-time deadline loop are the :class:`~tifs_vss.nodes.framework.FrameMasterNode`'s; this file is the wiring.
 
 It starts at the TIFS trim of the scenario's flight condition and flies through the natural turbulence of
 config/turbulence.yaml (section ``natural``), seeded ``[seed, BLOCK_ID_NATURAL_TURBULENCE]``, switched on
@@ -21,7 +21,7 @@ from typing import Any
 
 from ..core.physics.aircraft import load_aircraft
 from ..core.sim import batch, factory
-from .base import Frame, FrameMasterNode, Input, ParamSpec, run_node
+from .framework import Frame, FrameMasterNode, Input, ParamSpec, run_node
 
 
 class AirframeNode(FrameMasterNode):

@@ -19,7 +19,7 @@ import importlib
 import sys
 from collections.abc import Sequence
 
-from .base import VssNode, run_nodes
+from .framework import VssNode, run_nodes
 from .local_bus import LocalBus
 
 NAME = "vss_container"

@@ -12,7 +12,7 @@ import sys
 from typing import Any
 
 from ..core.sim import batch, factory
-from .base import Frame, Input, ParamSpec, VssNode, run_node
+from .framework import Frame, Input, ParamSpec, VssNode, run_node
 
 
 class FeelSystemNode(VssNode):

@@ -4,9 +4,9 @@ for rclpy, which has none).
 Every node still publishes every output on DDS, for the recorder, the rig's monitor and the nodes of other
 processes. A node whose every input of the current frame is published in its own process (k-1 feedbacks may
 come from outside; the frame master reads its inputs at its deadlines, so it always qualifies) takes the local
-ones from here instead of from DDS subscriptions (:meth:`tifs_vss.nodes.base.VssNode._local_topics`): the
+ones from here instead of from DDS subscriptions (:meth:`tifs_vss.nodes.framework.VssNode._local_topics`): the
 publisher posts the CDR bytes it has just published (or the rclpy message, where the codec does not apply), and
-the subscriber takes them through the same intake as a DDS sample (:meth:`tifs_vss.nodes.base.VssNode._on_input`:
+the subscriber takes them through the same intake as a DDS sample (:meth:`tifs_vss.nodes.framework.VssNode._on_input`:
 decoded into a fresh record, every check applied), so a record crosses the process exactly as it would cross a
 topic, without the DDS round trip, the reader thread and the executor's wake-up (the frame chain's deliveries
 inside the process, about two thirds of them).

@@ -18,7 +18,7 @@ from typing import Any
 
 from ..core.physics.aircraft import load_aircraft
 from ..core.sim import batch, factory
-from .base import Frame, Input, ParamSpec, VssNode, run_node
+from .framework import Frame, Input, ParamSpec, VssNode, run_node
 
 
 class ModelComputerNode(VssNode):

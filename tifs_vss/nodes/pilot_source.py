@@ -38,7 +38,7 @@ from typing import Any
 from ..core.contract import units
 from ..core.contract.config import ConfigError
 from ..core.sim import batch, factory
-from .base import Frame, Input, ParamSpec, VssNode, message_type, run_node
+from .framework import Frame, Input, ParamSpec, VssNode, message_type, run_node
 
 PILOT_INPUT_TOPIC = "/cockpit/pilot_input"  # the cockpit page's forces (tifs_msgs/PilotForces)
 

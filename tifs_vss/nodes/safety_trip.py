@@ -7,7 +7,7 @@ trip latch and cause) and ``enable[k]`` (the engage-enable heartbeat the servos 
 Node supervision is by data age, not DDS liveliness (a killed process stays in the DDS graph for the ~20 s
 lease): the node also reads one output of every node that does not feed it otherwise (``model_ctl`` of the
 feel system, ``model_tcg`` of the model computer, ``gust`` of the gust estimator). A node is *active* when
-its topics have a publisher (publishers exist only while a node is active: nodes/base.py) and its data is
+its topics have a publisher (publishers exist only while a node is active: nodes/framework/) and its data is
 younger than the safety trip's stale limit; the block trips on ``CAUSE_NODE_LOST`` otherwise. In lockstep
 these inputs are waited for like the others, so the ages -- and the trips -- are those of the batch run.
 
@@ -39,7 +39,7 @@ from ..core.blocks import safety
 from ..core.contract import signals
 from ..core.contract.config import ConfigError
 from ..core.sim import batch, factory
-from .base import Frame, Input, ParamSpec, VssNode, run_node
+from .framework import Frame, Input, ParamSpec, VssNode, run_node
 
 MONITORED = batch.SUPERVISED  # read only for the age of their source node's data: model_ctl, model_tcg, gust
 

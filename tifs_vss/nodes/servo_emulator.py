@@ -32,7 +32,7 @@ from typing import Any
 from ..core.blocks import servo
 from ..core.contract import signals
 from ..core.sim import batch, factory
-from .base import Frame, Input, ParamSpec, VssNode, run_node
+from .framework import Frame, Input, ParamSpec, VssNode, run_node
 
 # failure.<channel> value -> (FAILURE_* code, hardover direction)
 FAILURES = {
@@ -49,7 +49,7 @@ FAILURES = {
 class ServoEmulatorNode(VssNode):
     NAME = "servo_emulator"
     DESCRIPTION = "servo emulation (Table 4.1): obeys surface commands only while the heartbeat is fresh"
-    # the heartbeat waits out the safety trip's own stall on this frame first (nodes/base.py Input)
+    # the heartbeat waits out the safety trip's own stall on this frame first (nodes/framework/ Input)
     INPUTS = (Input("enable", trigger=True, stall_timeouts=2), Input("cmd"), Input("safety_pilot"), Input("tifs"))
     OUTPUTS = ("servo",)
     PARAMETERS = (

@@ -33,7 +33,7 @@ from ..core.contract import signals
 from ..core.contract.config import ConfigError
 from ..io import cdr
 from ..io import zenoh_link as zl
-from .base import Frame, Input, ParamSpec, RingStats, VssNode, run_node
+from .framework import Frame, Input, ParamSpec, RingStats, VssNode, run_node
 
 DEFAULT_LISTEN = "tcp/127.0.0.1:7448"
 MAX_CHANNELS = 8  # the quick-look strip chart of Section VIII
@@ -65,7 +65,7 @@ def sample_value(record: Any, field: str) -> float:
 
 
 class TelemetryDownlinkNode(VssNode):
-    EVERY_FRAME = True  # a link: every frame passed on, as the patch panel queues it (nodes/base.py)
+    EVERY_FRAME = True  # a link: every frame passed on, as the patch panel queues it (nodes/framework/)
     NAME = "telemetry_downlink"
     DESCRIPTION = "ground telemetry downlink: up to 8 patch-panel channels as SignalSample over Zenoh, drop-oldest"
     INPUTS: tuple[Input, ...] = ()  # from the `channels` parameter (active_inputs)

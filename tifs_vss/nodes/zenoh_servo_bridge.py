@@ -2,7 +2,7 @@
 
 It takes the place of the graph's ``servo_emulator`` (step 7 of the frame) when the servos run elsewhere
 (``tifs servo-box``, :mod:`tifs_vss.stations.servo_box`): the same inputs, synchronized the same way
-(:class:`~tifs_vss.nodes.base.FrameSync`, trigger ``enable``), go down to the box, and the box's servo states
+(:class:`~tifs_vss.nodes.framework.FrameSync`, trigger ``enable``), go down to the box, and the box's servo states
 come back on ``/vss/servo_states``.
 
 Down, per frame k, in this order: ``servo/cmd``, ``servo/safety_pilot``, ``servo/flight_condition`` (tifs[k]:
@@ -44,7 +44,7 @@ from diagnostic_msgs.msg import DiagnosticStatus
 from ..core.contract import signals
 from ..io import cdr
 from ..io import zenoh_link as zl
-from .base import Frame, Input, ParamSpec, RingStats, VssNode, run_node
+from .framework import Frame, Input, ParamSpec, RingStats, VssNode, run_node
 
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
 # patch-panel prefix -> link key, in the order they are sent (the trigger last)
@@ -53,10 +53,10 @@ ATTACHMENT_NAMES = ("cmd", "safety_pilot", "flight_condition", "enable")
 
 
 class ZenohServoBridgeNode(VssNode):
-    EVERY_FRAME = True  # a link: every frame passed on, as the patch panel queues it (nodes/base.py)
+    EVERY_FRAME = True  # a link: every frame passed on, as the patch panel queues it (nodes/framework/)
     NAME = "zenoh_servo_bridge"
     DESCRIPTION = "servo link to a servo box over Zenoh: commands and engage-enable down, servo states up"
-    # the heartbeat waits out the safety trip's own stall on this frame first (nodes/base.py Input)
+    # the heartbeat waits out the safety trip's own stall on this frame first (nodes/framework/ Input)
     INPUTS = (Input("enable", trigger=True, stall_timeouts=2), Input("cmd"), Input("safety_pilot"), Input("tifs"))
     OUTPUTS = ("servo",)
     PARAMETERS = (

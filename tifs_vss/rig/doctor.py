@@ -148,7 +148,7 @@ def check_parameters(desc: Any, params: Mapping[str, Mapping[str, Any]], *, wher
 
 
 def _distance(a: str, b: str) -> int:
-    from ..nodes.base import edit_distance
+    from ..nodes.framework import edit_distance
 
     return edit_distance(a, b)
 
@@ -357,7 +357,7 @@ def check_links(
     from rclpy.qos import QoSCompatibility, qos_check_compatible
 
     from ..io.definitions import type_hash
-    from ..nodes.base import qos_profile
+    from ..nodes.framework import qos_profile
 
     panel = panel or pp.default()
     nodes = set(names or ())
@@ -416,7 +416,7 @@ def check_links(
                         FAIL,
                         f"{t.topic}: {p.node_name} offers {_qos_text(p.qos_profile)}, the patch panel's {t.qos} "
                         f"profile is {_qos_text(want)}",
-                        f"publish {t.topic} with tifs_vss.nodes.base.topic_qos({prefix!r})",
+                        f"publish {t.topic} with tifs_vss.nodes.framework.topic_qos({prefix!r})",
                     )
                 )
             for s in subs:

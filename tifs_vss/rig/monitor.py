@@ -24,7 +24,7 @@ from ..core.contract import patch_panel as pp
 from ..core.contract import signals, units
 from ..core.data import analysis
 from ..io import convert, wire
-from ..nodes.base import message_type, topic_qos
+from ..nodes.framework import message_type, topic_qos
 
 ERROR_DISPLAY = {  # FollowingErrors field -> (display unit, factor from SI)
     "e_airspeed": ("kt", 1.0 / units.KT),

@@ -63,7 +63,7 @@ class Bridge:
         import foxglove
         from mcap_ros2._dynamic import serialize_dynamic
 
-        from ..nodes.base import topic_qos
+        from ..nodes.framework import topic_qos
         from ..rig.graph_client import GraphClient
 
         panel = pp.default()

@@ -41,7 +41,7 @@ class CockpitHub:
 
     def __init__(self, cfg: settings_mod.CockpitSettings, scenario: Any = None, client: Any = None):
         from ...core.contract import patch_panel as pp
-        from ...nodes.base import message_type, topic_qos
+        from ...nodes.framework import message_type, topic_qos
         from ...rig.graph_client import GraphClient
         from .panel import ModelThrust, Panel
 
@@ -119,7 +119,7 @@ class CockpitHub:
 
     def send_input(self, forces: dict[str, float], seq: int) -> None:
         """The page's forces [N] onto /cockpit/pilot_input (clipped to the Table 7.1 maximum forces)."""
-        from ...nodes.base import message_type
+        from ...nodes.framework import message_type
 
         msg = message_type("pilot")()
         now = time.time()
