@@ -149,13 +149,7 @@ class CdrCodec:
         key = (i, offset % 8)
         st = self._structs.get(key)
         if st is None:
-            fmt, o = "<", offset
-            for c in codes:
-                size = struct.calcsize("<" + c)
-                pad = (-o) % size
-                fmt += "x" * pad + c
-                o += pad + size
-            st = self._structs[key] = struct.Struct(fmt)
+            st = self._structs[key] = aligned_struct(codes, offset)
         return st
 
     def encode(self, record: Any) -> bytes:
@@ -182,7 +176,7 @@ class CdrCodec:
         """Append a time, a string or a sequence at body offset ``o``."""
         out += b"\x00" * ((-o) % 4)
         if op[0] == "time":
-            out += struct.pack("<iI", *_time_pair(value))
+            out += struct.pack("<iI", *time_pair(value))
         elif op[0] == "string":
             raw = str(value).encode()
             out += struct.pack("<I", len(raw) + 1) + raw + b"\x00"
@@ -390,9 +384,22 @@ class _Cursor:
         return list(values)
 
 
-def _time_pair(t: float) -> tuple[int, int]:
+def time_pair(t: float) -> tuple[int, int]:
+    """(sec, nanosec) of a stamp [s], as :func:`time_fields`."""
     d = time_fields(t)
     return d["sec"], d["nanosec"]
+
+
+def aligned_struct(codes: str, offset: int) -> struct.Struct:
+    """The struct of consecutive primitives ``codes`` starting at body ``offset``: CDR aligns each primitive to
+    its size, from the body's start (only ``offset`` modulo 8 matters)."""
+    fmt, o = "<", offset
+    for c in codes:
+        size = struct.calcsize("<" + c)
+        pad = (-o) % size
+        fmt += "x" * pad + c
+        o += pad + size
+    return struct.Struct(fmt)
 
 
 @functools.cache

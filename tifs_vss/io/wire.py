@@ -28,9 +28,9 @@ from functools import cache
 from typing import Any
 
 from ..core.contract import msgdef, signals
-from . import convert
+from . import cdr, convert
+from .cdr import CdrError
 
-_CODES = msgdef.STRUCT_CODES
 _FLOAT_CODES = {"d", "f"}
 
 
@@ -38,39 +38,22 @@ class _UnsupportedError(Exception):
     pass
 
 
-def _leaves(name: str, path: str) -> list[tuple[str, str]]:
-    """(kind, record path) in CDR order: a struct code, ``time`` (sec, nanosec) or ``string``."""
-    out: list[tuple[str, str]] = []
-    for f in msgdef.load(name).fields:
-        if f.array:
-            raise _UnsupportedError(f"{name}.{f.name}: a sequence")
-        if f.type == "std_msgs/Header":
-            out += [("time", f"{path}stamp"), ("string", f"{path}frame_id")]
-        elif f.type == "builtin_interfaces/Time":
-            out.append(("time", f"{path}{f.name}"))
-        elif f.type == "string":
-            out.append(("string", f"{path}{f.name}"))
-        elif f.type in _CODES:
-            out.append((_CODES[f.type], f"{path}{f.name}"))
-        elif "/" not in f.type:
-            out += _leaves(f.type, f"{path}{f.name}.")
-        else:
-            raise _UnsupportedError(f"{name}.{f.name}: {f.type}")
-    return out
+def _leaves(name: str) -> list[tuple[str, str]]:
+    """(kind, record path) in CDR order -- a struct code, ``time`` (sec, nanosec) or ``string`` -- from the one CDR
+    codec's layout of the type (:class:`tifs_vss.io.cdr.CdrCodec`)."""
+    try:
+        leaves = cdr.codec(f"tifs_msgs/msg/{name}").leaves
+    except CdrError as exc:
+        raise _UnsupportedError(str(exc)) from None
+    bad = [ros for kind, ros, _ in leaves if kind.startswith("seq_")]
+    if bad:
+        raise _UnsupportedError(f"{name}.{bad[0]}: a sequence")
+    return [(kind, expr) for kind, _, expr in leaves]
 
 
 def _variants(codes: str) -> list[struct.Struct]:
-    """One Struct per start offset modulo 8 (CDR aligns each primitive to its size, from the body's start)."""
-    out = []
-    for start in range(8):
-        fmt, o = "<", start
-        for c in codes:
-            size = struct.calcsize("<" + c)
-            pad = (-o) % size
-            fmt += "x" * pad + c
-            o += pad + size
-        out.append(struct.Struct(fmt))
-    return out
+    """One Struct per start offset modulo 8."""
+    return [cdr.aligned_struct(codes, start) for start in range(8)]
 
 
 class _Source:
@@ -81,7 +64,7 @@ class _Source:
         self.env: dict[str, Any] = {"_math": math, "_INF": math.inf, "_NINF": -math.inf}
         self.runs: list[list[tuple[str, str]]] = [[]]  # fixed-size leaves between strings
         self.strings: list[str] = []  # the string after each run but the last
-        for kind, path in _leaves(name, ""):
+        for kind, path in _leaves(name):
             if kind == "string":
                 self.runs[-1].append(("I", path + "#len"))
                 self.strings.append(path)
@@ -169,19 +152,12 @@ class _Source:
         return f"_C_{name}({', '.join(args)})"
 
 
-def _time(t: float) -> tuple[int, int]:
-    """(sec, nanosec) of a stamp, as :func:`tifs_vss.io.convert._time_to_msg` writes it (non-finite: 0, 0)."""
-    if t is None or not math.isfinite(t):
-        return 0, 0
-    return divmod(int(round(t * 1e9)), 1_000_000_000)
-
-
 class Codec:
     """The compiled encode/decode of one record type (see the module docstring)."""
 
     def __init__(self, name: str):
         src = _Source(name)
-        src.env["_time"] = _time
+        src.env["_time"] = cdr.time_pair
         self.name = name
         self.encode_text, self.decode_text = src.encode_source(), src.decode_source()
         exec(compile(self.encode_text + self.decode_text, f"<wire {name}>", "exec"), src.env)
