@@ -158,10 +158,17 @@ def _check_instruments(page, listener, source):
 
     page.click(f"#mfrf-{source}")
     assert wait_for(lambda: _read_panel(page)["source"] == source, 30), _read_panel(page)
-    shown = _read_panel(page)
-    frame = int(shown["frame"])
-    rec = wait_for(lambda: listener.data[source].get(frame), 30)
-    assert rec is not None, f"/{source} frame {frame} never seen by the test"
+
+    def shown_and_seen():
+        # a frame the panel shows that the test's own subscription has too (a frame published before the
+        # test's volatile subscription matched, or dropped from its queue under load, is never seen by it)
+        shown = _read_panel(page)
+        rec = listener.data[source].get(int(shown["frame"]))
+        return (shown, rec) if rec is not None else None
+
+    got = wait_for(shown_and_seen, 30)
+    assert got is not None, f"no /{source} frame the panel showed was seen by the test (last {_read_panel(page)})"
+    shown, rec = got
     assert float(shown["pitch"]) == pytest.approx(rec.theta / units.DEG, rel=1e-9, abs=1e-12)
     assert float(shown["tas"]) == pytest.approx(rec.airspeed / units.KT, rel=1e-9)
     assert float(shown["alt"]) == pytest.approx(rec.altitude / units.FT, rel=1e-9)
