@@ -26,7 +26,7 @@ KEYS = ("points", "tables", "trips", "exposure_s", "members_engaged_throughout",
 
 def _settings(tmp_path, ensemble):
     """config/planner.yaml with a small Monte Carlo (``ensemble`` runs x 5 s) and short verify runs (3 s)."""
-    from tifs_vss.core.config import config_dir
+    from tifs_vss.core.contract.config import config_dir
 
     text = (config_dir() / "planner.yaml").read_text()
     text = text.replace("ensemble: {value: 16,", f"ensemble: {{value: {ensemble},").replace(
