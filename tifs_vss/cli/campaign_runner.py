@@ -164,17 +164,13 @@ def serial_map(fn: Callable[[Any], Any], items: Sequence[Any]) -> list[Any]:
     return [fn(x) for x in items]
 
 
-def cluster_map(client: Any, on_done: Callable[[], None] | None = None) -> Callable[..., list[Any]]:
+def cluster_map(client: Any) -> Callable[..., list[Any]]:
     """A map over ``client``'s cluster: ``map(fn, items)`` submits one task per item and returns the results in
-    the order of ``items`` (``on_done()`` as each finishes). A task that raised raises here, as it would have
-    serially; one the cluster gave up on (it killed every worker it ran on) is a one-line error."""
-    from dask.distributed import as_completed
+    the order of ``items``. A task that raised raises here, as it would have serially; one the cluster gave up
+    on (it killed every worker it ran on) is a one-line error."""
 
     def run(fn: Callable[[Any], Any], items: Sequence[Any]) -> list[Any]:
         futures = client.map(fn, list(items), pure=False)
-        for fut in as_completed(futures):
-            if fut.status == "finished" and on_done is not None:
-                on_done()
         try:
             return client.gather(futures)
         except Exception as exc:

@@ -4,7 +4,9 @@ keep it out of the start-up of a plan that does not fly it."""
 
 from __future__ import annotations
 
+import functools
 import math
+import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -209,9 +211,6 @@ def monte_carlo(
     seed..seed+N-1, flown by ``runner`` in vectorized pieces of ``piece`` members; the members are independent
     (each draws and flies as the single run of its seed), and the pieces are cut the same on any cluster, so a
     serial runner gives the same numbers, seed for seed."""
-    import functools
-    import time
-
     st = inputs.settings
     n = st.mc_ensemble if ensemble is None else int(ensemble)
     dur = st.mc_duration if duration is None else float(duration)
