@@ -1,5 +1,5 @@
-"""``tifs bench``: the performance benchmarks, which live in the source tree (``bench/benchmarks.py``), not in the
-package; from a checkout this command runs them, elsewhere it says in one line where they are."""
+"""``tifs bench``: the performance benchmarks, which live in the source tree (the package ``bench/benchmarks/``),
+not in the package; from a checkout this command runs them, elsewhere it says in one line where they are."""
 
 from __future__ import annotations
 
@@ -11,17 +11,17 @@ from types import ModuleType
 from ..core.contract.config import repo_root
 
 HELP = "performance benchmarks: rig latency, lockstep speed, batch vs JSBSim, campaign, recorder, reduce, memory"
-BENCHMARKS = repo_root() / "bench" / "benchmarks.py"
+BENCHMARKS = repo_root() / "bench" / "benchmarks" / "__init__.py"
 MODULE = "tifs_bench"  # the name the benchmarks are imported under
 
 
 def benchmarks() -> ModuleType | None:
-    """The checkout's ``bench/benchmarks.py`` as a module (imported once), or None outside a checkout."""
+    """The checkout's ``bench/benchmarks/`` as a package (imported once), or None outside a checkout."""
     if MODULE in sys.modules:
         return sys.modules[MODULE]
     if not BENCHMARKS.is_file():
         return None
-    spec = importlib.util.spec_from_file_location(MODULE, BENCHMARKS)
+    spec = importlib.util.spec_from_file_location(MODULE, BENCHMARKS, submodule_search_locations=[str(BENCHMARKS.parent)])
     module = importlib.util.module_from_spec(spec)
     sys.modules[MODULE] = module
     spec.loader.exec_module(module)
