@@ -1,4 +1,4 @@
-"""bench/benchmarks.py: every benchmark runs in its tiny mode and writes well-formed JSON with every field.
+"""bench/benchmarks/: every benchmark runs in its tiny mode and writes well-formed JSON with every field.
 
 No figure is checked against a target here: timing is measured only by ``tifs bench`` itself, beside its
 baselines from the same run (a shared machine). What is checked: the benchmarks run end to end on the real rig,
@@ -24,7 +24,7 @@ from tifs_vss.io import bag
 
 ROOT = Path(__file__).resolve().parents[1]
 TARGET_KEYS = {"name", "value", "unit", "baseline", "baseline_name", "baseline_unit", "limit", "target", "met", "note"}
-bench = benchmarks()  # bench/benchmarks.py of this checkout
+bench = benchmarks()  # the package bench/benchmarks/ of this checkout
 DIST_KEYS = {"n", "p50_ms", "p99_ms", "max_ms", "mean_ms"}
 
 

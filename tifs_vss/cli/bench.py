@@ -21,7 +21,9 @@ def benchmarks() -> ModuleType | None:
         return sys.modules[MODULE]
     if not BENCHMARKS.is_file():
         return None
-    spec = importlib.util.spec_from_file_location(MODULE, BENCHMARKS, submodule_search_locations=[str(BENCHMARKS.parent)])
+    spec = importlib.util.spec_from_file_location(
+        MODULE, BENCHMARKS, submodule_search_locations=[str(BENCHMARKS.parent)]
+    )
     module = importlib.util.module_from_spec(spec)
     sys.modules[MODULE] = module
     spec.loader.exec_module(module)
