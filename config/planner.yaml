@@ -1,4 +1,4 @@
-# Settings of the capability planner, `tifs plan` (tifs_vss/core/planner.py, docs/planner.md).
+# Settings of the capability planner, `tifs plan` (the package tifs_vss/core/planner/, docs/planner.md).
 # The physics, limits and servo data are NOT here: they come from config/tifs.yaml, config/servos.yaml,
 # config/safety.yaml (load-factor envelope, SFS stall) and tifs_vss/core/physics/limits.py. This file holds only what an
 # experiment plan chooses: the speeds to sweep, the maneuvers and disturbances to size, the TIFS configurations to

@@ -1,5 +1,5 @@
-"""``tifs doctor``, the pre-flight check (the checks in tifs_vss/rig/doctor.py, the command in doctor_cli.py), and its
-call from ``tifs rig`` before engage.
+"""``tifs doctor``, the pre-flight check (the checks in tifs_vss/rig/doctor.py, the command in
+tifs_vss/cli/doctor.py), and its call from ``tifs rig`` before engage.
 
 Static checks on the shipped configuration and on broken copies of it (no graph), then the graph checks against
 a real graph (every node its own process over DDS, the reliability tests' shared graph): a healthy graph passes;

@@ -1,4 +1,4 @@
-"""The capability planner (tifs_vss/core/planner.py) against the worked examples of AFFDL-TR-72-39 Sections 3.3,
+"""The capability planner (tifs_vss/core/planner/) against the worked examples of AFFDL-TR-72-39 Sections 3.3,
 3.4, 4.4 and 4.5: the Table 3.1 bomber simulated at 190 KEAS at sea level (and, for 3.4 and 4.5, flying at
 380 KEAS with its flaps up while the TIFS flies 190 KEAS).
 
