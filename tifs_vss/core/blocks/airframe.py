@@ -39,6 +39,7 @@ from typing import Any
 import numpy as np
 
 from ..contract import signals
+from ..contract.values import scalar_or_array
 from ..physics import atmosphere
 from ..physics.aircraft import AircraftModel, load_aircraft
 from ..physics.rigid_body import FlightDynamics, Gust, nan_state
@@ -200,19 +201,19 @@ class Airframe:
             good = np.isfinite(value)
             if not np.all(good):
                 faults.append(name)
-            self.controls[name] = _scalar(np.where(good, value, self.controls[name]))
+            self.controls[name] = scalar_or_array(np.where(good, value, self.controls[name]), float)
         thrust = servo.get("thrust", math.nan) if isinstance(servo, Mapping) else getattr(servo, "thrust", math.nan)
         thrust = np.asarray(thrust, dtype=float)
         if np.any(np.isinf(thrust)):
             faults.append("thrust")
             thrust = np.where(np.isinf(thrust), np.nan, thrust)
         if np.all(np.isfinite(thrust)):
-            self.thrust = _scalar(thrust)
+            self.thrust = scalar_or_array(thrust, float)
         elif not np.any(np.isfinite(thrust)):
             self.thrust = None  # NaN: the static fit, evaluated with the airspeed of every integration stage
         else:
             static = self.aircraft.thrust(self.controls, self._airspeed(), self._altitude())
-            self.thrust = _scalar(np.where(np.isfinite(thrust), thrust, static))
+            self.thrust = scalar_or_array(np.where(np.isfinite(thrust), thrust, static), float)
         self.last_faults = faults
         if faults:
             self.input_faults += 1
@@ -258,8 +259,3 @@ def _as_gust(g):
     if g is None or isinstance(g, Gust):
         return g
     return Gust.from_record(g)
-
-
-def _scalar(x):
-    a = np.asarray(x, dtype=float)
-    return float(a) if a.ndim == 0 else a

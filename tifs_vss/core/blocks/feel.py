@@ -25,6 +25,7 @@ import numpy as np
 from ..contract import msgdef, units
 from ..contract.config import ConfigError, Section
 from ..contract.signals import CockpitControls, ModelControls
+from ..contract.values import record_value
 from .servo import second_order_foh, stack
 
 AXES = ("column", "wheel", "pedals")
@@ -431,14 +432,14 @@ class FeelSystem:
         model = ModelControls(frame=pilot.frame, stamp=pilot.stamp, source="feel_system")
         for i, a in enumerate(AXES):
             pre = PREFIX[a]
-            setattr(cockpit, f"{pre}_position", _out(out["position"][..., i]))
-            setattr(cockpit, f"{pre}_rate", _out(out["rate"][..., i]))
-            setattr(cockpit, f"{pre}_force", _out(out["force"][..., i]))
-            setattr(cockpit, f"{pre}_trim", _out(out["trim"][..., i]))
-            setattr(cockpit, f"{pre}_saturated", _out(out["saturated"][..., i]))
-            setattr(model, SURFACE[a], _out(out["model_control"][..., i]))
-        cockpit.throttle_lever = _out(self.throttle_lever)
-        model.throttle = _out(self.throttle_lever)
+            setattr(cockpit, f"{pre}_position", record_value(out["position"][..., i]))
+            setattr(cockpit, f"{pre}_rate", record_value(out["rate"][..., i]))
+            setattr(cockpit, f"{pre}_force", record_value(out["force"][..., i]))
+            setattr(cockpit, f"{pre}_trim", record_value(out["trim"][..., i]))
+            setattr(cockpit, f"{pre}_saturated", record_value(out["saturated"][..., i]))
+            setattr(model, SURFACE[a], record_value(out["model_control"][..., i]))
+        cockpit.throttle_lever = record_value(self.throttle_lever)
+        model.throttle = record_value(self.throttle_lever)
         return cockpit, model
 
 
@@ -447,11 +448,6 @@ def _lookup(m, key):
         return m.get(key, 0.0)
     v = getattr(m, key, 0.0)
     return 0.0 if v is None or (isinstance(v, float) and math.isnan(v)) else v
-
-
-def _out(x):
-    a = np.asarray(x)
-    return a.copy() if a.ndim else a.item()
 
 
 __all__ = [

@@ -20,6 +20,7 @@ import yaml
 from ..contract import units
 from ..contract.config import ConfigError, Section, resolve
 from ..contract.units import DEG, FT, G0
+from ..contract.values import scalar_or_array
 from ..physics import transforms
 from ..physics.linearize import STATES
 from ..physics.rigid_body import gravity_body
@@ -726,7 +727,7 @@ def motion_signals(m: Mapping[str, Any]) -> dict[str, Any]:
         n_z_wind=n_w[..., 2],
         sin_gamma=sin_gamma,
     )
-    return {k: _scalar(v) for k, v in out.items()}
+    return {k: scalar_or_array(v) for k, v in out.items()}
 
 
 def state_signals(rec: Any) -> dict[str, Any]:
@@ -762,7 +763,3 @@ def state_signals(rec: Any) -> dict[str, Any]:
         "h": rec.altitude,
     }
     return motion_signals(m)
-
-
-def _scalar(x: Any) -> Any:
-    return float(x) if np.ndim(x) == 0 else np.asarray(x)

@@ -20,6 +20,7 @@ import numpy as np
 
 from ..contract import signals, units
 from ..contract.config import Section
+from ..contract.values import scalar_or_array
 from ..physics.turbulence_model import COMPONENTS, air_angles
 from .sensors import SensorSettings, Vane, cross, load_sensor_settings
 from .turbulence import FirstOrderLag
@@ -176,7 +177,7 @@ class GustEstimator:
             raw = np.stack(np.broadcast_arrays(*(np.asarray(out[f], float) for f in GUST_FIELDS)), axis=-1)
             self.valid = bool(np.all(np.isfinite(raw[..., [GUST_FIELDS.index(f) for f in self.observable]])))
             filtered = self._filter.step(dt, raw) if self._filter is not None else raw
-        values = {f: _scalar(np.asarray(filtered)[..., i]) for i, f in enumerate(GUST_FIELDS)}
+        values = {f: scalar_or_array(np.asarray(filtered)[..., i]) for i, f in enumerate(GUST_FIELDS)}
         return signals.GustEstimate(
             stamp=tifs.stamp, frame=tifs.frame, source=signals.GustEstimate.SOURCE_MEASURED, **values
         )
@@ -246,7 +247,3 @@ def select_gust_inputs(
 def model_gust_input(mode: str, measured: Any, canned: Any = None, *, observable: frozenset | None = None) -> Any:
     """The model computer's gust input in ``mode`` (the patch panel's model_gust, Section 2.5)."""
     return select_gust_inputs(mode, measured, canned, observable=observable).model
-
-
-def _scalar(x: Any) -> Any:
-    return float(x) if np.ndim(x) == 0 else np.asarray(x)

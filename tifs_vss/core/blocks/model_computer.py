@@ -44,6 +44,7 @@ from typing import Any
 import numpy as np
 
 from ..contract import signals
+from ..contract.values import scalar_or_array
 from ..physics import transforms
 from ..physics.aircraft import AircraftModel, load_aircraft
 from ..physics.rigid_body import FlightDynamics, Gust, nan_state
@@ -204,16 +205,16 @@ class ModelComputer:
                 else:
                     v = np.asarray(v, dtype=float)
                     if incremental:
-                        u[cname] = _scalar(base + np.nan_to_num(v, nan=0.0))
+                        u[cname] = scalar_or_array(base + np.nan_to_num(v, nan=0.0), float)
                     else:
-                        u[cname] = _scalar(np.where(np.isfinite(v), v, base))
+                        u[cname] = scalar_or_array(np.where(np.isfinite(v), v, base), float)
             if auto is not None:
                 a = getattr(auto, field, math.nan)
                 if type(a) is float and type(u[cname]) is float and not math.isinf(a):
                     u[cname] = u[cname] + (0.0 if a != a else a)
                 else:
                     a = np.asarray(a, dtype=float)
-                    u[cname] = _scalar(np.asarray(u[cname]) + np.nan_to_num(a, nan=0.0))
+                    u[cname] = scalar_or_array(np.asarray(u[cname]) + np.nan_to_num(a, nan=0.0), float)
         for cname, v in self.held_values.items():
             u[cname] = v
         return u
@@ -283,11 +284,6 @@ def _trim_due(dt: float, frame: int, engage_frame: int, prepared: tuple | None) 
     if frame < engage_frame - round(ENGAGEMENT_TRIM_LEAD / dt):
         return False
     return prepared is None or frame - prepared[0] >= round(ENGAGEMENT_TRIM_REFRESH / dt)
-
-
-def _scalar(x):
-    a = np.asarray(x, dtype=float)
-    return float(a) if a.ndim == 0 else a
 
 
 # ---------------------------------------------------------------------------------------------------------

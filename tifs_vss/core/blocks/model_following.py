@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from ..contract import signals
+from ..contract.values import scalar_or_array
 from ..physics import transforms
 from ..physics.aircraft import load_aircraft
 from .gain_set import (
@@ -208,10 +209,6 @@ def _stack(values: Mapping[str, Any], names: Iterable[str]) -> np.ndarray:
     return np.stack(np.broadcast_arrays(*(np.asarray(values[n], dtype=float) for n in names)), axis=-1)
 
 
-def _out(x):
-    return float(x) if np.ndim(x) == 0 else np.asarray(x)
-
-
 class ModelFollowing:
     """``step(dt, model_tcg, tifs, gust, vss, safety_pilot) -> (SurfaceCommands, FollowingErrors)``
     (docs/architecture.md step 5; module doc for the law and the order of effects)."""
@@ -320,7 +317,7 @@ class ModelFollowing:
     def integrators(self) -> dict[str, Any]:
         """The error integrals [SI: rad s, m, g s] after the latest frame: what the next command uses (the
         FollowingErrors record of a frame carries the values its own command used)."""
-        return {n: _out(self._xi[..., j]) for j, n in enumerate(INTEGRALS)}
+        return {n: scalar_or_array(self._xi[..., j]) for j, n in enumerate(INTEGRALS)}
 
     # -- the frame -------------------------------------------------------------------------------------------
     def step(self, dt: float, model_tcg: Any, tifs: Any, gust: Any, vss: Any, safety_pilot: Any):
@@ -374,13 +371,13 @@ class ModelFollowing:
             # 5. command
             u = np.where(engaged[..., None], self._command(du_ff + du_gust + fb), u_pilot)
             hi_sat, lo_sat = u > self._hi, u < self._lo
-            self.saturated = {c: _out(hi_sat[..., i] | lo_sat[..., i]) for i, c in enumerate(CONTROLS)}
+            self.saturated = {c: scalar_or_array(hi_sat[..., i] | lo_sat[..., i]) for i, c in enumerate(CONTROLS)}
             u[..., _THROTTLE] = np.clip(u[..., _THROTTLE], self._lo[_THROTTLE], self._hi[_THROTTLE])
             # 6. integrators (the record reports the values this command used)
             xi_used = self._xi
             self._integrate(dt, errors, engaged, hi_sat, lo_sat, Kint)
         self._was_engaged = engaged
-        self.engaged = _out(engaged)
+        self.engaged = scalar_or_array(engaged)
         self.increments = {"feedforward": du_ff, "gust": du_gust, "feedback": fb}
         src = "model_following" if np.any(engaged) else "safety_pilot"
         cmd = signals.SurfaceCommands(
@@ -389,13 +386,13 @@ class ModelFollowing:
             source=src,
             fowler_flap=math.nan,
             gear=math.nan,
-            **{c: _out(u[..., i]) for i, c in enumerate(CONTROLS)},
+            **{c: scalar_or_array(u[..., i]) for i, c in enumerate(CONTROLS)},
         )
         err = signals.FollowingErrors(
             stamp=tifs.stamp,
             frame=tifs.frame,
-            **{f: _out(errors[e]) for f, e in ERROR_FIELDS.items()},
-            **{f: _out(xi_used[..., INTEGRALS.index(i)]) for f, i in INTEGRAL_FIELDS.items()},
+            **{f: scalar_or_array(errors[e]) for f, e in ERROR_FIELDS.items()},
+            **{f: scalar_or_array(xi_used[..., INTEGRALS.index(i)]) for f, i in INTEGRAL_FIELDS.items()},
         )
         return cmd, err
 
@@ -414,12 +411,12 @@ class ModelFollowing:
         def rotate(names):
             v = np.stack(np.broadcast_arrays(*(np.asarray(getattr(model, n), dtype=float) for n in names)), -1)
             w = transforms.apply(D, v)
-            return {n: _out(w[..., i]) for i, n in enumerate(names)}
+            return {n: scalar_or_array(w[..., i]) for i, n in enumerate(names)}
 
         fields = {**rotate(("u", "v", "w")), **rotate(("p", "q", "r")), **rotate(("p_dot", "q_dot", "r_dot"))}
         fields.update(rotate(("n_x", "n_y", "n_z")))
         phi, theta, psi = transforms.euler_321_from_matrix(transforms.transpose(C_m @ transforms.transpose(D)))
-        fields.update(phi=_out(phi), theta=_out(theta), psi=_out(psi))
+        fields.update(phi=scalar_or_array(phi), theta=scalar_or_array(theta), psi=scalar_or_array(psi))
         return dataclasses.replace(model, **fields)
 
     def _command(self, du: np.ndarray) -> np.ndarray:

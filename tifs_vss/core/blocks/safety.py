@@ -28,6 +28,7 @@ import numpy as np
 from ..contract import patch_panel, signals
 from ..contract.config import ConfigError
 from ..contract.signals import EngageEnable, VssStatus
+from ..contract.values import record_value
 from ..physics.aircraft import load_aircraft
 from .safety_checks import (
     CAUSE_DUMP,
@@ -303,7 +304,9 @@ class SafetyTrip:
         # 5. outputs
         self.sequence += 1
         status = self._status(state, ready, reason, waiting, timeout)
-        enable = EngageEnable(frame=self.frame, stamp=self.t, engage=_out(state == _ENGAGED), sequence=self.sequence)
+        enable = EngageEnable(
+            frame=self.frame, stamp=self.t, engage=record_value(state == _ENGAGED), sequence=self.sequence
+        )
         self.status = status
         return status, enable
 
@@ -538,17 +541,17 @@ class SafetyTrip:
                 msg[idx] = "disengaged, ready to engage" if ready[idx] else f"disengaged, not ready: {reason[idx]}"
         names = np.asarray(self.names, dtype=object)
         out = VssStatus(frame=self.frame, stamp=self.t)
-        out.state = _out(np.where(state == _PENDING, _DISENGAGED, state).astype(np.uint8))
-        out.engage_light = _out(state == _ENGAGED)
-        out.disengage_warning = _out(tripped)
-        out.ready_to_engage = _out(ready)
-        out.trip_latched = _out(tripped)
-        out.cause = _out(np.where(tripped, self.trip_cause, CAUSE_NONE).astype(np.uint8))
+        out.state = record_value(np.where(state == _PENDING, _DISENGAGED, state).astype(np.uint8))
+        out.engage_light = record_value(state == _ENGAGED)
+        out.disengage_warning = record_value(tripped)
+        out.ready_to_engage = record_value(ready)
+        out.trip_latched = record_value(tripped)
+        out.cause = record_value(np.where(tripped, self.trip_cause, CAUSE_NONE).astype(np.uint8))
         out.signal = _out_str(np.where(tripped, names[self.trip_index], ""))
-        out.value = _out(np.where(tripped, self.trip_value, np.nan))
-        out.limit = _out(np.where(tripped, self.trip_limit, np.nan))
-        out.trip_frame = _out(np.where(tripped, self.trip_frame, 0))
-        out.trip_stamp = _out(np.where(tripped, self.trip_stamp, np.nan))
+        out.value = record_value(np.where(tripped, self.trip_value, np.nan))
+        out.limit = record_value(np.where(tripped, self.trip_limit, np.nan))
+        out.trip_frame = record_value(np.where(tripped, self.trip_frame, 0))
+        out.trip_stamp = record_value(np.where(tripped, self.trip_stamp, np.nan))
         out.message = _out_str(msg)
         return out
 
@@ -596,11 +599,7 @@ def _expand(a: np.ndarray, ndim: int) -> np.ndarray:
     return a.reshape(a.shape + (1,) * (ndim - 1))
 
 
-def _out(x):
-    a = np.asarray(x)
-    return a.copy() if a.ndim else a.item()
-
-
 def _out_str(x):
+    """:func:`record_value` for text: an object array stays one (numpy would make it fixed-width), a 0-d a str."""
     a = np.asarray(x, dtype=object)
     return a.copy() if a.ndim else str(a.item())

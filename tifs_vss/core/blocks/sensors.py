@@ -43,6 +43,7 @@ from scipy import linalg
 
 from ..contract import signals
 from ..contract.config import Section
+from ..contract.values import scalar_or_array
 from ..physics import atmosphere
 from ..physics.turbulence_model import body_velocity
 from . import streams
@@ -299,8 +300,8 @@ class AirDataSensors:
         return signals.AirData(
             stamp=true_state.stamp,
             frame=true_state.frame,
-            alpha_vane=_scalar(alpha),
-            beta_vane=_scalar(beta),
+            alpha_vane=scalar_or_array(alpha),
+            beta_vane=scalar_or_array(beta),
             **air,
         )
 
@@ -336,8 +337,4 @@ def air_data_computer(static_pressure: Any, total_pressure: Any, static_temperat
             "true_airspeed": np.where(bad, np.nan, tas),
             "mach": np.where(bad, np.nan, mach),
         }
-    return {key: _scalar(val) for key, val in out.items()}
-
-
-def _scalar(x: Any) -> Any:
-    return float(x) if np.ndim(x) == 0 else np.asarray(x)
+    return {key: scalar_or_array(val) for key, val in out.items()}

@@ -27,6 +27,7 @@ from scipy.linalg import expm
 from ..contract import signals
 from ..contract.config import Section
 from ..contract.signals import ServoState, ServoStates
+from ..contract.values import record_value
 from ..physics import hinge_moments
 from ..physics.aircraft import load_aircraft
 
@@ -701,15 +702,7 @@ class ServoEmulator:
             cols = {k: (v.tolist() if scalar else np.moveaxis(v, -1, 0).copy()) for k, v in bank.items()}
             for i, c in enumerate(names):
                 setattr(out, c, ServoState(**{k: col[i] for k, col in cols.items()}))
-        out.vss_engaged = _out(engaged)
-        out.heartbeat_fresh = _out(fresh)
-        out.thrust = _out(thrust)
+        out.vss_engaged = record_value(engaged)
+        out.heartbeat_fresh = record_value(fresh)
+        out.thrust = record_value(thrust)
         return out
-
-
-def _out(x):
-    """0-d arrays become Python scalars (records of one run); ensemble arrays stay arrays."""
-    a = np.asarray(x)
-    if a.ndim:
-        return a.copy()
-    return a.item()

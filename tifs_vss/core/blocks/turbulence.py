@@ -16,6 +16,7 @@ import numpy as np
 
 from ..contract import signals
 from ..contract.config import ConfigError, Section, load_yaml, resolve
+from ..contract.values import scalar_or_array
 from ..physics.turbulence_model import (
     COMPONENTS,
     MIN_AIRSPEED,
@@ -25,7 +26,6 @@ from ..physics.turbulence_model import (
     IntensityModel,
     MilF8785C,
     TurbulenceSpec,
-    _scalar,
     discretize,
     gust_record,
     gust_system,
@@ -202,7 +202,7 @@ class DiscreteGust:
         v = np.where(falling, 0.5 * vm * (1.0 + np.cos(k * xf)), v)
         g = np.where(rising, 0.5 * vm * k * np.sin(k * x), 0.0)
         g = np.where(falling, -0.5 * vm * k * np.sin(k * xf), g)
-        return _scalar(v), _scalar(g)
+        return scalar_or_array(v), scalar_or_array(g)
 
 
 # -- the output filter of Sections 6.3 and 6.4 -------------------------------------------------------------
@@ -239,7 +239,7 @@ class FirstOrderLag:
         x = np.asarray(x, dtype=float)
         if self._y is None:
             self._x = self._y = x.copy()
-            return _scalar(x)
+            return scalar_or_array(x)
         tau = self.tau if tau is None else np.asarray(tau, dtype=float)
         with np.errstate(invalid="ignore", over="ignore"):
             a = np.exp(-dt / tau)
@@ -249,7 +249,7 @@ class FirstOrderLag:
         good = np.isfinite(x) & np.isfinite(tau)
         self._y = np.where(good, y, self._y)
         self._x = np.where(good, x, self._x)
-        return _scalar(np.where(good, y, np.nan))
+        return scalar_or_array(np.where(good, y, np.nan))
 
 
 # -- the configured block: canned or natural turbulence ----------------------------------------------------
@@ -431,7 +431,7 @@ class TurbulenceSource:
 
 def zero_gust_record(shape: tuple = (), *, frame: int = 0, stamp: float = math.nan) -> Any:
     """Smooth air: a GustEstimate with every component zero and source NONE."""
-    zero = _scalar(np.zeros(shape))
+    zero = scalar_or_array(np.zeros(shape))
     fields = ("alpha_g", "beta_g", "airspeed_g", *(f"{c}_g" for c in COMPONENTS))
     return signals.GustEstimate(
         stamp=stamp, frame=frame, source=signals.GustEstimate.SOURCE_NONE, **dict.fromkeys(fields, zero)

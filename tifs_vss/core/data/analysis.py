@@ -32,6 +32,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..contract.values import record_value
+
 # -- spectra --------------------------------------------------------------------------------------------
 
 
@@ -611,14 +613,9 @@ def engaged_error_statistics(errors: dict, engaged) -> dict:
             warnings.simplefilter("ignore", RuntimeWarning)  # a member with no engaged frame: NaN, quietly
             rms_ = np.sqrt(np.nanmean(e**2, axis=0))
             peak = np.nanmax(np.abs(e), axis=0)
-        out[name] = {"rms": _scalar(rms_), "peak": _scalar(peak)}
-    out["_frames"] = {"following": _scalar(mask.sum(axis=0))}
+        out[name] = {"rms": record_value(rms_), "peak": record_value(peak)}
+    out["_frames"] = {"following": record_value(mask.sum(axis=0))}
     return out
-
-
-def _scalar(x):
-    a = np.asarray(x)
-    return a.item() if a.ndim == 0 else a
 
 
 def rms(x, axis: int = -1) -> np.ndarray:

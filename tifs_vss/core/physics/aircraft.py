@@ -27,6 +27,7 @@ import numpy as np
 from ..contract import units
 from ..contract.config import ConfigError, Section, load_yaml, resolve
 from ..contract.units import G0
+from ..contract.values import scalar_or_array
 from . import codegen
 from .codegen_expr import FLOW_ARGS
 from .expressions import FUNCTIONS, Expression, ExpressionError, Table, compile_expression, read_table
@@ -52,12 +53,6 @@ BUILTIN_VARIABLES: dict[str, tuple[str, str]] = {
 WIND_FORCES = ("C_L", "C_D", "C_Y")
 BODY_FORCES = ("C_X", "C_Y", "C_Z")
 MOMENTS = ("C_l", "C_m", "C_n")
-
-
-def _scalar(x):
-    """A float for a scalar (numpy scalars are ~10x slower in expressions), else a float array."""
-    a = np.asarray(x, dtype=float)
-    return float(a) if a.ndim == 0 else a
 
 
 def _all_floats(*values) -> bool:
@@ -214,11 +209,11 @@ class AircraftModel:
         env: dict[str, Any] = {}
         for name, factor in self._var_factor.items():
             if name in flow:
-                env[name] = _scalar(flow[name]) / factor
+                env[name] = scalar_or_array(flow[name], float) / factor
         for name, spec in self.controls.items():
             if name not in controls:
                 raise KeyError(f"{self.name}: control {name!r} has no value")
-            env[spec.symbol] = _scalar(controls[name]) / spec.factor
+            env[spec.symbol] = scalar_or_array(controls[name], float) / spec.factor
         return env
 
     def evaluate(self, flow: Mapping[str, Any], controls: Mapping[str, Any], thrust=None) -> dict[str, Any]:
@@ -260,9 +255,11 @@ class AircraftModel:
             else:
                 with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
                     out = gen.vector["thrust"](
-                        np.asarray(tas, dtype=float), np.asarray(h_p, dtype=float), *(_scalar(c) for c in cs)
+                        np.asarray(tas, dtype=float),
+                        np.asarray(h_p, dtype=float),
+                        *(scalar_or_array(c, float) for c in cs),
                     )
-                return _scalar(out)
+                return scalar_or_array(out, float)
         return self._thrust_reference(controls, tas, h_p)
 
     def _thrust_reference(self, controls: Mapping[str, Any], tas, h_p) -> Any:
@@ -306,7 +303,7 @@ class AircraftModel:
             with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
                 out = gen.vector["aero"](
                     *(np.asarray(a, dtype=float) for a in args),
-                    *(_scalar(c) for c in cs),
+                    *(scalar_or_array(c, float) for c in cs),
                     None if thrust is None else np.asarray(thrust, dtype=float),
                 )
             return self._aero_result(out, np.asarray(flow["qbar"], dtype=float), lambda t: vec3(*t))

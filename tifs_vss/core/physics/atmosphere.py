@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..contract.units import G0
+from ..contract.values import scalar_or_array
 
 GAMMA = 1.4  # ratio of specific heats of air [1]
 R_AIR = 287.05287  # specific gas constant of dry air [J/(kg K)] (ISA)
@@ -72,10 +73,6 @@ class Atmosphere:
         return self.density / RHO0
 
 
-def _out(x):
-    return float(x) if np.ndim(x) == 0 else x
-
-
 def isa(h_p, *, strict: bool = False) -> Atmosphere:
     """ISA temperature, pressure, density and speed of sound at pressure altitude ``h_p`` [m].
 
@@ -96,7 +93,9 @@ def isa(h_p, *, strict: bool = False) -> Atmosphere:
             pressure[sel] = _layer_p(dh, t0, lapse, _P_BASE[i])
     density = pressure / (R_AIR * temperature)
     a = np.sqrt(GAMMA * R_AIR * temperature)
-    return Atmosphere(_out(temperature), _out(pressure), _out(density), _out(a))
+    return Atmosphere(
+        scalar_or_array(temperature), scalar_or_array(pressure), scalar_or_array(density), scalar_or_array(a)
+    )
 
 
 def pressure_altitude(static_pressure) -> np.ndarray | float:
@@ -113,7 +112,7 @@ def pressure_altitude(static_pressure) -> np.ndarray | float:
                 h[sel] = h0 - R_AIR * t0 / G0 * np.log(ratio)
             else:
                 h[sel] = h0 + t0 / lapse * (ratio ** (-R_AIR * lapse / G0) - 1.0)
-    return _out(h)
+    return scalar_or_array(h)
 
 
 # -- airspeeds -------------------------------------------------------------------------------------------
@@ -121,27 +120,27 @@ def pressure_altitude(static_pressure) -> np.ndarray | float:
 
 def dynamic_pressure(tas, h_p) -> np.ndarray | float:
     """q-bar = rho V^2 / 2 [Pa] from true airspeed [m/s] at pressure altitude [m]."""
-    return _out(0.5 * np.asarray(isa(h_p).density) * np.asarray(tas, dtype=float) ** 2)
+    return scalar_or_array(0.5 * np.asarray(isa(h_p).density) * np.asarray(tas, dtype=float) ** 2)
 
 
 def mach_from_tas(tas, h_p) -> np.ndarray | float:
     """Mach number [1] from true airspeed [m/s]."""
-    return _out(np.asarray(tas, dtype=float) / np.asarray(isa(h_p).speed_of_sound))
+    return scalar_or_array(np.asarray(tas, dtype=float) / np.asarray(isa(h_p).speed_of_sound))
 
 
 def tas_from_mach(mach, h_p) -> np.ndarray | float:
     """True airspeed [m/s] from Mach number."""
-    return _out(np.asarray(mach, dtype=float) * np.asarray(isa(h_p).speed_of_sound))
+    return scalar_or_array(np.asarray(mach, dtype=float) * np.asarray(isa(h_p).speed_of_sound))
 
 
 def eas_from_tas(tas, h_p) -> np.ndarray | float:
     """Equivalent airspeed V_e = V sqrt(rho/rho_0) [m/s] (report nomenclature)."""
-    return _out(np.asarray(tas, dtype=float) * np.sqrt(np.asarray(isa(h_p).density) / RHO0))
+    return scalar_or_array(np.asarray(tas, dtype=float) * np.sqrt(np.asarray(isa(h_p).density) / RHO0))
 
 
 def tas_from_eas(eas, h_p) -> np.ndarray | float:
     """True airspeed [m/s] from equivalent airspeed [m/s]."""
-    return _out(np.asarray(eas, dtype=float) / np.sqrt(np.asarray(isa(h_p).density) / RHO0))
+    return scalar_or_array(np.asarray(eas, dtype=float) / np.sqrt(np.asarray(isa(h_p).density) / RHO0))
 
 
 def impact_pressure_ratio(mach) -> np.ndarray | float:
@@ -150,7 +149,7 @@ def impact_pressure_ratio(mach) -> np.ndarray | float:
     sub = (1.0 + 0.2 * m**2) ** 3.5 - 1.0
     with np.errstate(divide="ignore", invalid="ignore"):
         sup = _RAYLEIGH * m**7 / np.maximum(7.0 * m**2 - 1.0, 1e-300) ** 2.5 - 1.0
-    return _out(np.where(m < 1.0, sub, sup))
+    return scalar_or_array(np.where(m < 1.0, sub, sup))
 
 
 def mach_from_impact_pressure_ratio(qc_over_p) -> np.ndarray | float:
@@ -160,7 +159,7 @@ def mach_from_impact_pressure_ratio(qc_over_p) -> np.ndarray | float:
         m_sub = np.sqrt(5.0 * ((r + 1.0) ** (2.0 / 7.0) - 1.0))
     supersonic = r > 1.2**3.5 - 1.0  # q_c/p at Mach 1 = 0.8929
     if not np.any(supersonic):
-        return _out(m_sub)
+        return scalar_or_array(m_sub)
     m = np.where(supersonic, m_sub, 1.0)  # the isentropic value overestimates: Newton descends monotonically
     for _ in range(50):
         k = 7.0 * m**2 - 1.0
@@ -170,20 +169,20 @@ def mach_from_impact_pressure_ratio(qc_over_p) -> np.ndarray | float:
         m = m - step
         if np.all(np.abs(step) < 1e-14 * m):
             break
-    return _out(np.where(supersonic, m, m_sub))
+    return scalar_or_array(np.where(supersonic, m, m_sub))
 
 
 def impact_pressure(tas, h_p) -> np.ndarray | float:
     """Impact pressure q_c = p_t - p_s [Pa] that a perfect pitot-static probe measures at true airspeed [m/s]."""
     atm = isa(h_p)
     mach = np.asarray(tas, dtype=float) / np.asarray(atm.speed_of_sound)
-    return _out(np.asarray(atm.pressure) * np.asarray(impact_pressure_ratio(mach)))
+    return scalar_or_array(np.asarray(atm.pressure) * np.asarray(impact_pressure_ratio(mach)))
 
 
 def cas_from_impact_pressure(qc) -> np.ndarray | float:
     """Calibrated airspeed [m/s] for an impact pressure [Pa] (sea-level standard reference)."""
     m0 = np.asarray(mach_from_impact_pressure_ratio(np.asarray(qc, dtype=float) / P0))
-    return _out(A0 * m0)
+    return scalar_or_array(A0 * m0)
 
 
 def cas_from_tas(tas, h_p) -> np.ndarray | float:
@@ -196,7 +195,7 @@ def tas_from_cas(cas, h_p) -> np.ndarray | float:
     atm = isa(h_p)
     qc = P0 * np.asarray(impact_pressure_ratio(np.asarray(cas, dtype=float) / A0))
     mach = np.asarray(mach_from_impact_pressure_ratio(qc / np.asarray(atm.pressure)))
-    return _out(mach * np.asarray(atm.speed_of_sound))
+    return scalar_or_array(mach * np.asarray(atm.speed_of_sound))
 
 
 def eas_from_cas(cas, h_p) -> np.ndarray | float:
@@ -213,7 +212,7 @@ def tas_from(speed, kind: str, h_p) -> np.ndarray | float:
     """True airspeed [m/s] from a speed [m/s] of ``kind`` 'tas', 'eas', 'cas' or 'ias' (no position error)."""
     kind = kind.lower()
     if kind == "tas":
-        return _out(np.asarray(speed, dtype=float) + 0.0 * np.asarray(isa(h_p).density))
+        return scalar_or_array(np.asarray(speed, dtype=float) + 0.0 * np.asarray(isa(h_p).density))
     if kind == "eas":
         return tas_from_eas(speed, h_p)
     if kind in ("cas", "ias"):
@@ -234,15 +233,15 @@ def air_data(tas, h_p) -> dict[str, np.ndarray | float]:
     cas = np.asarray(cas_from_impact_pressure(qc))
     return {
         "static_pressure": atm.pressure,
-        "total_pressure": _out(np.asarray(atm.pressure) + qc),
-        "impact_pressure": _out(qc),
+        "total_pressure": scalar_or_array(np.asarray(atm.pressure) + qc),
+        "impact_pressure": scalar_or_array(qc),
         "static_temperature": atm.temperature,
-        "pressure_altitude": _out(np.asarray(h_p, dtype=float) + 0.0 * qc),
-        "indicated_airspeed": _out(cas),
-        "calibrated_airspeed": _out(cas),
+        "pressure_altitude": scalar_or_array(np.asarray(h_p, dtype=float) + 0.0 * qc),
+        "indicated_airspeed": scalar_or_array(cas),
+        "calibrated_airspeed": scalar_or_array(cas),
         "equivalent_airspeed": eas_from_tas(tas, h_p),
-        "true_airspeed": _out(tas + 0.0 * qc),
-        "mach": _out(tas / np.asarray(atm.speed_of_sound)),
+        "true_airspeed": scalar_or_array(tas + 0.0 * qc),
+        "mach": scalar_or_array(tas / np.asarray(atm.speed_of_sound)),
         "density": atm.density,
-        "dynamic_pressure": _out(0.5 * np.asarray(atm.density) * tas**2),
+        "dynamic_pressure": scalar_or_array(0.5 * np.asarray(atm.density) * tas**2),
     }

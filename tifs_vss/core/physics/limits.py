@@ -31,6 +31,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..contract.units import DEG, FT, KT, PSF
+from ..contract.values import scalar_or_array
 
 # (3.14): operational limit of the direct-lift flaps; the physical stops are at +-40 deg.
 DLF_OPERATIONAL_LIMIT = 35.0 * DEG  # [rad]
@@ -51,7 +52,7 @@ TAIL_ELLIPSE_RUDDER = 0.586
 def dlf_shape(delta_z) -> np.ndarray | float:
     """The DLF shape function f(delta_z) of eqs. (3.12), (3.15) to (3.17) [1]; ``delta_z`` in rad."""
     z = (np.asarray(delta_z, dtype=float) / DEG + 3.5) / 30.0
-    return _out(z * (0.3 + z**2) / (0.1 + z**2))
+    return scalar_or_array(z * (0.3 + z**2) / (0.1 + z**2))
 
 
 def direct_lift_flap_limits() -> tuple[float, float]:
@@ -61,17 +62,17 @@ def direct_lift_flap_limits() -> tuple[float, float]:
 
 def stall_angle_of_attack(delta_z) -> np.ndarray | float:
     """Stall limit (3.15): the largest angle of attack [rad] at DLF deflection ``delta_z`` [rad]."""
-    return _out((10.4 - 1.46 * np.asarray(dlf_shape(delta_z))) * DEG)
+    return scalar_or_array((10.4 - 1.46 * np.asarray(dlf_shape(delta_z))) * DEG)
 
 
 def buffet_angle_of_attack(delta_z) -> np.ndarray | float:
     """High-speed buffet limit (3.16, reconstructed, see module doc): the smallest angle of attack [rad]."""
-    return _out((-1.52 - 7.39 * np.asarray(dlf_shape(delta_z))) * DEG)
+    return scalar_or_array((-1.52 - 7.39 * np.asarray(dlf_shape(delta_z))) * DEG)
 
 
 def aft_fuselage_min_lift_coefficient(delta_z) -> np.ndarray | float:
     """Aft-fuselage structural limit (3.17): the smallest C_L [1] at DLF deflection ``delta_z`` [rad]."""
-    return _out(0.16 + 0.14 * np.asarray(dlf_shape(delta_z)))
+    return scalar_or_array(0.16 + 0.14 * np.asarray(dlf_shape(delta_z)))
 
 
 def max_equivalent_airspeed() -> float:
@@ -82,13 +83,15 @@ def max_equivalent_airspeed() -> float:
 def fowler_flap_max_deflection(equivalent_airspeed) -> np.ndarray | float:
     """Fowler-flap structural limit (3.19): delta_F <= (40/66)(206 - V_e,kt) <= 40 deg; returns rad, >= 0."""
     ve_kt = np.asarray(equivalent_airspeed, dtype=float) / KT
-    return _out(np.clip(40.0 / 66.0 * (206.0 - ve_kt), 0.0, 40.0) * DEG)
+    return scalar_or_array(np.clip(40.0 / 66.0 * (206.0 - ve_kt), 0.0, 40.0) * DEG)
 
 
 def vertical_tail_sideslip(beta, p, r, tas) -> np.ndarray | float:
     """beta_VT of (4.19) [rad]: the sideslip at the fin, beta - 36.6 ft r/V + 11.4 ft p/V (rates in rad/s)."""
     v = np.asarray(tas, dtype=float)
-    return _out(np.asarray(beta, dtype=float) - (36.6 * FT) * np.asarray(r) / v + (11.4 * FT) * np.asarray(p) / v)
+    return scalar_or_array(
+        np.asarray(beta, dtype=float) - (36.6 * FT) * np.asarray(r) / v + (11.4 * FT) * np.asarray(p) / v
+    )
 
 
 def vertical_tail_load_ratio(beta, rudder, p, r, tas, dynamic_pressure) -> np.ndarray | float:
@@ -103,7 +106,7 @@ def vertical_tail_load_ratio(beta, rudder, p, r, tas, dynamic_pressure) -> np.nd
     d = np.asarray(rudder, dtype=float) / DEG
     q = np.asarray(dynamic_pressure, dtype=float) / PSF
     form = b**2 - TAIL_ELLIPSE_CROSS * b * d + TAIL_ELLIPSE_RUDDER * d**2
-    return _out(np.sqrt(np.maximum(form, 0.0)) * np.abs(q) / TAIL_ELLIPSE_QBAR)
+    return scalar_or_array(np.sqrt(np.maximum(form, 0.0)) * np.abs(q) / TAIL_ELLIPSE_QBAR)
 
 
 def vertical_tail_trim_sideslip_limit(dynamic_pressure, rudder_per_sideslip=None) -> np.ndarray | float:
@@ -119,7 +122,7 @@ def vertical_tail_trim_sideslip_limit(dynamic_pressure, rudder_per_sideslip=None
     if rudder_per_sideslip is not None:
         k = np.asarray(rudder_per_sideslip, dtype=float)
         beta_deg = beta_deg / np.sqrt(1.0 - TAIL_ELLIPSE_CROSS * k + TAIL_ELLIPSE_RUDDER * k**2)
-    return _out(beta_deg * DEG)
+    return scalar_or_array(beta_deg * DEG)
 
 
 def envelope_margins(
@@ -144,18 +147,18 @@ def envelope_margins(
     """
     dz = np.asarray(delta_z, dtype=float)
     out = {
-        "dlf_operational": _out(DLF_OPERATIONAL_LIMIT - np.abs(dz)),
-        "stall": _out(np.asarray(stall_angle_of_attack(dz)) - np.asarray(alpha)),
-        "buffet": _out(np.asarray(alpha) - np.asarray(buffet_angle_of_attack(dz))),
-        "aft_fuselage": _out(np.asarray(lift_coefficient) - np.asarray(aft_fuselage_min_lift_coefficient(dz))),
-        "max_speed": _out(MAX_EQUIVALENT_AIRSPEED - np.asarray(equivalent_airspeed, dtype=float)),
-        "fowler_flap": _out(np.asarray(fowler_flap_max_deflection(equivalent_airspeed)) - np.asarray(fowler_flap)),
+        "dlf_operational": scalar_or_array(DLF_OPERATIONAL_LIMIT - np.abs(dz)),
+        "stall": scalar_or_array(np.asarray(stall_angle_of_attack(dz)) - np.asarray(alpha)),
+        "buffet": scalar_or_array(np.asarray(alpha) - np.asarray(buffet_angle_of_attack(dz))),
+        "aft_fuselage": scalar_or_array(
+            np.asarray(lift_coefficient) - np.asarray(aft_fuselage_min_lift_coefficient(dz))
+        ),
+        "max_speed": scalar_or_array(MAX_EQUIVALENT_AIRSPEED - np.asarray(equivalent_airspeed, dtype=float)),
+        "fowler_flap": scalar_or_array(
+            np.asarray(fowler_flap_max_deflection(equivalent_airspeed)) - np.asarray(fowler_flap)
+        ),
     }
     if tas is not None and dynamic_pressure is not None:
         ratio = vertical_tail_load_ratio(beta, rudder, p, r, tas, dynamic_pressure)
-        out["vertical_tail"] = _out(1.0 - np.asarray(ratio))
+        out["vertical_tail"] = scalar_or_array(1.0 - np.asarray(ratio))
     return out
-
-
-def _out(x):
-    return float(x) if np.ndim(x) == 0 else x

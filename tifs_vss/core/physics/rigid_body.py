@@ -24,6 +24,7 @@ import numpy as np
 
 from ..contract.signals import AircraftState
 from ..contract.units import G0
+from ..contract.values import scalar_or_array
 from . import atmosphere, codegen, transforms
 from .aircraft import AeroResult, AircraftModel
 
@@ -403,7 +404,7 @@ class FlightDynamics:
         """Every AircraftState quantity at ``x`` (SI, floats or arrays), derivatives at the given inputs."""
         ev = ev or self.evaluate(x, controls, gust, thrust)
         if ev.raw is not None:
-            return {k: _f(v) for k, v in ev.raw.items()}
+            return {k: scalar_or_array(v) for k, v in ev.raw.items()}
         xf = self.to_full(x)
         flow, inertial, total = ev.flow, ev.inertial, ev.total_rates
         phi, theta, psi = xf[..., 9], xf[..., 10], xf[..., 11]
@@ -449,7 +450,7 @@ class FlightDynamics:
             "n_y_pilot": n_pilot[..., 1],
             "n_z_pilot": n_pilot[..., 2],
         }
-        return {k: _f(v) for k, v in out.items()}
+        return {k: scalar_or_array(v) for k, v in out.items()}
 
     def state_record(
         self,
@@ -512,12 +513,6 @@ def _wind_coefficients(res, flow):
     body = np.stack(np.broadcast_arrays(c["C_X"], c["C_Y"], c["C_Z"]), -1)
     w = transforms.apply(transforms.body_to_wind(flow["alpha"], flow["beta"]), body)
     return -w[..., 2], -w[..., 0], w[..., 1]
-
-
-def _f(x):
-    if type(x) is float:
-        return x
-    return float(x) if np.ndim(x) == 0 else x
 
 
 def _is_scalar(v) -> bool:

@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from ..contract.units import G0
+from ..contract.values import scalar_or_array
 from . import codegen_expr
 from .atmosphere import RHO0
 
@@ -338,7 +339,7 @@ def model_to_tifs_cg(model_state, r_bar, *, exact: bool = True, reference: int |
             return dataclasses.replace(s, reference=int(ref), **{k: float(v) for k, v in changes.items()})
     with np.errstate(invalid="ignore", divide="ignore"):
         changes = _at_point(s, r_bar.tolist(), exact, _VECTOR_MATH)
-    return dataclasses.replace(s, reference=int(ref), **{k: _f(v) for k, v in changes.items()})
+    return dataclasses.replace(s, reference=int(ref), **{k: scalar_or_array(v) for k, v in changes.items()})
 
 
 _POINT_FIELDS = (
@@ -434,7 +435,3 @@ def _at_point(s, r_bar, exact: bool, m: _Math) -> dict[str, Any]:
         "n_y": n_y,
         "n_z": n_z,
     }
-
-
-def _f(x):
-    return float(x) if np.ndim(x) == 0 else x

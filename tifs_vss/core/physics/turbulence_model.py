@@ -27,6 +27,7 @@ import numpy as np
 from scipy import linalg
 
 from ..contract import signals, units
+from ..contract.values import scalar_or_array
 
 COMPONENTS = ("u", "v", "w", "p", "q", "r")
 MODELS = ("dryden", "von_karman")
@@ -108,7 +109,7 @@ def medium_high_altitude_sigma(altitude: Any, probability: float) -> Any:
         raise ValueError(f"probability of exceedance {probability!r}: expected one of {list(PROBABILITIES)}")
     h_ft = np.asarray(altitude, dtype=float) / units.FT
     sigma = np.interp(h_ft, _POE_ALTITUDE_FT, _POE_SIGMA_FPS[probability]) * units.FT
-    return _scalar(np.where(np.isfinite(h_ft), sigma, np.nan))
+    return scalar_or_array(np.where(np.isfinite(h_ft), sigma, np.nan))
 
 
 @dataclass(frozen=True)
@@ -163,7 +164,7 @@ class MilF8785C:
 
         lo, hi = low(np.minimum(h, 1000.0)), high(np.maximum(h, 2000.0))
         t = np.clip((h - 1000.0) / 1000.0, 0.0, 1.0)
-        s_uv, s_w, l_uv, l_w = (_scalar((1.0 - t) * a + t * b) for a, b in zip(lo, hi, strict=True))
+        s_uv, s_w, l_uv, l_w = (scalar_or_array((1.0 - t) * a + t * b) for a, b in zip(lo, hi, strict=True))
         ft = units.FT
         return TurbulenceSpec(s_uv * ft, s_uv * ft, s_w * ft, l_uv * ft, l_uv * ft, l_w * ft, self.wingspan, self.model)
 
@@ -192,7 +193,7 @@ class GustSample:
 
     @classmethod
     def from_array(cls, x: np.ndarray) -> GustSample:
-        return cls(*(_scalar(x[..., i]) for i in range(6)))
+        return cls(*(scalar_or_array(x[..., i]) for i in range(6)))
 
     @classmethod
     def zeros(cls, shape: tuple = ()) -> GustSample:
@@ -211,14 +212,22 @@ def air_angles(u: Any, v: Any, w: Any) -> tuple[Any, Any, Any]:
     speed = np.sqrt(u * u + v * v + w * w)
     with np.errstate(invalid="ignore", divide="ignore"):
         beta = np.arcsin(np.clip(v / speed, -1.0, 1.0))
-    return _scalar(speed), _scalar(np.arctan2(w, u)), _scalar(np.where(speed > 0.0, beta, np.nan))
+    return (
+        scalar_or_array(speed),
+        scalar_or_array(np.arctan2(w, u)),
+        scalar_or_array(np.where(speed > 0.0, beta, np.nan)),
+    )
 
 
 def body_velocity(speed: Any, alpha: Any, beta: Any) -> tuple[Any, Any, Any]:
     """Inverse of :func:`air_angles`: (u, v, w) [m/s] from speed, alpha and beta."""
     speed, alpha, beta = (np.asarray(x, dtype=float) for x in (speed, alpha, beta))
     cb = np.cos(beta)
-    return _scalar(speed * np.cos(alpha) * cb), _scalar(speed * np.sin(beta)), _scalar(speed * np.sin(alpha) * cb)
+    return (
+        scalar_or_array(speed * np.cos(alpha) * cb),
+        scalar_or_array(speed * np.sin(beta)),
+        scalar_or_array(speed * np.sin(alpha) * cb),
+    )
 
 
 def gust_angles(v_inertial: Sequence[Any], v_air: Sequence[Any]) -> tuple[Any, Any, Any]:
@@ -228,7 +237,11 @@ def gust_angles(v_inertial: Sequence[Any], v_air: Sequence[Any]) -> tuple[Any, A
     """
     v_i, a_i, b_i = air_angles(*v_inertial)
     v_t, a_t, b_t = air_angles(*v_air)
-    return _scalar(np.asarray(a_t) - a_i), _scalar(np.asarray(b_t) - b_i), _scalar(np.asarray(v_t) - v_i)
+    return (
+        scalar_or_array(np.asarray(a_t) - a_i),
+        scalar_or_array(np.asarray(b_t) - b_i),
+        scalar_or_array(np.asarray(v_t) - v_i),
+    )
 
 
 def wind_at(gust: Any, r: Sequence[float]) -> tuple[Any, Any, Any]:
@@ -237,7 +250,11 @@ def wind_at(gust: Any, r: Sequence[float]) -> tuple[Any, Any, Any]:
     rx, ry, rz = (float(c) for c in r)
     p, q, rr = (np.asarray(getattr(gust, k), dtype=float) for k in ("p_g", "q_g", "r_g"))
     u, v, w = (np.asarray(getattr(gust, k), dtype=float) for k in ("u_g", "v_g", "w_g"))
-    return _scalar(u - (q * rz - rr * ry)), _scalar(v - (rr * rx - p * rz)), _scalar(w - (p * ry - q * rx))
+    return (
+        scalar_or_array(u - (q * rz - rr * ry)),
+        scalar_or_array(v - (rr * rx - p * rz)),
+        scalar_or_array(w - (p * ry - q * rx)),
+    )
 
 
 def gust_record(
@@ -538,11 +555,11 @@ class RiceStatistics:
         """(4.28): expected crossings of ``level`` per second with positive slope, N_0 exp(-level^2 / 2 sigma^2);
         ``both_signs`` counts |s| > level (the report's 2N(60))."""
         n = self.n0 * np.exp(-(np.asarray(level, dtype=float) ** 2) / (2.0 * self.sigma**2))
-        return _scalar(2.0 * n if both_signs else n)
+        return scalar_or_array(2.0 * n if both_signs else n)
 
     def mean_time_between(self, level: Any, *, both_signs: bool = True) -> Any:
         """Average time [s] between exceedances of ``level``."""
-        return _scalar(1.0 / np.asarray(self.exceedance_rate(level, both_signs=both_signs)))
+        return scalar_or_array(1.0 / np.asarray(self.exceedance_rate(level, both_signs=both_signs)))
 
 
 def white_noise_statistics(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> RiceStatistics:
@@ -633,7 +650,3 @@ def dlf_gust_simulation_rate_tf(
 def _check_component(component: str) -> None:
     if component not in COMPONENTS:
         raise ValueError(f"gust component {component!r}: expected one of {list(COMPONENTS)}")
-
-
-def _scalar(x: Any) -> Any:
-    return float(x) if np.ndim(x) == 0 else x

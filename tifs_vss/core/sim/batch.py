@@ -42,6 +42,7 @@ from ..blocks.safety import SafetyTrip, TripRecord, pending_engage_frame
 from ..contract import patch_panel, signals
 from ..contract.config import ConfigError
 from ..contract.units import DEG
+from ..contract.values import record_value
 from ..data import analysis
 from . import scenario as scenario_mod
 from .factory import Settings, build_blocks, prepare_scenario
@@ -379,11 +380,11 @@ class Result:
         k = np.argmax(latched, axis=0)
         pick = (lambda a: a[k]) if latched.ndim == 1 else (lambda a: a[k, np.arange(latched.shape[1])])
         return {
-            "tripped": _item(any_),
-            "trip_frame": _item(np.where(any_, pick(self.signals["vss.trip_frame"]), -1)),
-            "cause": _item(np.where(any_, pick(self.signals["vss.cause"]), 0)),
-            "value": _item(np.where(any_, pick(self.signals["vss.value"]), np.nan)),
-            "limit": _item(np.where(any_, pick(self.signals["vss.limit"]), np.nan)),
+            "tripped": record_value(any_),
+            "trip_frame": record_value(np.where(any_, pick(self.signals["vss.trip_frame"]), -1)),
+            "cause": record_value(np.where(any_, pick(self.signals["vss.cause"]), 0)),
+            "value": record_value(np.where(any_, pick(self.signals["vss.value"]), np.nan)),
+            "limit": record_value(np.where(any_, pick(self.signals["vss.limit"]), np.nan)),
         }
 
     def iter_records(self) -> Iterator[tuple[int, str, Any]]:
@@ -419,14 +420,9 @@ class Result:
             with warnings.catch_warnings():  # an all-NaN member (never engaged) gives NaN, quietly
                 warnings.simplefilter("ignore", RuntimeWarning)
                 mpeak = np.nanmax(np.abs(dm), axis=0)
-            out[quantity] = {"unit": unit, **stats[quantity], "model_peak": _item(mpeak)}
+            out[quantity] = {"unit": unit, **stats[quantity], "model_peak": record_value(mpeak)}
         out["_frames"] = {**stats["_frames"], "total": self.n_frames}
         return out
-
-
-def _item(x: Any) -> Any:
-    a = np.asarray(x)
-    return a.item() if a.ndim == 0 else a
 
 
 # ---------------------------------------------------------------------------------------------------------
