@@ -19,9 +19,9 @@ Times in s, frequencies in Hz unless a name says ``omega`` (rad/s); signals in a
 that are elementwise over time (RMS, peak, PSD) work along the last axis, so they broadcast over a leading
 ensemble dimension. Bad input (too short, not finite, no oscillation) raises ValueError with the reason.
 
-Late imports, for the nodes' memory and start-up (docs/performance.md): scipy.signal and scipy.optimize are
-imported by the functions that use them, since every node imports the batch simulator, whose results use this
-module's following-error statistics.
+Late imports, for the nodes' memory and start-up (docs/performance.md): scipy.signal, scipy.optimize and
+scipy.stats are imported by the functions that use them, since every node imports the batch simulator, whose
+results use this module's following-error statistics.
 """
 
 from __future__ import annotations

@@ -48,7 +48,7 @@ from .operating_points import (
     trim_operating_point,
 )
 from .results import LIMIT_LABELS, Item, PlanReport, PlanSection, limit_label, to_display
-from .rice import RiceCase, rice_case, rice_cases, rice_section
+from .rice import RiceCase, rice_case, rice_cases, rice_section, shaped_flap_rate
 from .settings import FlightPathOption, PlanSettings, StructuralMode, load_settings
 from .sideslip import (
     SideForcePoint,
@@ -133,6 +133,7 @@ __all__ = [
     "rice_section",
     "safety_checks_for",
     "servo_response",
+    "shaped_flap_rate",
     "side_force_curve",
     "side_force_range",
     "sideslip_controls",

@@ -1,5 +1,6 @@
 """Section 4.4.4, gust simulation: Rice's equation (4.28)-(4.37) for the control-rate exceedances of the DLF and
-SFS in Dryden turbulence, and the Memo 130 reference case."""
+SFS in Dryden turbulence, and the Memo 130 reference case. scipy.stats is imported late, by the one integral that
+needs it, to keep it out of the planner's start-up."""
 
 from __future__ import annotations
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from dataclasses import dataclass
 from typing import Any
@@ -58,8 +59,6 @@ class PlanSettings:
     file: str = "<config>"
 
     def replace(self, **kw: Any) -> PlanSettings:
-        import dataclasses
-
         return dataclasses.replace(self, **kw)
 
 

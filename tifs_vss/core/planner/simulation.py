@@ -9,6 +9,7 @@ import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -17,6 +18,7 @@ from ..contract import signals
 from ..contract.units import DEG, KT
 from ..data.analysis import poisson_interval
 from ..physics import trim
+from ..sim import scenario as scenario_mod
 from .inputs import FRAME_RATE, PlanInputs
 from .operating_points import matched_trim, model_condition, trim_operating_point
 from .results import PlanReport, PlanSection
@@ -37,7 +39,6 @@ def planned_scenario(
 ) -> Any:
     """A batch-simulator scenario for the plan's model and a condition of the planner's own (not a config file):
     the scenario schema names its model and condition files, so this subclass answers both from the plan."""
-    from ..sim import scenario as scenario_mod
 
     @dataclass(frozen=True)
     class PlannedScenario(scenario_mod.Scenario):
@@ -49,8 +50,6 @@ def planned_scenario(
 
         @property
         def model_file(self):
-            from pathlib import Path
-
             return Path(self.planned_model_file)
 
     return PlannedScenario(
@@ -312,8 +311,6 @@ def _exceedance_tables(rows: list, trip_rows: list) -> list[dict[str, Any]]:
 
 def _canned_gust(inputs: PlanInputs) -> Any:
     """The model's canned Dryden turbulence of :func:`monte_carlo` (v and w, no output filter, as (4.35))."""
-    from ..sim import scenario as scenario_mod
-
     st = inputs.settings
     gust = scenario_mod.GustSettings(
         natural_turbulence=False,

@@ -13,6 +13,7 @@ import numpy as np
 from ..contract.config import ConfigError
 from ..contract.units import DEG
 from ..physics import trim
+from ..sim import scenario as scenario_mod
 from .dynamic import dlf_shaped_position
 from .inputs import FRAME_RATE, PlanInputs
 from .results import PlanReport, limit_label, to_display
@@ -236,8 +237,6 @@ def _speed_cases(inputs: PlanInputs, report: PlanReport, frac: float) -> list[di
 
 def _elevator_step_cases(inputs: PlanInputs, report: PlanReport, frac: float) -> list[dict[str, Any]]:
     """The runs of :func:`verify` for the largest abrupt model elevator step (4.4.1, (4.22)): inside and beyond."""
-    from ..sim import scenario as scenario_mod
-
     cases = []
     cg = report.sections.get("cg_offset")
     step_time = 2.0  # one second after engagement (planned_scenario engages at 1 s)

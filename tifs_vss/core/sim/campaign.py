@@ -28,6 +28,9 @@ A campaign file (docs/batch.md, "tifs campaign")::
       signals: [servo.direct_lift_flap.rate]
       levels: {value: [10, 20, 40, 60], unit: deg/s}
       after: {value: 3, unit: s}             # count from this time of the flight on
+
+The planner is imported late, by the functions of kind plan_monte_carlo, to keep it out of the start-up of a
+worker that flies only scenarios.
 """
 
 from __future__ import annotations
@@ -47,7 +50,9 @@ import numpy as np
 from ..blocks import servo
 from ..contract import patch_panel, units
 from ..contract.config import ConfigError, Section, config_dir, resolve
-from . import factory
+from ..data.analysis import poisson_interval
+from . import batch, factory
+from . import scenario as scenario_mod
 
 KINDS = ("scenario", "plan_monte_carlo")
 TURBULENCE = ("scenario", "on", "off")
@@ -248,8 +253,6 @@ def _flight(sec: Section) -> dict[str, Any]:
     out["duration"] = f.si("duration", "time", bounds=(0.01, 86400.0), bounds_unit="s") if has else None
     out["members"] = f.integer("members", default=1, bounds=(1, 4096))
     if kind == "scenario":
-        from . import scenario as scenario_mod
-
         name = f.text("scenario")
         try:
             scenario_mod.load(name)
@@ -337,14 +340,9 @@ def seed_ensemble(
 # ---------------------------------------------------------------------------------------------------------
 def _scenario_flight(task: Task) -> tuple[Any, int]:
     """(a batch simulator ready to fly, the first frame the exceedances count) of a kind-scenario task."""
-    import dataclasses as dc
-
-    from . import batch
-    from . import scenario as scenario_mod
-
     sc = scenario_mod.load(task.scenario)
     if task.condition:
-        sc = dc.replace(sc, condition=task.condition)
+        sc = dataclasses.replace(sc, condition=task.condition)
     settings = batch.Settings(
         seed=task.seed,
         member_seeds=task.seeds if task.members > 1 else None,
@@ -368,7 +366,6 @@ def _plan_inputs(plan: tuple[str, str, str]) -> Any:
 def _plan_flight(task: Task) -> tuple[Any, int]:
     """The planner's Monte Carlo flight (``planner.monte_carlo_scenario``) of a kind-plan_monte_carlo task."""
     from .. import planner
-    from . import batch
 
     inputs = _plan_inputs(task.plan)
     duration = task.duration if task.duration is not None else inputs.settings.mc_duration
@@ -392,8 +389,6 @@ def _gains(task: Task, sc: Any, settings: Any) -> tuple:
 
 
 def _simulator(task: Task, sc: Any, settings: Any) -> Any:
-    from . import batch
-
     names = [*batch.signal_names(_BASE_SIGNALS), *task.exceedance.signals]
     members = None if task.members == 1 else task.members
     gains = _gains(task, sc, settings)
@@ -464,8 +459,6 @@ def _json(x: Any) -> Any:
 def exceedance_totals(campaign: Campaign, rows: list[dict[str, Any]]) -> dict[str, Any]:
     """The exceedance counts of every row summed: per signal, the measured rate of each level with its exact
     95 % Poisson interval, the rms, N_0, and Rice's (4.28) with the measured sigma and N_0."""
-    from ..data.analysis import poisson_interval
-
     exc = campaign.exceedance
     done = [r for r in rows if "exceedances" in r]
     exposure = sum(r["exceedances"]["exposure"] for r in done)
@@ -492,7 +485,6 @@ def rice_predictions(campaign: Campaign) -> dict[str, dict[str, Any]]:
     if campaign.plan is None:
         return {}
     from .. import planner
-    from ..planner.rice import shaped_flap_rate
 
     model, condition, settings = campaign.plan
     inputs = planner.PlanInputs.load(model, condition, settings=settings)
@@ -511,7 +503,7 @@ def rice_predictions(campaign: Campaign) -> dict[str, dict[str, Any]]:
         rates = 2 * c["n0"] * np.exp(-(levels**2) / (2 * c["sigma"] ** 2))
         entry = {"rice_sigma": c["sigma"], "rice_n0": c["n0"], "rice": rates.tolist()}
         if surface == "direct_lift_flap":
-            shaped = shaped_flap_rate(inputs, c, dlf_trim, levels)
+            shaped = planner.shaped_flap_rate(inputs, c, dlf_trim, levels)
             entry.update(shaped_sigma=shaped["sigma"], shaped=shaped["exceedance_rate"])
         out[name] = entry
     return out
