@@ -1,6 +1,9 @@
 # PYTHON_ARGCOMPLETE_OK
 """The ``tifs`` command: one module per subcommand, named as the command, and the helpers they share.
-Each has ``HELP``, ``add_arguments(parser)`` and ``run(args) -> int``; completion by argcomplete."""
+Each has ``HELP``, ``add_arguments(parser)`` and ``run(args) -> int``; completion by argcomplete.
+
+The scenario names are imported only when the shell asks for completions.
+"""
 
 from __future__ import annotations
 
@@ -11,6 +14,8 @@ import sys
 from importlib import metadata
 
 import argcomplete
+
+from ..core.contract.config import ConfigError
 
 # subcommand -> module, in the order a user meets them
 SUBCOMMANDS: dict[str, str] = {
@@ -87,8 +92,6 @@ def build_parser(only: str | None = None) -> tuple[argparse.ArgumentParser, dict
 
 
 def main(argv: list[str] | None = None) -> int:
-    from ..core.contract.config import ConfigError
-
     argv = sys.argv[1:] if argv is None else list(argv)
     completing = "_ARGCOMPLETE" in os.environ
     parser, modules = build_parser(argv[0] if argv and argv[0] in SUBCOMMANDS and not completing else None)

@@ -12,6 +12,8 @@ The rows go to ``DIR/results.jsonl`` (one JSON object a line) as each task finis
 again after an interrupt and only the tasks not in the store are flown. Then ``DIR/summary.json``,
 ``DIR/summary.html`` and ``DIR/exceedances.png``. Exit status: 0 every task flown, 1 a task failed or was
 lost, 2 bad input (one line), 130 interrupted (the store keeps what finished).
+
+matplotlib is imported by the plot, to keep it out of every ``tifs`` command's start-up.
 """
 
 from __future__ import annotations

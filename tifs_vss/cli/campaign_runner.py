@@ -8,6 +8,9 @@ leaves at most one partial last line, which the next run cuts off. Beside it ``c
 campaign and the fingerprint of its tasks, so a store is never resumed with another grid. A row's ``key``
 is its task's: a task whose key is in the store is not flown again, and a row that arrives twice (a task
 a lost worker had finished, flown again) is written once.
+
+dask.distributed is imported where a cluster is used: the serial runner and every ``tifs`` command start
+without it.
 """
 
 from __future__ import annotations

@@ -9,6 +9,7 @@ import json
 import signal
 import sys
 
+from ..core.sim import scenario as scenario_mod
 from ..stations.cockpit import settings as settings_mod
 from ..stations.cockpit.server import CockpitHub, serve
 
@@ -32,8 +33,6 @@ def run(args: argparse.Namespace) -> int:
         return 0
     sc = None
     if args.scenario:
-        from ..core.sim import scenario as scenario_mod
-
         sc = scenario_mod.load(args.scenario)
     port = cfg.port if args.port is None else int(args.port)
     hub = CockpitHub(cfg, sc)

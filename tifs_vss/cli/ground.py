@@ -1,5 +1,8 @@
 """``tifs ground``: the ground station, a live strip chart of the telemetry downlink in the terminal and on a web
-page (127.0.0.1), recorded to a bag (the chart: :mod:`tifs_vss.stations.ground`)."""
+page (127.0.0.1), recorded to a bag (the chart: :mod:`tifs_vss.stations.ground`).
+
+The Foxglove bridge is imported only with ``--foxglove``.
+"""
 
 from __future__ import annotations
 

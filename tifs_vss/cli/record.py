@@ -10,6 +10,7 @@ import time
 
 from ..core.data import fdr as fdr_core
 from ..io import bag
+from ..nodes import realtime
 from ..rig.recorder import (
     GRAPH_PREFIX,
     READY_LINE,
@@ -93,8 +94,6 @@ def run(args) -> int:
         print(f"{output}: FDR table of {len(config.channels)} channels, {result['samples']} samples")
         return 0
     topics = select_topics(args.topics, args.exclude)
-    from ..nodes import realtime
-
     realtime.setup_process("tifs record")  # memory locked when the rig asks (TIFS_REALTIME)
 
     def ready(writer: bag.BagWriter) -> None:

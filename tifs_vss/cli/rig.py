@@ -1,5 +1,8 @@
 """``tifs rig``: fly a scenario on the hardware-in-the-loop rig (:class:`tifs_vss.rig.bringup.Rig`), or
-regenerate the launch file and the graph's drawing from the rig description."""
+regenerate the launch file and the graph's drawing from the rig description.
+
+The live views (cockpit page, Foxglove) are imported only with ``--cockpit`` or ``--foxglove``.
+"""
 
 from __future__ import annotations
 
@@ -8,6 +11,8 @@ import dataclasses
 import math
 from pathlib import Path
 from typing import Any
+
+import yaml
 
 from ..core.contract.config import ConfigError
 from ..core.sim import scenario as scenario_mod
@@ -55,8 +60,6 @@ def parse_param(text: str) -> tuple[str, str, Any]:
     name, _, value = rest.partition("=")
     if not node or not name or not _:
         raise ConfigError(None, "--param", text, "NODE:NAME=VALUE")
-    import yaml
-
     return node, name, yaml.safe_load(value)
 
 

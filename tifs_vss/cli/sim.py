@@ -24,6 +24,7 @@ import argparse
 import json
 import math
 import sys
+import time
 from pathlib import Path
 from typing import Any, TextIO
 
@@ -31,9 +32,10 @@ import numpy as np
 
 from ..core.contract.config import ConfigError, exit_on_config_error
 from ..core.contract.signals import VssStatus
-from ..core.sim import batch, factory
+from ..core.sim import batch, campaign, factory
 from ..core.sim import scenario as scenario_mod
 from ..io.bag.batch_run import jsonable, write_bag
+from . import campaign_runner
 from . import progress as progress_mod
 
 HELP = "fly scenarios through the closed-loop batch simulator (no ROS); print following errors; write bags"
@@ -260,8 +262,6 @@ def _fly(sc, args: argparse.Namespace, settings: batch.Settings, progress) -> tu
 
 def _check_dask_args(args: argparse.Namespace) -> None:
     """--workers/--scheduler: only with --ensemble, and only with what a campaign task sets (one line, exit 2)."""
-    from . import campaign_runner
-
     opt = "--workers" if args.workers is not None else "--scheduler"
     if args.ensemble is None:
         raise ConfigError("<command line>", opt, args.workers or args.scheduler, "--ensemble N with it")
@@ -277,11 +277,6 @@ def _check_dask_args(args: argparse.Namespace) -> None:
 def campaign_ensemble(sc, args: argparse.Namespace, settings: batch.Settings) -> dict[str, Any]:
     """The ensemble as the single runs of seeds seed..seed+N-1, flown by the campaign runner on Dask: the report
     of :func:`ensemble_report` from the rows (rms and peaks per member, trips and their causes)."""
-    import time
-
-    from ..core.sim import campaign
-    from . import campaign_runner
-
     seeds = [sc.seed + i for i in range(args.ensemble)]
     workers = args.workers or 1
     per_task = max(1, math.ceil(len(seeds) / (4 * workers)))  # a few tasks a worker: balance, a lost one is small

@@ -24,8 +24,11 @@ from pathlib import Path
 
 import yaml
 
+from ..core.blocks import model_following
 from ..core.contract.config import repo_root, resolve
+from ..core.sim import batch
 from . import bag
+from .bag.batch_run import write_bag
 
 Q_TRIP_LIMIT = 1.0  # [deg/s] the test limit of the tripped sample: the elevator step's q peaks at 1.24 deg/s
 
@@ -82,10 +85,6 @@ def _rig(scenario: str, duration: float, *params: str) -> Callable[[Path, Path],
 
 def _sim(scenario: str, duration: float | None, alleviation: bool | None = None, topics=None):
     def make(work: Path, out: Path) -> Path:
-        from ..core.blocks import model_following
-        from ..core.sim import batch
-        from .bag.batch_run import write_bag
-
         sim = batch.BatchSimulator(scenario, batch.Settings(duration=duration))
         if alleviation is False:  # the VSS's gust-compensation switches open (model following, eq. 5.5)
             for c in model_following.CONTROLS:

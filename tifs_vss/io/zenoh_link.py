@@ -19,12 +19,16 @@ import logging
 import math
 import os
 import re
+import signal
+import sys
 import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
+
+import zenoh
 
 from ..core.contract import signals
 from ..core.contract.config import ConfigError, Section, config_dir
@@ -302,8 +306,6 @@ def build_config(
 
     Relative certificate paths of the profile are resolved in ``certs`` (or ``$TIFS_ZENOH_CERTS``).
     """
-    import zenoh
-
     path = profile_path(profile)
     if not path.is_file():
         raise ConfigError(path, "", None, "an existing Zenoh profile (.json5)")
@@ -356,8 +358,6 @@ def open_session(
     warn: Callable[[str], None] | None = None,
 ) -> Link:
     """Open a Zenoh session from a checked profile; each warning goes to ``warn`` (default: the logger)."""
-    import zenoh
-
     zc, warnings = build_config(profile, listen=listen, connect=connect, certs=certs)
     for w in warnings:
         (warn or log.warning)(w)
@@ -384,8 +384,6 @@ def declare_publisher(session, key: str, *, realtime: bool = True):
     Congestion drops, never blocks: a late servo command is worth less than the next one, and a slow
     ground link must never hold up its sender.
     """
-    import zenoh
-
     return session.declare_publisher(
         key,
         encoding=zenoh.Encoding.APPLICATION_CDR,
@@ -739,8 +737,6 @@ def run_station(args, station: str, prog: str, body: Callable[..., int], warn: C
 
     A configuration the link rules refuse ends here with one line on stderr and status 2.
     """
-    import sys
-
     try:
         link, settings, rig = open_from_args(args, station, warn=warn)
     except LinkSecurityError as exc:
@@ -756,8 +752,6 @@ class StopFlag:
     """Set by SIGINT or SIGTERM, so a station leaves through its ``finally`` and closes its session."""
 
     def __init__(self):
-        import signal
-
         self.event = threading.Event()
         for s in (signal.SIGINT, signal.SIGTERM):
             signal.signal(s, lambda *_: self.event.set())

@@ -11,6 +11,9 @@ composition saves is the process: one interpreter, one DDS participant and one e
 ``tifs rig`` starts the processes of ``config/rig.yaml``'s layout so (:func:`tifs_vss.rig.bringup.process_command`);
 the safety trip and the servo emulation always keep processes of their own (the fail-safe chain must not share a
 fate with what it watches), and ``ros2 run tifs_vss <node>`` still runs any node alone.
+
+rclpy's argument parser is imported by :func:`main`: the node classes are looked up (:func:`node_class`, by
+the rig and ``tifs doctor``) without a ROS runtime.
 """
 
 from __future__ import annotations

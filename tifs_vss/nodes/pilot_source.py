@@ -21,6 +21,8 @@ heard from, a page silent for longer than ``cockpit_timeout`` (the rig sets the 
 ``stall_timeout``) has lost the pilot input: the forces are released, and the frame's outputs carry the page's
 age in frames as their ``input_age``, so the safety trip trips on it as on any lost input (docs/architecture.md).
 A page that comes back is the pilot input again (after a trip the VSS stays latched until a reset).
+
+pygame, an optional package, is imported only for a joystick.
 """
 
 from __future__ import annotations

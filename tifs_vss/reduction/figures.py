@@ -1,6 +1,9 @@
 """The figures of ``tifs reduce``: time histories in the layout of report Figures 5.1 to 5.7 with the surface
 positions beside the responses, power spectra as Figures 6.2 to 6.12 with their confidence bands, and gust
-exceedances against Rice (Section 4.4.4); each PNG with its data as CSV."""
+exceedances against Rice (Section 4.4.4); each PNG with its data as CSV.
+
+matplotlib is imported when the figures are drawn: its backend is chosen (Agg) before pyplot is imported.
+"""
 
 from __future__ import annotations
 

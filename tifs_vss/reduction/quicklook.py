@@ -5,6 +5,9 @@ system which allows any 8 of the 58 channels to be selected and played back on t
 form." Here any patch-panel signal (``tifs.q``, ``servo.elevator.position``), any ``/topic:field`` and any
 FDR channel (``fdr:tifs.q``) of a bag, stacked on one time axis, each trace with its name and unit, to a PNG,
 and to a window with ``--show`` when a display exists. Angles are shown in degrees, load factors in g.
+
+matplotlib is imported when the chart is drawn: its backend (Agg, unless ``--show``) is chosen before pyplot
+is imported.
 """
 
 from __future__ import annotations

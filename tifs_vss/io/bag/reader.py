@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
+import sys
 import time
 from collections.abc import Iterable, Iterator
 from pathlib import Path
@@ -30,8 +31,6 @@ class Progress:
     """Progress of a long read on stderr: ``reading flight_042: 45% of 120.3 MB``, at most twice a second."""
 
     def __init__(self, label: str, total: int, stream=None, interval: float = 0.5):
-        import sys
-
         self.label, self.total, self.stream, self.interval = label, max(1, total), stream or sys.stderr, interval
         self._last = 0.0
         self._done = 0

@@ -1,5 +1,8 @@
 """The raw MCAP scanner: every record of a file, complete or cut by a crash, resynchronized past corrupt bytes
-and said in ``problems``; :func:`recover` rewrites a truncated file into a valid MCAP."""
+and said in ``problems``; :func:`recover` rewrites a truncated file into a valid MCAP.
+
+The decompressors (lz4, and zstd from whichever package is installed) are imported by the chunks that need them.
+"""
 
 from __future__ import annotations
 
@@ -16,9 +19,12 @@ from typing import Any
 import yaml
 from mcap.data_stream import ReadDataStream
 from mcap.opcode import Opcode
+from mcap.reader import make_reader
 from mcap.records import Channel, Chunk, Footer, Header, Message, Metadata, Schema
+from mcap.well_known import MessageEncoding, SchemaEncoding
 from mcap.writer import CompressionType
 from mcap.writer import Writer as McapWriter
+from mcap_ros2.decoder import DecoderFactory
 
 from ..cdr import peek_header
 from ..convert import fields_to_record
@@ -58,9 +64,6 @@ class BagMessage:
 
 @functools.lru_cache(maxsize=256)
 def _decoder(name: str, data: bytes) -> Callable[[bytes], Any]:
-    from mcap.well_known import MessageEncoding, SchemaEncoding
-    from mcap_ros2.decoder import DecoderFactory
-
     schema = Schema(id=1, name=name, encoding=SchemaEncoding.ROS2, data=data)
     try:
         return DecoderFactory().decoder_for(MessageEncoding.CDR, schema)
@@ -314,8 +317,6 @@ def scan_file(
 def summary_scan(path: str | os.PathLike) -> FileScan | None:
     """A :class:`FileScan` from the summary section of a complete MCAP (no pass over the data); None when the
     file has no usable summary (truncated, written without statistics)."""
-    from mcap.reader import make_reader
-
     path = Path(path)
     scan = FileScan(path, path.stat().st_size)
     try:

@@ -1,5 +1,9 @@
 """The bag writer: a rosbag2 directory (``metadata.yaml`` and one MCAP file per split, profile ``ros2``), flushed
-in small chunks at least every ``flush_interval`` so that a ``kill -9`` loses at most that (docs/data.md)."""
+in small chunks at least every ``flush_interval`` so that a ``kill -9`` loses at most that (docs/data.md).
+
+rclpy is imported only to write an rclpy message, and zstandard only to check for zstd chunks: the writer
+runs without a ROS runtime.
+"""
 
 from __future__ import annotations
 

@@ -1,4 +1,7 @@
-"""The frame master (:class:`FrameMasterNode`): owns simulated time and publishes frame k."""
+"""The frame master (:class:`FrameMasterNode`): owns simulated time and publishes frame k.
+
+rosgraph_msgs is imported where /clock is published, so that the framework imports without a ROS runtime.
+"""
 
 from __future__ import annotations
 
@@ -8,6 +11,7 @@ import time
 from collections.abc import Iterable
 from typing import Any
 
+from .. import realtime
 from .frame_sync import Frame, RingStats
 from .node import VssNode, _ms
 from .params import COMMON_PARAMETERS, ParamSpec
@@ -216,8 +220,6 @@ class FrameMasterNode(VssNode):
 
     # -- real time ---------------------------------------------------------------------------------------
     def _realtime_loop(self) -> None:
-        from .. import realtime
-
         self.loop_priority = realtime.boost_thread()  # the graph's clock above its process (rig.yaml realtime)
         period = self.dt
         trigger = self.sync.trigger

@@ -1,16 +1,22 @@
 """The lifecycle node of the VSS graph (:class:`VssNode`): parameters, subscriptions, publishers, frames and
-diagnostics."""
+diagnostics.
+
+rclpy's parts and the ROS message packages are imported where they are used, so that the framework's pure
+parts (parameters, the frame synchronizer) import without a ROS runtime.
+"""
 
 from __future__ import annotations
 
 import math
 import threading
 import time
+import traceback
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from typing import Any
 
 from ...core.contract import patch_panel as pp
 from ...core.contract.config import ConfigError
+from ...io import convert, wire
 from .frame_sync import Frame, FrameSync, Input, RingStats
 from .params import COMMON_PARAMETERS, LOCKSTEP, ParameterError, ParamSpec, edit_distance
 from .topics import message_type, plain_record, record_type, topic_qos
@@ -199,8 +205,6 @@ class VssNode(_LifecycleNode):  # type: ignore[misc,valid-type]
             self.publish_diagnostics()
             return TransitionCallbackReturn.FAILURE
         except Exception as exc:  # a transition must never die silently: say what and where
-            import traceback
-
             self.error_message = f"{type(exc).__name__}: {exc}"
             self.get_logger().error(f"{label} failed: {self.error_message}\n{traceback.format_exc()}")
             self.publish_diagnostics()
@@ -226,8 +230,6 @@ class VssNode(_LifecycleNode):  # type: ignore[misc,valid-type]
             rejoin_rate=self.REJOIN_SPEEDUP * self.params["frame_rate"],
             upstream_ages=not self.FRAME_MASTER,
         )
-        from ...io import convert, wire
-
         local = self._local_topics(inputs)
         for i in inputs:
             t = self.panel.topics[i.prefix]
@@ -345,8 +347,6 @@ class VssNode(_LifecycleNode):  # type: ignore[misc,valid-type]
         input, the last reason on /diagnostics). An unusable message never reaches the block: the frame goes on
         without it (its age grows, and the safety trip trips on the age), so bad input is neither a crash nor
         silent. Bytes the compiled codec refuses take rclpy's path, which gives the reason."""
-        from ...io import convert
-
         codec, frame_id, cls = self._intake[prefix]
         try:
             if isinstance(msg, bytes):
@@ -447,8 +447,6 @@ class VssNode(_LifecycleNode):  # type: ignore[misc,valid-type]
         """Publish in the order of OUTPUTS: a downstream node triggers on the last one (real time). In a composed
         process the same bytes go to the local subscribers (local_bus), delivered once every output is published
         (``deliver``; the frame master delivers after it has timed its own publication)."""
-        from ...io import convert, wire
-
         order = [p for p in self.OUTPUTS if p in outputs] + [p for p in outputs if p not in self.OUTPUTS]
         for prefix in order:
             rec = outputs[prefix]
@@ -560,8 +558,6 @@ class VssNode(_LifecycleNode):  # type: ignore[misc,valid-type]
 def _deserialize(data: bytes, cls: type) -> Any:
     """rclpy's message of CDR bytes; InputRejectedError if they are not one."""
     from rclpy.serialization import deserialize_message
-
-    from ...io import convert
 
     try:
         return deserialize_message(data, cls)

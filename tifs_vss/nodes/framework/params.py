@@ -1,5 +1,9 @@
 """Node parameters with unit and range (:class:`ParamSpec`) and the clock modes: a bad value stops start-up with
-one line."""
+one line.
+
+The rcl_interfaces descriptors are imported where they are built: the parameter specs import without a ROS
+runtime.
+"""
 
 from __future__ import annotations
 

@@ -1,4 +1,7 @@
-"""QoS, message types and plain records of the patch panel's topics."""
+"""QoS, message types and plain records of the patch panel's topics.
+
+rclpy's QoS is imported where a profile is built: the topics' records import without a ROS runtime.
+"""
 
 from __future__ import annotations
 
@@ -9,6 +12,7 @@ import numpy as np
 
 from ...core.contract import patch_panel as pp
 from ...core.contract import signals
+from ...io import convert
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -40,8 +44,6 @@ def topic_qos(prefix: str, panel: pp.PatchPanel | None = None):
 
 
 def message_type(prefix: str, panel: pp.PatchPanel | None = None):
-    from ...io import convert
-
     panel = panel or pp.default()
     return convert.message_class(panel.topics[prefix].type)
 
