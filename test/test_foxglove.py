@@ -2,7 +2,9 @@
 
 A WebSocket client speaking the Foxglove protocol connects to `tifs rig --foxglove` while it flies: it gets the
 server info, every patch-panel channel with its ros2msg schema, /tf, and frames of /tifs/state whose counters
-advance. The same run's bag must span the flight's simulated time and be read by rosbags.
+advance; the /tf it receives decodes (mcap_ros2's public decoder) to the poses of the states it received. The /tf
+bytes are those of rosbags' own tf2_msgs/msg/TFMessage serializer. The same run's bag must span the flight's
+simulated time and be read by rosbags.
 """
 
 from __future__ import annotations
@@ -64,6 +66,47 @@ def test_tf_poses_are_rep_105_enu_flu():
     s = Namespace(north=0.0, east=0.0, down=0.0, psi=0.0, theta=np.radians(10), phi=0.0)
     r = Rotation.from_quat(foxglove_bridge.enu_flu_pose(s)[1]).as_matrix()
     assert np.allclose(r @ [1, 0, 0], [0, np.cos(np.radians(10)), np.sin(np.radians(10))])
+
+
+def _decode_tf():
+    from mcap.records import Schema
+    from mcap_ros2.decoder import DecoderFactory
+
+    text = foxglove_bridge.tf_definition()
+    schema = Schema(id=1, name=foxglove_bridge.TF_TYPE, encoding="ros2msg", data=text.encode())
+    return DecoderFactory().decoder_for("cdr", schema)
+
+
+def test_tf_message_is_the_cdr_of_ros_tf2_msgs_tfmessage():
+    from rosbags.typesys import Stores, get_typestore
+
+    types = get_typestore(Stores.ROS2_KILTED).types
+    serialize = get_typestore(Stores.ROS2_KILTED).serialize_cdr
+    decode = _decode_tf()
+    stamp, translation, rotation = (1766585000, 123456789), (1.5, -2.25, 3000.0), (0.1, -0.2, 0.3, 0.927)
+    # child frame ids of every length modulo 8: each puts the float64s after it at another alignment phase
+    for child in ["tifs/base_link", "model/base_link", *("abcdefghi"[:n] for n in range(1, 10))]:
+        data = foxglove_bridge.tf_message(stamp, child, translation, rotation)
+        header = types["std_msgs/msg/Header"](stamp=types["builtin_interfaces/msg/Time"](*stamp), frame_id="map")
+        transform = types["geometry_msgs/msg/Transform"](
+            translation=types["geometry_msgs/msg/Vector3"](*translation),
+            rotation=types["geometry_msgs/msg/Quaternion"](*rotation),
+        )
+        one = types["geometry_msgs/msg/TransformStamped"](header=header, child_frame_id=child, transform=transform)
+        ref = serialize(types["tf2_msgs/msg/TFMessage"](transforms=[one]), "tf2_msgs/msg/TFMessage")
+        assert data == bytes(ref), child
+        (t,) = decode(data).transforms
+        head = t.header
+        assert (head.stamp.sec, head.stamp.nanosec, head.frame_id, t.child_frame_id) == (*stamp, "map", child)
+        assert _xyz(t.transform.translation) == translation and _xyzw(t.transform.rotation) == rotation
+
+
+def _xyz(v) -> tuple[float, float, float]:
+    return (v.x, v.y, v.z)
+
+
+def _xyzw(q) -> tuple[float, float, float, float]:
+    return (q.x, q.y, q.z, q.w)
 
 
 def _free_port() -> int:
@@ -133,18 +176,22 @@ class FoxgloveClient:
 @pytest.mark.slow
 @needs_every_node
 def test_a_foxglove_client_sees_every_channel_tf_and_advancing_frames_and_the_bag_spans_sim_time(tmp_path, ros_env):
-    from mcap.records import Schema
-    from mcap_ros2.decoder import DecoderFactory
     from rosbags.highlevel import AnyReader
 
     from tifs_vss.rig.graph_client import wait_for
 
     port = _free_port()
     run = RigRun(["--duration", "4", "--foxglove", "--foxglove-port", str(port)], ros_env, tmp_path / "run")
-    client = FoxgloveClient(f"ws://127.0.0.1:{port}", ("/tifs/state", "/tf"))
+    client = FoxgloveClient(f"ws://127.0.0.1:{port}", ("/tifs/state", "/model/state", "/tf"))
+    decode_tf = _decode_tf()
+
+    def transforms_of_each_airplane() -> int:
+        children = [t.child_frame_id for m in list(client.messages["/tf"]) for t in decode_tf(m).transforms]
+        return min(children.count(c) for c in foxglove_bridge.AIRPLANES.values())
+
     try:
         assert wait_for(lambda: len(client.messages["/tifs/state"]) >= 50 or client.error, 240), run.output
-        assert wait_for(lambda: len(client.messages["/tf"]) >= 5, 60), run.output
+        assert wait_for(lambda: transforms_of_each_airplane() >= 5, 60), run.output
     finally:
         client.close()
     rc, summary = run.finish()
@@ -160,13 +207,10 @@ def test_a_foxglove_client_sees_every_channel_tf_and_advancing_frames_and_the_ba
     codec = cdr.codec("tifs_msgs/msg/AircraftState")
     frames = [codec.decode(m)["frame"] for m in client.messages["/tifs/state"]]
     assert frames[-1] > frames[0] and frames == sorted(frames), frames[:20]
-    tf_schema = Schema(
-        id=1, name=foxglove_bridge.TF_TYPE, encoding="ros2msg", data=foxglove_bridge.tf_definition().encode()
-    )
-    decode_tf = DecoderFactory().decoder_for("cdr", tf_schema)
-    children = {t.child_frame_id for m in client.messages["/tf"] for t in decode_tf(m).transforms}
-    parents = {t.header.frame_id for m in client.messages["/tf"] for t in decode_tf(m).transforms}
-    assert children == {"tifs/base_link", "model/base_link"} and parents == {"map"}
+    transforms = [t for m in client.messages["/tf"] for t in decode_tf(m).transforms]
+    assert {t.child_frame_id for t in transforms} == {"tifs/base_link", "model/base_link"}
+    assert {t.header.frame_id for t in transforms} == {"map"}
+    _transforms_are_the_poses_of_the_states(transforms, client.messages, codec)
 
     # the lockstep bag logs simulated time: a 4-s flight spans 4 s less one frame, whatever the wall time was
     bag_dir = Path(summary["bag"])
@@ -176,3 +220,28 @@ def test_a_foxglove_client_sees_every_channel_tf_and_advancing_frames_and_the_ba
     span = (max(times) - min(times)) * 1e-9
     assert abs(span - 3.99) < 1e-6, f"bag spans {span} s of log time, the flight 3.99 s of simulated time"
     assert summary["wall_time_s"] > 0
+
+
+def _transforms_are_the_poses_of_the_states(transforms, messages: dict[str, list[bytes]], codec) -> None:
+    """Each transform the client received, against the state of the same stamp it received: ENU position
+    (east, north, -down) and the FLU body's attitude (FRD turned 180 deg about x) in ENU. A state the server
+    dropped for a slow client leaves its transform unmatched; at least half must match."""
+    import numpy as np
+    from scipy.spatial.transform import Rotation
+
+    enu_ned, frd_flu = np.array([[0.0, 1, 0], [1, 0, 0], [0, 0, -1]]), np.diag([1.0, -1, -1])
+    panel = pp.default()
+    for prefix, child in foxglove_bridge.AIRPLANES.items():
+        states = {}
+        for m in messages[panel.topics[prefix].topic]:
+            s = codec.decode(m)
+            states[(s["header.stamp.sec"], s["header.stamp.nanosec"])] = s
+        mine = [t for t in transforms if t.child_frame_id == child]
+        matched = [(t, states[k]) for t in mine if (k := (t.header.stamp.sec, t.header.stamp.nanosec)) in states]
+        received = {topic: len(m) for topic, m in messages.items()}
+        assert matched and len(matched) >= len(mine) // 2, f"{child}: {len(matched)} of {len(mine)} ({received})"
+        for t, s in matched:
+            assert _xyz(t.transform.translation) == (s["east"], s["north"], -s["down"])
+            r_ned_frd = Rotation.from_euler("ZYX", [s["psi"], s["theta"], s["phi"]]).as_matrix()
+            r = Rotation.from_quat(_xyzw(t.transform.rotation)).as_matrix()
+            assert np.allclose(r, enu_ned @ r_ned_frd @ frd_flu, atol=1e-12), (child, s["frame"])

@@ -7,7 +7,8 @@
 * ``/tf`` (``tf2_msgs/msg/TFMessage``): REP-105 frames ``map`` (ENU) -> ``tifs/base_link`` and ``map`` ->
   ``model/base_link`` (FLU), from ``/tifs/state`` and ``/model/state``, so Foxglove's 3D panel shows both
   airplanes. The messages' own axes stay NED/FRD (the declared exception); the transform is where they meet
-  REP-103: ENU = (east, north, -down), FLU = FRD turned 180 deg about x;
+  REP-103: ENU = (east, north, -down), FLU = FRD turned 180 deg about x. The ROS type in CDR by the one codec
+  (:mod:`tifs_vss.io.cdr`), not Foxglove's ``FrameTransforms``: Foxglove's 3D panel reads both, ROS tools only it;
 * ``/scene/airplanes`` (``foxglove.SceneUpdate``): a box fuselage and wing on each base_link.
 
 The layout with the Figure 5.x plots and the 3D view is ``layouts/foxglove_tifs_rig.json``
@@ -17,6 +18,7 @@ The layout with the Figure 5.x plots and the 3D view is ``layouts/foxglove_tifs_
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import math
 import signal
@@ -24,6 +26,7 @@ import sys
 import threading
 import time
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Any
 
 from ..core.contract import patch_panel as pp
@@ -44,6 +47,46 @@ def tf_definition() -> str:
     return head + definitions.DELIMITER + "MSG: geometry_msgs/TransformStamped\n" + dep
 
 
+# CDR (XCDR1) lays a sequence out as its uint32 length, then its elements aligned from the body's start, with
+# no padding of their own: a TFMessage of one TransformStamped is, byte for byte, this struct (spelled out
+# field by field, as geometry_msgs/Quaternion's default values are beyond the codec's parser).
+_ONE_TRANSFORM = """\
+uint32 transforms_length
+int32 stamp_sec
+uint32 stamp_nanosec
+string frame_id
+string child_frame_id
+float64 x
+float64 y
+float64 z
+float64 qx
+float64 qy
+float64 qz
+float64 qw
+"""
+
+
+@functools.cache
+def _tf_codec() -> cdr.CdrCodec:
+    return cdr.CdrCodec(TF_TYPE, _ONE_TRANSFORM)
+
+
+def tf_message(
+    stamp: tuple[int, int],
+    child_frame_id: str,
+    translation: tuple[float, float, float],
+    rotation: tuple[float, float, float, float],
+) -> bytes:
+    """CDR of a ``tf2_msgs/msg/TFMessage`` with one transform ``map`` -> ``child_frame_id``: stamp
+    ``(sec, nanosec)``, translation [m] in ``map`` (ENU), rotation quaternion ``(x, y, z, w)``."""
+    one = SimpleNamespace(
+        transforms_length=1, stamp_sec=stamp[0], stamp_nanosec=stamp[1], frame_id=MAP, child_frame_id=child_frame_id
+    )
+    one.x, one.y, one.z = translation
+    one.qx, one.qy, one.qz, one.qw = rotation
+    return _tf_codec().encode(one)
+
+
 def enu_flu_pose(state: Any) -> tuple[tuple[float, float, float], tuple[float, float, float, float]]:
     """Position in ``map`` (ENU) and orientation (x, y, z, w) of the FLU body, from an NED/FRD AircraftState."""
     import numpy as np
@@ -61,7 +104,6 @@ class Bridge:
 
     def __init__(self, port: int, host: str = "127.0.0.1", topics: dict[str, str] | None = None, client: Any = None):
         import foxglove
-        from mcap_ros2._dynamic import serialize_dynamic
 
         from ..nodes.framework import topic_qos
         from ..rig.graph_client import GraphClient
@@ -81,7 +123,6 @@ class Bridge:
             self.client.node.create_subscription(cls, topic, self._forward(topic), qos, raw=True)
         tf_schema = foxglove.Schema(name=TF_TYPE, encoding="ros2msg", data=tf_definition().encode())
         self.tf = foxglove.Channel("/tf", schema=tf_schema, message_encoding="cdr")
-        self._encode_tf = serialize_dynamic(TF_TYPE, tf_definition())[TF_TYPE]
         self._tf_sent = dict.fromkeys(AIRPLANES, 0.0)
         self._lock = threading.Lock()
         self.forwarded = 0
@@ -111,21 +152,9 @@ class Bridge:
         state = argparse.Namespace(**rec)
         if not all(math.isfinite(getattr(state, k)) for k in ("north", "east", "down", "phi", "theta", "psi")):
             return
-        (x, y, z), (qx, qy, qz, qw) = enu_flu_pose(state)
-        stamp = {"sec": rec["header.stamp.sec"], "nanosec": rec["header.stamp.nanosec"]}
-        msg = {
-            "transforms": [
-                {
-                    "header": {"stamp": stamp, "frame_id": MAP},
-                    "child_frame_id": AIRPLANES[prefix],
-                    "transform": {
-                        "translation": {"x": x, "y": y, "z": z},
-                        "rotation": {"x": qx, "y": qy, "z": qz, "w": qw},
-                    },
-                }
-            ]
-        }
-        self.tf.log(self._encode_tf(msg), log_time=time.time_ns())
+        translation, rotation = enu_flu_pose(state)
+        stamp = (rec["header.stamp.sec"], rec["header.stamp.nanosec"])
+        self.tf.log(tf_message(stamp, AIRPLANES[prefix], translation, rotation), log_time=time.time_ns())
 
     def publish_scene(self) -> None:
         """Each airplane as a fuselage and a wing (C-131H-like proportions) on its base_link."""
