@@ -123,6 +123,7 @@ class FoxgloveClient:
         self.server_info: dict | None = None
         self.channels: dict[str, dict] = {}
         self.messages: dict[str, list[bytes]] = {t: [] for t in subscribe}
+        self.statuses: list[dict] = []  # the server's status messages (level 2: an error, e.g. a refused subscription)
         self.error: str | None = None
         self.stop = threading.Event()
         self.thread = threading.Thread(target=lambda: asyncio.run(self._run()), daemon=True)
@@ -152,6 +153,8 @@ class FoxgloveClient:
                     d = json.loads(m.data)
                     if d["op"] == "serverInfo":
                         self.server_info = d
+                    elif d["op"] == "status":
+                        self.statuses.append(d)
                     elif d["op"] == "advertise":
                         subs = []
                         for c in d["channels"]:
@@ -197,6 +200,7 @@ def test_a_foxglove_client_sees_every_channel_tf_and_advancing_frames_and_the_ba
     rc, summary = run.finish()
     assert rc == 0, run.output
     assert client.server_info is not None and client.server_info["name"] == "tifs_vss"
+    assert not [st for st in client.statuses if st["level"] >= 2], client.statuses
     panel = pp.default()
     for t in panel.topics.values():
         c = client.channels[t.topic]

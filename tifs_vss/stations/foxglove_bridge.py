@@ -104,28 +104,28 @@ class Bridge:
 
     def __init__(self, port: int, host: str = "127.0.0.1", topics: dict[str, str] | None = None, client: Any = None):
         import foxglove
+        from foxglove.channels import SceneUpdateChannel
 
         from ..nodes.framework import topic_qos
         from ..rig.graph_client import GraphClient
 
         panel = pp.default()
-        self.server = foxglove.start_server(name="tifs_vss", host=host, port=port)
-        self.client = client or GraphClient("tifs_foxglove")
-        self.channels: dict[str, Any] = {}
         chosen = topics or {t.topic: t.type for t in panel.topics.values()}
         prefixes = {t.topic: p for p, t in panel.topics.items()}
-        for topic, type_name in chosen.items():
-            full = definitions.normalize_type(type_name)
-            schema = foxglove.Schema(name=full, encoding="ros2msg", data=definitions.message_definition(full).encode())
-            self.channels[topic] = foxglove.Channel(topic, schema=schema, message_encoding="cdr")
-            qos = topic_qos(prefixes[topic]) if topic in prefixes else 10
-            cls = definitions.message_class(full)
-            self.client.node.create_subscription(cls, topic, self._forward(topic), qos, raw=True)
+        self._tf_sent = dict.fromkeys(AIRPLANES, 0.0)
+        self.forwarded = 0
+        # every channel before the server: foxglove-sdk 0.30 refuses a client's subscription to a channel
+        # created while that client connects ("Unknown channel ID"), though it advertised it
+        self.channels = ros2msg_channels(chosen)
         tf_schema = foxglove.Schema(name=TF_TYPE, encoding="ros2msg", data=tf_definition().encode())
         self.tf = foxglove.Channel("/tf", schema=tf_schema, message_encoding="cdr")
-        self._tf_sent = dict.fromkeys(AIRPLANES, 0.0)
-        self._lock = threading.Lock()
-        self.forwarded = 0
+        self._scene = SceneUpdateChannel("/scene/airplanes")
+        self.server = foxglove.start_server(name="tifs_vss", host=host, port=port)
+        self.client = client or GraphClient("tifs_foxglove")
+        for topic, type_name in chosen.items():
+            qos = topic_qos(prefixes[topic]) if topic in prefixes else 10
+            cls = definitions.message_class(definitions.normalize_type(type_name))
+            self.client.node.create_subscription(cls, topic, self._forward(topic), qos, raw=True)
 
     @property
     def port(self) -> int:
@@ -158,11 +158,8 @@ class Bridge:
 
     def publish_scene(self) -> None:
         """Each airplane as a fuselage and a wing (C-131H-like proportions) on its base_link."""
-        from foxglove.channels import SceneUpdateChannel
         from foxglove.messages import Color, CubePrimitive, Pose, Quaternion, SceneEntity, SceneUpdate, Vector3
 
-        if not hasattr(self, "_scene"):
-            self._scene = SceneUpdateChannel("/scene/airplanes")
         unit = Quaternion(x=0.0, y=0.0, z=0.0, w=1.0)
         colors = {"tifs": Color(r=0.9, g=0.9, b=0.95, a=0.9), "model": Color(r=0.2, g=0.8, b=0.3, a=0.5)}
         entities = []
@@ -184,18 +181,25 @@ class Bridge:
         self.client.close()
 
 
-def serve_records(port: int, topics: dict[str, str], host: str = "127.0.0.1") -> tuple[Any, dict[str, Any]]:
-    """A Foxglove server with one ros2msg/CDR channel per ``{topic: type}`` (the ground station's downlink):
-    ``(server, {topic: channel})``; log CDR bytes with ``channel.log(data)``."""
+def ros2msg_channels(topics: dict[str, str]) -> dict[str, Any]:
+    """One Foxglove channel per ``{topic: type}``, with the type's complete ros2msg schema and CDR messages."""
     import foxglove
 
-    server = foxglove.start_server(name="tifs_vss", host=host, port=port)
     channels = {}
     for topic, type_name in topics.items():
         full = definitions.normalize_type(type_name)
         schema = foxglove.Schema(name=full, encoding="ros2msg", data=definitions.message_definition(full).encode())
         channels[topic] = foxglove.Channel(topic, schema=schema, message_encoding="cdr")
-    return server, channels
+    return channels
+
+
+def serve_records(port: int, topics: dict[str, str], host: str = "127.0.0.1") -> tuple[Any, dict[str, Any]]:
+    """A Foxglove server with one ros2msg/CDR channel per ``{topic: type}`` (the ground station's downlink):
+    ``(server, {topic: channel})``; log CDR bytes with ``channel.log(data)``."""
+    import foxglove
+
+    channels = ros2msg_channels(topics)  # before the server, as in :class:`Bridge`
+    return foxglove.start_server(name="tifs_vss", host=host, port=port), channels
 
 
 def layout() -> str:
