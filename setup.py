@@ -31,7 +31,11 @@ setup(
     name=PACKAGE,
     version="0.1.0",
     packages=find_packages(include=[PACKAGE, f"{PACKAGE}.*"]),
-    package_data={PACKAGE: ["py.typed"], f"{PACKAGE}.stations.cockpit": ["static/*"]},
+    package_data={
+        PACKAGE: ["py.typed"],
+        f"{PACKAGE}.stations.cockpit": ["static/*"],
+        f"{PACKAGE}.io": ["fastdds_profile.xml"],
+    },
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),

@@ -9,5 +9,7 @@ export RMW_IMPLEMENTATION="${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}"
 # Nothing leaves the machine; pick a domain of your own to keep parallel rigs apart.
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-42}"
+# User data over UDP loopback, never Fast DDS shared memory (tifs_vss/io/dds_transport.py says why).
+export FASTDDS_DEFAULT_PROFILES_FILE="${FASTDDS_DEFAULT_PROFILES_FILE:-$_tifs_root/tifs_vss/io/fastdds_profile.xml}"
 export PYTHONUNBUFFERED=1
 unset _tifs_root

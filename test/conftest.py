@@ -1,7 +1,8 @@
 """Test set-up shared by every test module.
 
-DDS stays on this machine (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST), and each pytest session takes a
-ROS_DOMAIN_ID of its own, held by a lock file, so that parallel runs on one machine never see each other.
+DDS stays on this machine (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST), user data over UDP as in every process of the
+project (tifs_vss/io/dds_transport.py), and each pytest session takes a ROS_DOMAIN_ID of its own, held by a lock
+file, so that parallel runs on one machine never see each other.
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ from pathlib import Path
 
 import pytest
 
+from tifs_vss.io import dds_transport
 from tifs_vss.rig.ros_domain import take_domain
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -19,6 +21,7 @@ if "TIFS_TEST_DOMAIN" not in os.environ:
     os.environ["TIFS_TEST_DOMAIN"] = str(take_domain())
 os.environ["ROS_DOMAIN_ID"] = os.environ["TIFS_TEST_DOMAIN"]
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+dds_transport.use_project_transport()  # the test process and every process it starts
 os.environ.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
 os.environ["PYTHONUNBUFFERED"] = "1"
 sys.path.insert(0, str(ROOT / "test"))

@@ -819,6 +819,9 @@ class FaultGraph:
             tr.notes.append(str(exc))
             return
         tr.reset_and_engage = bool(wait_for(obs.engaged_now, 20.0))
+        if not tr.reset_and_engage:  # say why: the statuses since the engage, the load
+            story = " | ".join(obs.story().strip().splitlines()[-4:])
+            tr.notes.append(f"not engaged 20 s after the engage (load {os.getloadavg()[0]:.0f}): {story}")
 
     def _same_as_reference(self, tr: Trial) -> bool | None:
         from tifs_vss.rig.graph_client import wait_for

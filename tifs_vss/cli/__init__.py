@@ -12,6 +12,8 @@ from importlib import metadata
 
 import argcomplete
 
+from ..io import dds_transport
+
 # subcommand -> module, in the order a user meets them
 SUBCOMMANDS: dict[str, str] = {
     "trim": "tifs_vss.cli.trim",
@@ -90,6 +92,7 @@ def main(argv: list[str] | None = None) -> int:
     from ..core.contract.config import ConfigError
 
     argv = sys.argv[1:] if argv is None else list(argv)
+    dds_transport.use_project_transport()  # before any participant: the rig's, the recorder's, its children's
     completing = "_ARGCOMPLETE" in os.environ
     parser, modules = build_parser(argv[0] if argv and argv[0] in SUBCOMMANDS and not completing else None)
     argcomplete.autocomplete(parser)  # returns at once unless the shell asks for completions

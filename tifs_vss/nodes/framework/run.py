@@ -13,6 +13,7 @@ from typing import Any
 
 from ...core.contract import patch_panel as pp
 from ...core.contract.config import ConfigError
+from ...io import dds_transport
 from .node import VssNode
 from .params import ParameterError
 
@@ -128,6 +129,7 @@ def run_nodes(
         print(help_text())
         return 0
     realtime.setup_process(prog)  # memory locked, when the rig asks for it (before any thread starts)
+    dds_transport.use_project_transport()  # user data over UDP: no writer waits on a dead reader's shared memory
     # Our own handlers: a signal stops the spin loop, then the node shuts down through its lifecycle
     # (leaving the VSS disengaged and saying so on the wire) before the context goes away.
     stop = threading.Event()
