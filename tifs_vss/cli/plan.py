@@ -270,181 +270,189 @@ def write_report(report: planner.PlanReport, out: Path, extras: dict[str, Any] |
 
 def make_figures(report: planner.PlanReport, where: Path, extras: dict[str, Any]) -> dict[str, Path]:
     """The PNG figures of the sections computed: Figures 3.2, 3.3, 3.4 and 4.4 of the report redrawn for this
-    plan, the structural-mode capability and the exceedance rates."""
+    plan, the structural-mode capability and the exceedance rates (one drawing function each, in _FIGURES)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     made: dict[str, Path] = {}
-    secs = report.sections
-
-    def save(fig, name, section):
+    for section, name, size, draw in _FIGURES:
+        sec = report.sections.get(section)
+        if sec is None or sec.error:
+            continue
+        fig, ax = plt.subplots(figsize=size)
+        draw(ax, sec, report, extras)
         path = where / f"{name}.png"
         fig.tight_layout()
         fig.savefig(path, dpi=110)
         plt.close(fig)
         made[section] = path
-
-    sa = secs.get("speed_and_alpha")
-    if sa is not None and not sa.error:
-        ch = sa.data["figure_3_2"]
-        fig, ax = plt.subplots(figsize=(8.5, 6.5))
-        for dz, line in ch["dlf_lines"].items():
-            ax.plot(line["alpha_deg"], line["C_L"], color="0.75", lw=0.8)
-            ax.annotate(f"{dz}", (line["alpha_deg"][-1], line["C_L"][-1]), fontsize=7, color="0.45")
-        styles = {"stall": "tab:red", "buffet": "tab:purple", "aft_fuselage": "tab:brown", "min_speed": "tab:orange"}
-        for name, b in ch["bounds"].items():
-            ax.plot(b["alpha_deg"], b["C_L"], color=styles.get(name), lw=1.8, label=planner.limit_label(name))
-        for dz in ("-35", "35"):
-            line = ch["dlf_lines"][dz]
-            ax.plot(line["alpha_deg"], line["C_L"], color="tab:blue", lw=1.8)
-        ax.plot([], [], color="tab:blue", lw=1.8, label=planner.limit_label("dlf_operational"))
-        ax.axhline(ch["max_speed_lift_coefficient"], color="tab:green", lw=1.5, label=planner.limit_label("max_speed"))
-        rl = sa.data["report_line"]
-        ax.plot(rl["alpha_deg"], rl["C_L"], "k--", lw=2, label="simulation line (report method)")
-        tp = sa.data.get("trim_points", [])
-        if tp:
-            ax.plot([p["alpha_deg"] for p in tp], [p["C_L"] for p in tp], "ko", ms=3, label="6-DOF trims")
-        for key in ("alpha_min", "alpha_max"):
-            it = sa.items[key]
-            cl = np.interp(it.shown, rl["alpha_deg"], rl["C_L"])
-            ax.plot([it.shown], [cl], "k*", ms=12)
-        ms = secs.get("mismatch_steady")
-        if ms is not None and not ms.error:
-            ax.axhline(ms["tifs_lift_coefficient"].value, color="k", lw=0.8, ls=":", label="C_L = W/(q-bar S) (3.4)")
-        ax.set_xlim(-6, 14)
-        ax.set_ylim(0.0, 1.4)
-        ax.set_xlabel("alpha [deg]")
-        ax.set_ylabel("C_L (delta_e = 0)")
-        ax.set_title("Lift capability (Figure 3.2): DLF lines every 5 deg and the limits")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, loc="upper left")
-        save(fig, "lift_capability", "speed_and_alpha")
-
-    ts = secs.get("trim_sideslip")
-    if ts is not None and not ts.error:
-        f3 = ts.data["figure_3_3"]
-        fig, ax = plt.subplots(figsize=(8.5, 6))
-        b = f3["beta_deg"]
-        for tag, color in (("trim_alpha", "tab:blue"), ("figure_alpha", "tab:gray")):
-            d = f3[tag]
-            lab = f"alpha = {d['alpha_deg']:.1f} deg"
-            ax.plot(b, d["C_Y_max"], color=color, lw=1.8, label=f"SFS stall, {lab}")
-            ax.plot(b, d["C_Y_min"], color=color, lw=1.8)
-            ax.plot(b, d["C_Y_max_hinge"], color=color, lw=1, ls="--", label=f"SFS hinge-moment limit, {lab}")
-            ax.plot(b, d["C_Y_min_hinge"], color=color, lw=1, ls="--")
-            ax.plot(b, d["C_Y_sfs_zero"], color=color, lw=0.8, ls=":", label=f"delta_y = 0, {lab}")
-        ax.plot(b, f3["required"], "k", lw=2, label="one-to-one requirement (3.24)")
-        for key, ls in (("beta_max", "-"), ("beta_min", "-")):
-            it = ts.items.get(key)
-            if it is not None:
-                ax.axvline(it.shown, color="tab:red", ls=ls, lw=1)
-        ax.plot([], [], color="tab:red", lw=1, label="governing sideslip limit")
-        ax.set_xlabel("beta [deg]")
-        ax.set_ylabel("C_Y,TRIM (C_l = C_n = 0)")
-        ax.set_title("Side-force capability (Figure 3.3)")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
-        save(fig, "side_force", "trim_sideslip")
-
-    fp = secs.get("flight_path")
-    if fp is not None and not fp.error:
-        fig, ax = plt.subplots(figsize=(8.5, 5.5))
-        colors = ["tab:blue", "tab:green", "tab:orange", "tab:purple"]
-        model_drawn = False
-        for curve, color in zip(fp.data["curves"], colors, strict=False):
-            ve = [p["ve"] / planner.KT for p in curve["points"]]
-            ax.plot(
-                ve, [p["gamma_tifs_max"] / DEG for p in curve["points"]], color=color, label=f"TIFS, {curve['name']}"
-            )
-            ax.plot(ve, [p["gamma_tifs_min"] / DEG for p in curve["points"]], color=color)
-            if not model_drawn:
-                ax.plot(ve, [p["gamma_model_max"] / DEG for p in curve["points"]], "k--", label="model, full throttle")
-                ax.plot(ve, [p["gamma_model_min"] / DEG for p in curve["points"]], "k:", label="model, idle")
-                model_drawn = True
-        ap = fp.data["approach"]
-        ax.plot([ap["ve"] / planner.KT], [ap["gamma"] / DEG], "r*", ms=12, label="approach point")
-        ax.set_xlabel("V_e [kt]")
-        ax.set_ylabel("gamma [deg]")
-        ax.set_title("Vertical flight-path matching (Figure 3.4), (3.23)")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
-        save(fig, "flight_path", "flight_path")
-
-    na = secs.get("normal_acceleration")
-    if na is not None and not na.error:
-        pts = na.data["points"]
-        fig, ax = plt.subplots(figsize=(7.5, 5.5))
-        ax.plot([p["delta_z_deg"] for p in pts], [p["load_factor"] for p in pts], "k.-", label="one-to-one pull-ups")
-        env = na.data["envelope"]
-        ax.axhline(env["n_max"], color="tab:red", label="75 % envelope (derived)")
-        ax.axhline(env["n_min"], color="tab:red")
-        ax.axvline(35, color="tab:blue", label="DLF +-35 deg (3.14)")
-        ax.axvline(-35, color="tab:blue")
-        ax.set_xlim(-45, 45)
-        ax.set_xlabel("delta_z [deg]")
-        ax.set_ylabel("n = -n_z [g]")
-        ax.set_title("Steady normal acceleration (Section 4.4.3, Figure 4.4)")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
-        save(fig, "normal_acceleration", "normal_acceleration")
-
-    st = secs.get("structural")
-    if st is not None and not st.error:
-        cap = st.data["capability"]
-        f = cap["frequency_hz"]
-        fig, ax = plt.subplots(figsize=(8.5, 5.5))
-        for sym, color in (("delta_z", "tab:blue"), ("delta_y", "tab:green")):
-            ax.loglog(f, cap[f"{sym}_rate_design_load"], color=color, label=f"{sym}: design-load rate limit")
-            ax.loglog(f, cap[f"{sym}_rate_no_load"], color=color, ls="--", label=f"{sym}: no-load rate limit")
-            ax.axhline(cap[f"{sym}_deflection"], color=color, ls=":", lw=1)
-        for row in st.tables["modes"]["rows"]:
-            ax.axvline(row[1], color="0.6", lw=0.8)
-            ax.annotate(
-                row[0].split(":")[0],
-                (row[1], 0.03),
-                xycoords=("data", "axes fraction"),
-                rotation=90,
-                fontsize=6,
-                color="0.4",
-            )
-        ax.set_xlabel("frequency [Hz]")
-        ax.set_ylabel("largest sinusoidal Delta n [g]")
-        ax.set_title("Acceleration capability vs frequency (4.26), (4.27); Table 9.2 modes")
-        ax.grid(alpha=0.3, which="both")
-        ax.legend(fontsize=7)
-        save(fig, "structural", "structural")
-
-    rc = secs.get("rice")
-    if rc is not None and not rc.error:
-        fig, ax = plt.subplots(figsize=(8, 5.5))
-        levels = np.linspace(1.0, 80.0, 160)
-        for case, color in zip(rc.data["cases"], ("tab:blue", "tab:green", "tab:gray"), strict=False):
-            sig, n0 = case["sigma"], case["n0"]
-            rate = 2.0 * n0 * np.exp(-((levels * DEG) ** 2) / (2 * sig**2))
-            ax.semilogy(levels, np.maximum(rate, 1e-12), color=color, label=f"Rice: {case['name']}")
-        mc = extras.get("monte_carlo")
-        if mc and mc.get("points"):
-            for p in mc["points"]:
-                if p["rate"] > 0:
-                    ax.errorbar(
-                        [p["level_deg_s"]],
-                        [p["rate"]],
-                        yerr=[[p["rate"] - p["low"]], [p["high"] - p["rate"]]],
-                        fmt="o",
-                        color="k",
-                        ms=4,
-                    )
-            ax.plot([], [], "ko", label="Monte Carlo (batch simulator)")
-        ax.set_ylim(1e-7, 10)
-        ax.set_xlabel("|control rate| level [deg/s]")
-        ax.set_ylabel("exceedances per second, 2N")
-        ax.set_title("Control-rate exceedances in turbulence (4.28)")
-        ax.grid(alpha=0.3, which="both")
-        ax.legend(fontsize=7)
-        save(fig, "rice", "rice")
     return made
+
+
+def _lift_capability(ax, sa, report: planner.PlanReport, _extras) -> None:
+    """Figure 3.2: C_L against alpha, the DLF lines every 5 deg, the limits and the simulation line."""
+    ch = sa.data["figure_3_2"]
+    for dz, line in ch["dlf_lines"].items():
+        ax.plot(line["alpha_deg"], line["C_L"], color="0.75", lw=0.8)
+        ax.annotate(f"{dz}", (line["alpha_deg"][-1], line["C_L"][-1]), fontsize=7, color="0.45")
+    styles = {"stall": "tab:red", "buffet": "tab:purple", "aft_fuselage": "tab:brown", "min_speed": "tab:orange"}
+    for name, b in ch["bounds"].items():
+        ax.plot(b["alpha_deg"], b["C_L"], color=styles.get(name), lw=1.8, label=planner.limit_label(name))
+    for dz in ("-35", "35"):
+        line = ch["dlf_lines"][dz]
+        ax.plot(line["alpha_deg"], line["C_L"], color="tab:blue", lw=1.8)
+    ax.plot([], [], color="tab:blue", lw=1.8, label=planner.limit_label("dlf_operational"))
+    ax.axhline(ch["max_speed_lift_coefficient"], color="tab:green", lw=1.5, label=planner.limit_label("max_speed"))
+    rl = sa.data["report_line"]
+    ax.plot(rl["alpha_deg"], rl["C_L"], "k--", lw=2, label="simulation line (report method)")
+    tp = sa.data.get("trim_points", [])
+    if tp:
+        ax.plot([p["alpha_deg"] for p in tp], [p["C_L"] for p in tp], "ko", ms=3, label="6-DOF trims")
+    for key in ("alpha_min", "alpha_max"):
+        it = sa.items[key]
+        cl = np.interp(it.shown, rl["alpha_deg"], rl["C_L"])
+        ax.plot([it.shown], [cl], "k*", ms=12)
+    ms = report.sections.get("mismatch_steady")
+    if ms is not None and not ms.error:
+        ax.axhline(ms["tifs_lift_coefficient"].value, color="k", lw=0.8, ls=":", label="C_L = W/(q-bar S) (3.4)")
+    ax.set_xlim(-6, 14)
+    ax.set_ylim(0.0, 1.4)
+    ax.set(
+        xlabel="alpha [deg]",
+        ylabel="C_L (delta_e = 0)",
+        title="Lift capability (Figure 3.2): DLF lines every 5 deg and the limits",
+    )
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="upper left")
+
+
+def _side_force(ax, ts, _report, _extras) -> None:
+    """Figure 3.3: the trimmed side-force coefficient against beta, the SFS limits and the requirement (3.24)."""
+    f3 = ts.data["figure_3_3"]
+    b = f3["beta_deg"]
+    for tag, color in (("trim_alpha", "tab:blue"), ("figure_alpha", "tab:gray")):
+        d = f3[tag]
+        lab = f"alpha = {d['alpha_deg']:.1f} deg"
+        ax.plot(b, d["C_Y_max"], color=color, lw=1.8, label=f"SFS stall, {lab}")
+        ax.plot(b, d["C_Y_min"], color=color, lw=1.8)
+        ax.plot(b, d["C_Y_max_hinge"], color=color, lw=1, ls="--", label=f"SFS hinge-moment limit, {lab}")
+        ax.plot(b, d["C_Y_min_hinge"], color=color, lw=1, ls="--")
+        ax.plot(b, d["C_Y_sfs_zero"], color=color, lw=0.8, ls=":", label=f"delta_y = 0, {lab}")
+    ax.plot(b, f3["required"], "k", lw=2, label="one-to-one requirement (3.24)")
+    for key, ls in (("beta_max", "-"), ("beta_min", "-")):
+        it = ts.items.get(key)
+        if it is not None:
+            ax.axvline(it.shown, color="tab:red", ls=ls, lw=1)
+    ax.plot([], [], color="tab:red", lw=1, label="governing sideslip limit")
+    ax.set(xlabel="beta [deg]", ylabel="C_Y,TRIM (C_l = C_n = 0)", title="Side-force capability (Figure 3.3)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+
+
+def _flight_path(ax, fp, _report, _extras) -> None:
+    """Figure 3.4: the TIFS's and the model's flight-path angle ranges against V_e, (3.23)."""
+    colors = ["tab:blue", "tab:green", "tab:orange", "tab:purple"]
+    model_drawn = False
+    for curve, color in zip(fp.data["curves"], colors, strict=False):
+        ve = [p["ve"] / planner.KT for p in curve["points"]]
+        ax.plot(ve, [p["gamma_tifs_max"] / DEG for p in curve["points"]], color=color, label=f"TIFS, {curve['name']}")
+        ax.plot(ve, [p["gamma_tifs_min"] / DEG for p in curve["points"]], color=color)
+        if not model_drawn:
+            ax.plot(ve, [p["gamma_model_max"] / DEG for p in curve["points"]], "k--", label="model, full throttle")
+            ax.plot(ve, [p["gamma_model_min"] / DEG for p in curve["points"]], "k:", label="model, idle")
+            model_drawn = True
+    ap = fp.data["approach"]
+    ax.plot([ap["ve"] / planner.KT], [ap["gamma"] / DEG], "r*", ms=12, label="approach point")
+    ax.set(xlabel="V_e [kt]", ylabel="gamma [deg]", title="Vertical flight-path matching (Figure 3.4), (3.23)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+
+
+def _normal_acceleration(ax, na, _report, _extras) -> None:
+    """Figure 4.4: the load factor of one-to-one pull-ups against the DLF deflection, Section 4.4.3."""
+    pts = na.data["points"]
+    ax.plot([p["delta_z_deg"] for p in pts], [p["load_factor"] for p in pts], "k.-", label="one-to-one pull-ups")
+    env = na.data["envelope"]
+    ax.axhline(env["n_max"], color="tab:red", label="75 % envelope (derived)")
+    ax.axhline(env["n_min"], color="tab:red")
+    ax.axvline(35, color="tab:blue", label="DLF +-35 deg (3.14)")
+    ax.axvline(-35, color="tab:blue")
+    ax.set_xlim(-45, 45)
+    ax.set(
+        xlabel="delta_z [deg]", ylabel="n = -n_z [g]", title="Steady normal acceleration (Section 4.4.3, Figure 4.4)"
+    )
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+
+
+def _structural(ax, st, _report, _extras) -> None:
+    """The acceleration capability against frequency, (4.26) and (4.27), with the Table 9.2 modes."""
+    cap = st.data["capability"]
+    f = cap["frequency_hz"]
+    for sym, color in (("delta_z", "tab:blue"), ("delta_y", "tab:green")):
+        ax.loglog(f, cap[f"{sym}_rate_design_load"], color=color, label=f"{sym}: design-load rate limit")
+        ax.loglog(f, cap[f"{sym}_rate_no_load"], color=color, ls="--", label=f"{sym}: no-load rate limit")
+        ax.axhline(cap[f"{sym}_deflection"], color=color, ls=":", lw=1)
+    for row in st.tables["modes"]["rows"]:
+        ax.axvline(row[1], color="0.6", lw=0.8)
+        ax.annotate(
+            row[0].split(":")[0],
+            (row[1], 0.03),
+            xycoords=("data", "axes fraction"),
+            rotation=90,
+            fontsize=6,
+            color="0.4",
+        )
+    ax.set(
+        xlabel="frequency [Hz]",
+        ylabel="largest sinusoidal Delta n [g]",
+        title="Acceleration capability vs frequency (4.26), (4.27); Table 9.2 modes",
+    )
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=7)
+
+
+def _rice(ax, rc, _report, extras: dict[str, Any]) -> None:
+    """Control-rate exceedances in turbulence by Rice's formula (4.28), with the Monte Carlo rates if measured."""
+    levels = np.linspace(1.0, 80.0, 160)
+    for case, color in zip(rc.data["cases"], ("tab:blue", "tab:green", "tab:gray"), strict=False):
+        sig, n0 = case["sigma"], case["n0"]
+        rate = 2.0 * n0 * np.exp(-((levels * DEG) ** 2) / (2 * sig**2))
+        ax.semilogy(levels, np.maximum(rate, 1e-12), color=color, label=f"Rice: {case['name']}")
+    mc = extras.get("monte_carlo")
+    if mc and mc.get("points"):
+        for p in mc["points"]:
+            if p["rate"] > 0:
+                ax.errorbar(
+                    [p["level_deg_s"]],
+                    [p["rate"]],
+                    yerr=[[p["rate"] - p["low"]], [p["high"] - p["rate"]]],
+                    fmt="o",
+                    color="k",
+                    ms=4,
+                )
+        ax.plot([], [], "ko", label="Monte Carlo (batch simulator)")
+    ax.set_ylim(1e-7, 10)
+    ax.set(
+        xlabel="|control rate| level [deg/s]",
+        ylabel="exceedances per second, 2N",
+        title="Control-rate exceedances in turbulence (4.28)",
+    )
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=7)
+
+
+# (section, PNG name, figure size [in], drawing function), in the report's order
+_FIGURES = (
+    ("speed_and_alpha", "lift_capability", (8.5, 6.5), _lift_capability),
+    ("trim_sideslip", "side_force", (8.5, 6), _side_force),
+    ("flight_path", "flight_path", (8.5, 5.5), _flight_path),
+    ("normal_acceleration", "normal_acceleration", (7.5, 5.5), _normal_acceleration),
+    ("structural", "structural", (8.5, 5.5), _structural),
+    ("rice", "rice", (8, 5.5), _rice),
+)
 
 
 _CSS = """
