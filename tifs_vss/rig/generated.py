@@ -98,10 +98,26 @@ def launch_source(desc: RigDescription) -> str:
         for n in desc.nodes
     ]
     patches = {name: dict(p["options"]) for name, p in panel.patches.items() if name == "model_gust_source"}
-    master = desc.frame_master.name
-    return f'''"""The VSS rig for ROS 2 installations: `ros2 launch tifs_vss rig.launch.py scenario:=elevator_step`.
+    return _LAUNCH_TEMPLATE.format(
+        rig_file=Path(desc.file).name,
+        master=desc.frame_master.name,
+        package=desc.package,
+        parameters_file=desc.parameters_file.name,
+        nodes=_pretty(nodes),
+        patches=_pretty(patches),
+        scenario=desc.default_scenario,
+        clock=desc.clock,
+        clocks=list(CLOCKS),
+        gust_default=panel.patches["model_gust_source"]["default"],
+        gust_choices=sorted(patches["model_gust_source"]),
+    )
 
-GENERATED from config/{Path(desc.file).name} by `tifs rig --write-generated`; do not edit (test/test_rig.py
+
+# the launch file's text; str.format fields in single braces, the file's own braces doubled
+_LAUNCH_TEMPLATE = '''\
+"""The VSS rig for ROS 2 installations: `ros2 launch tifs_vss rig.launch.py scenario:=elevator_step`.
+
+GENERATED from config/{rig_file} by `tifs rig --write-generated`; do not edit (test/test_rig.py
 checks it is in sync). It starts the same executables with the same parameters and remappings as `tifs rig`,
 configures every node and then activates every node in the same order, the frame master last. The frame
 master holds at frame 0; engage and release it as `tifs rig` does:
@@ -124,10 +140,10 @@ from launch_ros.event_handlers import OnStateTransition
 from launch_ros.events.lifecycle import ChangeState
 from lifecycle_msgs.msg import Transition
 
-PACKAGE = {desc.package!r}
-PARAMETERS_FILE = {desc.parameters_file.name!r}
-NODES = {_pretty(nodes)}
-PATCHES = {_pretty(patches)}
+PACKAGE = {package!r}
+PARAMETERS_FILE = {parameters_file!r}
+NODES = {nodes}
+PATCHES = {patches}
 
 
 def _bring_up(context):
@@ -197,13 +213,13 @@ def _bring_up(context):
 def generate_launch_description():
     return LaunchDescription(
         [
-            DeclareLaunchArgument("scenario", default_value={desc.default_scenario!r}),
-            DeclareLaunchArgument("clock_mode", default_value={desc.clock!r}, choices={list(CLOCKS)!r}),
+            DeclareLaunchArgument("scenario", default_value={scenario!r}),
+            DeclareLaunchArgument("clock_mode", default_value={clock!r}, choices={clocks!r}),
             DeclareLaunchArgument("frame_rate", default_value="100.0"),
             DeclareLaunchArgument(
                 "model_gust_source",
-                default_value={panel.patches["model_gust_source"]["default"]!r},
-                choices={sorted(patches["model_gust_source"])!r},
+                default_value={gust_default!r},
+                choices={gust_choices!r},
             ),
             OpaqueFunction(function=_bring_up),
         ]
