@@ -540,33 +540,7 @@ class Rig:
         old = signal.signal(signal.SIGINT, lambda *_: self.stop_requested.set())
         old_term = signal.signal(signal.SIGTERM, lambda *_: self.stop_requested.set())
         try:
-            self.start()
-            self.start_recording()
-            if self.views is not None:
-                self.views.start(self.say, self.out_dir / "logs", self.env)
-            self.bring_up()
-            try:
-                self._wait(
-                    "a healthy graph (every node active, OK, done with frame 0)",
-                    self.healthy,
-                    self.desc.timeouts["healthy"],
-                )
-            except RigError as exc:
-                raise RigError(f"{exc}:\n{self.unhealthy_report()}", exc.status) from None
-            self.say("graph healthy at frame 0")
-            self.preflight()
-            if self.views is not None:
-                self.views.before_engage(self)
-            self.engage()
-            self.release(self.scenario.n_frames - 1)
-            self.say(f"flying {self.scenario.name}: {self.scenario.n_frames} frames at {self.scenario.frame_rate:g} Hz")
-            t0 = time.monotonic()
-            self.fly()
-            summary["wall_time_s"] = time.monotonic() - t0
-            self.finish_last_frame()
-            summary["flight_monotonic_s"] = [t0, time.monotonic()]  # CLOCK_MONOTONIC, one clock for the host
-            if self.trip is not None:
-                status = 1
+            status = self._fly_scenario(summary)
         except KeyboardInterrupt:
             self.say("interrupted: stopping")
             status = 130
@@ -583,29 +557,68 @@ class Rig:
             status = 2
         finally:
             try:
-                if self.client is not None and status not in (2,):
-                    if status == 0:
-                        self._disengage_quietly()
-                    elif self.trip is None:
-                        self.dump("end of run")
-                    time.sleep(0.2)
-                if self.client is not None:
-                    summary["diagnostics"] = {n: self.client.diagnostic(n) for n in self.node_names()}
-                if self.monitor is not None:
-                    summary["following_errors"] = self.monitor.following_summary()
-                    summary["latency"] = self.monitor.latency_summary()
-                    summary["status_history"] = [
-                        {"frame": s.frame, "state": s.state, "cause": s.cause, "message": s.message}
-                        for s in self.monitor.status_history
-                    ]
-                self.stop()
-                rec = self.stop_recording()
-                if rec is not None:
-                    summary["bag"] = str(rec.bag)
-                    summary["recorder"] = {"status": rec.returncode, "dropped": rec.dropped, "losses": rec.losses()}
+                self._wind_down(status, summary)
             finally:
                 signal.signal(signal.SIGINT, old)
                 signal.signal(signal.SIGTERM, old_term)
+        return self._conclude(status, summary)
+
+    def _fly_scenario(self, summary: dict[str, Any]) -> int:
+        """Start, bring up, check, engage and fly the scenario to its last frame; 1 if the VSS tripped, else 0."""
+        self.start()
+        self.start_recording()
+        if self.views is not None:
+            self.views.start(self.say, self.out_dir / "logs", self.env)
+        self.bring_up()
+        try:
+            self._wait(
+                "a healthy graph (every node active, OK, done with frame 0)",
+                self.healthy,
+                self.desc.timeouts["healthy"],
+            )
+        except RigError as exc:
+            raise RigError(f"{exc}:\n{self.unhealthy_report()}", exc.status) from None
+        self.say("graph healthy at frame 0")
+        self.preflight()
+        if self.views is not None:
+            self.views.before_engage(self)
+        self.engage()
+        self.release(self.scenario.n_frames - 1)
+        self.say(f"flying {self.scenario.name}: {self.scenario.n_frames} frames at {self.scenario.frame_rate:g} Hz")
+        t0 = time.monotonic()
+        self.fly()
+        summary["wall_time_s"] = time.monotonic() - t0
+        self.finish_last_frame()
+        summary["flight_monotonic_s"] = [t0, time.monotonic()]  # CLOCK_MONOTONIC, one clock for the host
+        return 1 if self.trip is not None else 0
+
+    def _wind_down(self, status: int, summary: dict[str, Any]) -> None:
+        """However the run ended: leave the VSS disengaged, collect the nodes' diagnostics and the monitor's
+        summaries, stop every process and the recorder."""
+        if self.client is not None and status not in (2,):
+            if status == 0:
+                self._disengage_quietly()
+            elif self.trip is None:
+                self.dump("end of run")
+            time.sleep(0.2)
+        if self.client is not None:
+            summary["diagnostics"] = {n: self.client.diagnostic(n) for n in self.node_names()}
+        if self.monitor is not None:
+            summary["following_errors"] = self.monitor.following_summary()
+            summary["latency"] = self.monitor.latency_summary()
+            summary["status_history"] = [
+                {"frame": s.frame, "state": s.state, "cause": s.cause, "message": s.message}
+                for s in self.monitor.status_history
+            ]
+        self.stop()
+        rec = self.stop_recording()
+        if rec is not None:
+            summary["bag"] = str(rec.bag)
+            summary["recorder"] = {"status": rec.returncode, "dropped": rec.dropped, "losses": rec.losses()}
+
+    def _conclude(self, status: int, summary: dict[str, Any]) -> int:
+        """The exit status after the run (a node that did not exit cleanly: 1; a lossy bag: DATA_LOST, unless
+        --allow-drops), with the summary written and reported."""
         summary["exit_codes"] = self.exit_codes
         summary["processes"] = {name: list(c.nodes) for name, c in self.children.items()}
         summary["scheduling"] = self.scheduling.note or "normal (lockstep, or realtime.scheduling none)"
