@@ -1,4 +1,7 @@
-"""``main()`` of a node process: --help, init, construct, spin; a clean exit on SIGINT/SIGTERM."""
+"""``main()`` of a node process: --help, init, construct, spin; a clean exit on SIGINT/SIGTERM.
+
+rclpy is imported inside the functions that use it, so that the framework package (and its pure parts,
+frame_sync and params) imports without it, as node.py allows."""
 
 from __future__ import annotations
 
@@ -13,6 +16,7 @@ from typing import Any
 
 from ...core.contract import patch_panel as pp
 from ...core.contract.config import ConfigError
+from .. import realtime
 from .node import VssNode
 from .params import ParameterError
 
@@ -110,13 +114,56 @@ def run_nodes(
     and the process exits 0. One node is ``ros2 run tifs_vss <node>``; several are a composed process
     (:mod:`tifs_vss.nodes.container`), whose ``compose`` hook connects them before any is configured."""
     import rclpy
-    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy._rclpy_pybind11 import RCLError
+    from rclpy.executors import ExternalShutdownException
     from rclpy.signals import SignalHandlerOptions
-    from rclpy.utilities import remove_ros_args
-
-    from .. import realtime
 
     argv = list(sys.argv if argv is None else argv)
+    early = _help_or_bad_arguments(argv, prog, help_text)
+    if early is not None:
+        return early
+    realtime.setup_process(prog)  # memory locked, when the rig asks for it (before any thread starts)
+    # Our own handlers: a signal stops the spin loop, then the node shuts down through its lifecycle
+    # (leaving the VSS disengaged and saying so on the wire) before the context goes away.
+    stop = threading.Event()
+
+    def on_signal(signum, _frame):
+        stop.set()
+
+    try:
+        rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    except RCLError as exc:  # e.g. ROS_SECURITY_STRATEGY=Enforce without the node's enclave in the keystore
+        print(_cannot_start(prog, exc), file=sys.stderr)
+        return ConfigError.exit_status
+    old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    made: list[VssNode] = []
+    try:
+        refused = _construct(nodes, argv, made)
+        if refused is not None:
+            return refused
+        if compose is not None:
+            compose(made)
+        executor = _executor(made, executor_factory)
+        try:
+            while not stop.is_set() and rclpy.ok():
+                executor.spin_once(timeout_sec=0.1)
+        except (KeyboardInterrupt, ExternalShutdownException):
+            pass
+        _shut_down(made, executor)
+        return 0
+    finally:
+        for node in made:
+            node.destroy_node()
+        rclpy.try_shutdown()
+        for s, h in old.items():
+            signal.signal(s, h)
+
+
+def _help_or_bad_arguments(argv: list[str], prog: str, help_text: Callable[[], str]) -> int | None:
+    """The exit status when the command line asks for --help (0, help printed) or does not parse (one line,
+    exit 2); None to go on."""
+    from rclpy.utilities import remove_ros_args
+
     parser = argparse.ArgumentParser(prog=prog, add_help=False)
     parser.add_argument("--help", "-h", action="store_true")
     try:
@@ -127,67 +174,56 @@ def run_nodes(
     if known.help:
         print(help_text())
         return 0
-    realtime.setup_process(prog)  # memory locked, when the rig asks for it (before any thread starts)
-    # Our own handlers: a signal stops the spin loop, then the node shuts down through its lifecycle
-    # (leaving the VSS disengaged and saying so on the wire) before the context goes away.
-    stop = threading.Event()
+    return None
 
-    def on_signal(signum, _frame):
-        stop.set()
 
+def _construct(nodes: Sequence[tuple[type[VssNode], str | None]], argv: list[str], made: list[VssNode]) -> int | None:
+    """Construct every node into ``made``, in order; None when all were made, else the exit status of the first
+    refused (its one line printed; the ones made before it stay in ``made`` to be destroyed)."""
     from rclpy._rclpy_pybind11 import RCLError
 
-    try:
-        rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
-    except RCLError as exc:  # e.g. ROS_SECURITY_STRATEGY=Enforce without the node's enclave in the keystore
-        print(_cannot_start(prog, exc), file=sys.stderr)
-        return ConfigError.exit_status
-    old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
-    made: list[VssNode] = []
-    try:
-        for cls, name in nodes:
-            try:
-                made.append(cls(name) if name else cls())
-            except ParameterError as exc:
-                files = _params_files(argv)
-                print(str(exc) + (f" (from {', '.join(files)})" if files else ""), file=sys.stderr)
-                return ParameterError.exit_status
-            except ConfigError as exc:
-                print(f"{name or cls.NAME}: config error: {exc}", file=sys.stderr)
-                return ConfigError.exit_status
-            except RCLError as exc:  # the middleware refused the participant (security requested but unavailable)
-                print(_cannot_start(name or cls.NAME, exc), file=sys.stderr)
-                return ConfigError.exit_status
-        if compose is not None:
-            compose(made)
-        if executor_factory is None and all(n.params.get("executor") == "events" for n in made):
-            from rclpy.experimental import EventsExecutor
-
-            executor_factory = EventsExecutor
-        executor = (executor_factory or SingleThreadedExecutor)()
-        for node in made:
-            executor.add_node(node)
+    for cls, name in nodes:
         try:
-            while not stop.is_set() and rclpy.ok():
-                executor.spin_once(timeout_sec=0.1)
-        except (KeyboardInterrupt, ExternalShutdownException):
-            pass
-        for node in reversed(made):  # the frame master (brought up last) first: no frame starts as the others leave
-            if node.state_label in ("finalized",):
-                continue
-            try:
-                node.trigger_shutdown()
-            except Exception as exc:  # never leave without saying why
-                print(f"{node.get_name()}: shutdown: {exc}", file=sys.stderr)
-        # let the last messages (the disengaged status) leave before the context goes
-        end = time.monotonic() + 0.2
-        while time.monotonic() < end:
-            executor.spin_once(timeout_sec=0.02)
-        executor.shutdown(timeout_sec=1.0)
-        return 0
-    finally:
-        for node in made:
-            node.destroy_node()
-        rclpy.try_shutdown()
-        for s, h in old.items():
-            signal.signal(s, h)
+            made.append(cls(name) if name else cls())
+        except ParameterError as exc:
+            files = _params_files(argv)
+            print(str(exc) + (f" (from {', '.join(files)})" if files else ""), file=sys.stderr)
+            return ParameterError.exit_status
+        except ConfigError as exc:
+            print(f"{name or cls.NAME}: config error: {exc}", file=sys.stderr)
+            return ConfigError.exit_status
+        except RCLError as exc:  # the middleware refused the participant (security requested but unavailable)
+            print(_cannot_start(name or cls.NAME, exc), file=sys.stderr)
+            return ConfigError.exit_status
+    return None
+
+
+def _executor(made: list[VssNode], executor_factory=None) -> Any:
+    """One executor holding every node: the factory given, else the events executor when every node's
+    ``executor`` parameter asks for it, else rclpy's SingleThreadedExecutor."""
+    from rclpy.executors import SingleThreadedExecutor
+
+    if executor_factory is None and all(n.params.get("executor") == "events" for n in made):
+        from rclpy.experimental import EventsExecutor
+
+        executor_factory = EventsExecutor
+    executor = (executor_factory or SingleThreadedExecutor)()
+    for node in made:
+        executor.add_node(node)
+    return executor
+
+
+def _shut_down(made: list[VssNode], executor: Any) -> None:
+    """Every node through its lifecycle shutdown, the frame master (brought up last) first so that no frame
+    starts as the others leave; then the last messages (the disengaged status) leave before the executor goes."""
+    for node in reversed(made):
+        if node.state_label in ("finalized",):
+            continue
+        try:
+            node.trigger_shutdown()
+        except Exception as exc:  # never leave without saying why
+            print(f"{node.get_name()}: shutdown: {exc}", file=sys.stderr)
+    end = time.monotonic() + 0.2
+    while time.monotonic() < end:
+        executor.spin_once(timeout_sec=0.02)
+    executor.shutdown(timeout_sec=1.0)
