@@ -354,9 +354,6 @@ def check_links(
     ``names``: the nodes of the graph (the publishers check is made for topics whose source is one of them);
     ``aliases``: patch-panel source -> the node that stands in for it (``--servos zenoh``: the servo bridge
     publishes the servo emulator's topics)."""
-    from rclpy.qos import QoSCompatibility, qos_check_compatible
-
-    from ..io.definitions import type_hash
     from ..nodes.framework import qos_profile
 
     panel = panel or pp.default()
@@ -370,86 +367,13 @@ def check_links(
             continue
         pubs = node.get_publishers_info_by_topic(t.topic)
         subs = node.get_subscriptions_info_by_topic(t.topic)
-        expected_hash = type_hash(f"tifs_msgs/msg/{t.type}")
-        for e in [*pubs, *subs]:
-            got = str(e.topic_type_hash)
-            role = "publisher" if e in pubs else "subscription"
-            if e.topic_type != f"tifs_msgs/msg/{t.type}":
-                out.append(
-                    Finding(
-                        "type hashes",
-                        FAIL,
-                        f"{t.topic}: {role} {e.node_name} uses {e.topic_type}, the patch panel says {t.type}",
-                        f"fix {e.node_name}'s type or remapping of {t.topic}",
-                    )
-                )
-            elif expected_hash and got != expected_hash:
-                out.append(
-                    Finding(
-                        "type hashes",
-                        FAIL,
-                        f"{t.topic}: {role} {e.node_name} has {t.type} {got[:18]}..., "
-                        f"this install {expected_hash[:18]}...",
-                        f"rebuild tifs_msgs on that host from the same .msg files (`colcon build --packages-select "
-                        f"tifs_msgs`), then restart {e.node_name}",
-                    )
-                )
-        sources = sorted({e.node_name for e in pubs})
+        out += _type_findings(t, pubs, subs)
         source = aliases.get(t.source, t.source)
-        if nodes and source in nodes and sources != [source]:
-            out.append(
-                Finding(
-                    "publishers",
-                    FAIL,
-                    f"{t.topic}: publishers {sources or 'none'}, expected only {source}",
-                    "stop the extra publisher (a second graph on this ROS_DOMAIN_ID, a replay, a stray tool)"
-                    if len(sources) > 1 or (sources and source not in sources)
-                    else f"activate {source}",
-                )
-            )
-        want = qos_profile(t.qos, panel)
-        for p in pubs:
-            if (p.qos_profile.reliability, p.qos_profile.durability) != (want.reliability, want.durability):
-                out.append(
-                    Finding(
-                        "QoS",
-                        FAIL,
-                        f"{t.topic}: {p.node_name} offers {_qos_text(p.qos_profile)}, the patch panel's {t.qos} "
-                        f"profile is {_qos_text(want)}",
-                        f"publish {t.topic} with tifs_vss.nodes.framework.topic_qos({prefix!r})",
-                    )
-                )
-            for s in subs:
-                links += 1
-                compat, reason = qos_check_compatible(p.qos_profile, s.qos_profile)
-                if compat == QoSCompatibility.ERROR:
-                    # the end that departs from the patch panel's profile is the one to fix
-                    pub_ok = (p.qos_profile.reliability, p.qos_profile.durability) == (
-                        want.reliability,
-                        want.durability,
-                    )
-                    fix = (
-                        f"subscribe {s.node_name} with the patch panel's {t.qos} profile ({_qos_text(want)})"
-                        if pub_ok
-                        else f"publish from {p.node_name} with the patch panel's {t.qos} profile ({_qos_text(want)})"
-                    )
-                    out.append(
-                        Finding(
-                            "QoS",
-                            FAIL,
-                            f"{t.topic}: {p.node_name} -> {s.node_name} incompatible: {reason.strip()}",
-                            fix,
-                        )
-                    )
-                elif compat == QoSCompatibility.WARNING:
-                    out.append(
-                        Finding(
-                            "QoS",
-                            WARN,
-                            f"{t.topic}: {p.node_name} -> {s.node_name}: {reason.strip()}",
-                            f"use the patch panel's {t.qos} profile on both ends",
-                        )
-                    )
+        if nodes and source in nodes:
+            out += _publisher_findings(t, pubs, source)
+        qos, n = _qos_findings(prefix, t, pubs, subs, qos_profile(t.qos, panel))
+        out += qos
+        links += n
     if not any(f.status != PASS for f in out if f.check in ("QoS",)):
         out.append(_ok("QoS", f"{links} publisher-subscription links compatible"))
     if not any(f.check == "type hashes" for f in out):
@@ -457,6 +381,100 @@ def check_links(
     if nodes and not any(f.check == "publishers" for f in out):
         out.append(_ok("publishers", "every topic published by its source node only"))
     return out
+
+
+def _type_findings(t: pp.Topic, pubs: list[Any], subs: list[Any]) -> list[Finding]:
+    """Every endpoint of topic ``t`` has the patch panel's type, with this install's RIHS01 type hash."""
+    from ..io.definitions import type_hash
+
+    out = []
+    expected_hash = type_hash(f"tifs_msgs/msg/{t.type}")
+    for e in [*pubs, *subs]:
+        got = str(e.topic_type_hash)
+        role = "publisher" if e in pubs else "subscription"
+        if e.topic_type != f"tifs_msgs/msg/{t.type}":
+            out.append(
+                Finding(
+                    "type hashes",
+                    FAIL,
+                    f"{t.topic}: {role} {e.node_name} uses {e.topic_type}, the patch panel says {t.type}",
+                    f"fix {e.node_name}'s type or remapping of {t.topic}",
+                )
+            )
+        elif expected_hash and got != expected_hash:
+            out.append(
+                Finding(
+                    "type hashes",
+                    FAIL,
+                    f"{t.topic}: {role} {e.node_name} has {t.type} {got[:18]}..., this install {expected_hash[:18]}...",
+                    f"rebuild tifs_msgs on that host from the same .msg files (`colcon build --packages-select "
+                    f"tifs_msgs`), then restart {e.node_name}",
+                )
+            )
+    return out
+
+
+def _publisher_findings(t: pp.Topic, pubs: list[Any], source: str) -> list[Finding]:
+    """Topic ``t`` has ``source`` (its patch-panel source, or the node standing in for it) as only publisher."""
+    sources = sorted({e.node_name for e in pubs})
+    if sources == [source]:
+        return []
+    return [
+        Finding(
+            "publishers",
+            FAIL,
+            f"{t.topic}: publishers {sources or 'none'}, expected only {source}",
+            "stop the extra publisher (a second graph on this ROS_DOMAIN_ID, a replay, a stray tool)"
+            if len(sources) > 1 or (sources and source not in sources)
+            else f"activate {source}",
+        )
+    ]
+
+
+def _qos_findings(prefix: str, t: pp.Topic, pubs: list[Any], subs: list[Any], want: Any) -> tuple[list[Finding], int]:
+    """Each publisher of topic ``t`` offers the patch panel's profile ``want``, and each publisher-subscription
+    pair is compatible (``rclpy.qos.qos_check_compatible``); also returns the number of pairs checked."""
+    from rclpy.qos import QoSCompatibility, qos_check_compatible
+
+    out = []
+    links = 0
+    profile = f"the patch panel's {t.qos} profile"
+    for p in pubs:
+        pub_ok = (p.qos_profile.reliability, p.qos_profile.durability) == (want.reliability, want.durability)
+        if not pub_ok:
+            out.append(
+                Finding(
+                    "QoS",
+                    FAIL,
+                    f"{t.topic}: {p.node_name} offers {_qos_text(p.qos_profile)}, {profile} is {_qos_text(want)}",
+                    f"publish {t.topic} with tifs_vss.nodes.framework.topic_qos({prefix!r})",
+                )
+            )
+        for s in subs:
+            links += 1
+            compat, reason = qos_check_compatible(p.qos_profile, s.qos_profile)
+            if compat == QoSCompatibility.ERROR:
+                # the end that departs from the patch panel's profile is the one to fix
+                fix = (
+                    f"subscribe {s.node_name} with {profile} ({_qos_text(want)})"
+                    if pub_ok
+                    else f"publish from {p.node_name} with {profile} ({_qos_text(want)})"
+                )
+                out.append(
+                    Finding(
+                        "QoS", FAIL, f"{t.topic}: {p.node_name} -> {s.node_name} incompatible: {reason.strip()}", fix
+                    )
+                )
+            elif compat == QoSCompatibility.WARNING:
+                out.append(
+                    Finding(
+                        "QoS",
+                        WARN,
+                        f"{t.topic}: {p.node_name} -> {s.node_name}: {reason.strip()}",
+                        f"use {profile} on both ends",
+                    )
+                )
+    return out, links
 
 
 def _get_parameters(client: Any, node: str, names: list[str]) -> dict[str, Any] | None:
