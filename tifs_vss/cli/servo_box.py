@@ -75,6 +75,40 @@ def _serve(args, link, settings, rig: str, rate: float, emulator, say) -> int:
         publish=publish,
         event=say,
     )
+    subs = _subscribe(session, rig, box, counters, say)
+    wd = _watch_vss(session, rig, box, settings, say)
+    thread = threading.Thread(target=box.run, name="servo-box", daemon=True)
+    # the VSS link's detection bound (or the silence), then the block's heartbeat_timeout_frames on the box's clock
+    tail = (emulator.config.heartbeat_timeout_frames - 1) / rate
+    say(
+        "ready",
+        rig=rig,
+        listen=link.listen,
+        connect=link.connect,
+        profile=link.profile.name,
+        frame_rate=rate,
+        fail_safe_bound_s=settings.detection_bound + tail,
+        silence_bound_s=settings.heartbeat_timeout + tail,
+        link_bound_s=settings.detection_bound,
+    )
+    wd.start()
+    thread.start()
+    try:
+        while not stop.wait(args.status_period if args.status_period > 0 else None):
+            _say_status(say, box, wd, counters)
+    finally:
+        box.stop()
+        thread.join(timeout=2.0)
+        wd.stop()
+        for sub in subs:
+            sub.undeclare()
+        pub.undeclare()
+        say("stopped", driven=box.stats.frames_driven, free=box.stats.frames_free, reverts=len(box.stats.reverts))
+    return 0
+
+
+def _subscribe(session, rig: str, box: ServoBox, counters: zl.DecodeCounters, say) -> list[Any]:
+    """The box's inputs from the VSS: the servo commands and states it pairs, and the engage-enable trigger."""
     refused = {"counters": counters, "on_error": lambda text: say("refused", text=text)}
     subs = [
         zl.subscribe_records(
@@ -96,6 +130,12 @@ def _serve(args, link, settings, rig: str, rate: float, emulator, say) -> int:
             **refused,
         )
     )
+    return subs
+
+
+def _watch_vss(session, rig: str, box: ServoBox, settings, say) -> zl.LinkWatchdog:
+    """The heartbeat watchdog of the link to the VSS (not started): it tells the box the link's state and the
+    VSS's clock, and says each change."""
 
     def on_link(state: str, d: zl.Detection | None) -> None:
         box.set_link(state == "up", d)
@@ -119,44 +159,21 @@ def _serve(args, link, settings, rig: str, rate: float, emulator, say) -> int:
         frame=lambda: box.last_k or 0,
         on_peer_info=on_vss_info,
     )
-    thread = threading.Thread(target=box.run, name="servo-box", daemon=True)
-    # the VSS link's detection bound (or the silence), then the block's heartbeat_timeout_frames on the box's clock
-    tail = (emulator.config.heartbeat_timeout_frames - 1) / rate
+    return wd
+
+
+def _say_status(say, box: ServoBox, wd: zl.LinkWatchdog, counters: zl.DecodeCounters) -> None:
+    s = box.stats
     say(
-        "ready",
-        rig=rig,
-        listen=link.listen,
-        connect=link.connect,
-        profile=link.profile.name,
-        frame_rate=rate,
-        fail_safe_bound_s=settings.detection_bound + tail,
-        silence_bound_s=settings.heartbeat_timeout + tail,
-        link_bound_s=settings.detection_bound,
+        "status",
+        frame=box.last_k,
+        engaged=box.engaged,
+        free_running=box.free_running,
+        vss_link=wd.up,
+        driven=s.frames_driven,
+        free=s.frames_free,
+        resent=s.resent,
+        stale=s.stale_frames,
+        unpaired=s.unpaired_inputs,
+        refused=counters.refused,
     )
-    wd.start()
-    thread.start()
-    try:
-        while not stop.wait(args.status_period if args.status_period > 0 else None):
-            s = box.stats
-            say(
-                "status",
-                frame=box.last_k,
-                engaged=box.engaged,
-                free_running=box.free_running,
-                vss_link=wd.up,
-                driven=s.frames_driven,
-                free=s.frames_free,
-                resent=s.resent,
-                stale=s.stale_frames,
-                unpaired=s.unpaired_inputs,
-                refused=counters.refused,
-            )
-    finally:
-        box.stop()
-        thread.join(timeout=2.0)
-        wd.stop()
-        for sub in subs:
-            sub.undeclare()
-        pub.undeclare()
-        say("stopped", driven=box.stats.frames_driven, free=box.stats.frames_free, reverts=len(box.stats.reverts))
-    return 0
