@@ -353,7 +353,9 @@ def test_killing_the_box_makes_the_bridge_report_link_loss_and_stop_forwarding(r
         f"bridge: link lost {1e3 * detection:.1f} ms after the box's last heartbeat (bound {1e3 * bound:.0f} ms, "
         f"own delay {1e3 * own:.1f} ms); /diagnostics {1e3 * reported:.0f} ms after the kill"
     )
-    assert zl.load_settings().heartbeat_timeout < detection <= bound + own + 0.002
+    # the diagnostic gives ms to 0.1 (a loss 200.04 ms after the last beat reads 200.0); the watchdog's strict
+    # detection > timeout is checked unrounded in test_zenoh_link.py
+    assert zl.load_settings().heartbeat_timeout <= detection <= bound + own + 0.002
     n_at_report = len(rig.servo)
     for _ in range(20):
         rig.send(frame_inputs(k, sequence=k + 1))
