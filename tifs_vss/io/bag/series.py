@@ -77,21 +77,12 @@ def read_signals(
     ``start``/``end`` [s] select by that time. A name whose topic is not in the bag gives an empty series.
     FDR channels are read with names ``fdr:<signal>`` from the ``/fdr/channels`` table.
     """
-    import numpy as np
-
     reader = bag if isinstance(bag, BagReader) else BagReader(bag, progress=progress)
     panel = panel or patch_panel_mod.default()
     names = list(dict.fromkeys(names))
+    meta = {name: _signal_meta(name, panel) for name in names}
     plan: dict[str, list[tuple[str, list[str]]]] = {}
-    meta: dict[str, tuple[str, str, str, str]] = {}
-    for name in names:
-        if name.startswith("fdr:"):
-            from ...core.data.fdr import FDR_TOPIC
-
-            topic, field, unit, desc = FDR_TOPIC, name[4:], panel.signal(name[4:]).unit, "FDR channel"
-        else:
-            topic, field, unit, desc = resolve_signal(name, panel)
-        meta[name] = (topic, field, unit, desc)
+    for name, (topic, field, _unit, _desc) in meta.items():
         plan.setdefault(topic, []).append((name, field.split(".")))
     cols: dict[str, tuple[list, list, list]] = {n: ([], [], []) for n in names}
     foreign = ForeignTopics(reader, panel)
@@ -104,48 +95,73 @@ def read_signals(
         except Exception:  # a damaged payload (CDR) in an intact record: skipped and counted
             undecodable[msg.topic] = undecodable.get(msg.topic, 0) + 1
             continue
-        # the header stamp (sample time, sim time in lockstep; zero is frame 0's time, not "unknown" here,
-        # so one time base holds); the log time only for a type without a header
-        sec = leaves.get("header.stamp.sec")
-        t = sec + leaves["header.stamp.nanosec"] * 1e-9 if sec is not None else msg.log_time * 1e-9
+        t = _sample_time(leaves, msg)
         if (start is not None and t < start) or (end is not None and t >= end):
             continue
         frame = leaves.get("frame", -1)
         for name, path in plan[msg.topic]:
-            if name.startswith("fdr:"):
-                try:
-                    value = leaves["values"][leaves["names"].index(meta[name][1])]
-                except (ValueError, KeyError, IndexError):
-                    continue
-            else:
-                value = leaves.get(".".join(path))
-                if value is None:
-                    raise BagError(f"{reader.path}: {msg.topic} ({msg.type}) has no field {'.'.join(path)}")
-                if not isinstance(value, (int, float)):
-                    raise BagError(f"{reader.path}: {msg.topic} ({msg.type}) field {'.'.join(path)} is not a number")
+            value = _value(leaves, name, path, meta[name][1], reader, msg)
+            if value is None:
+                continue
             ts, vs, fs = cols[name]
             ts.append(t)
             vs.append(float(value))
             fs.append(frame)
     for topic, n in undecodable.items():
         reader.problems.append(f"{reader.path}: {n} message(s) of {topic} could not be decoded: skipped")
-    out = {}
-    for name in names:
-        ts, vs, fs = cols[name]
-        t = np.asarray(ts, dtype=float)
-        order = np.argsort(t, kind="stable")
-        topic, field, unit, desc = meta[name]
-        out[name] = Series(
-            name,
-            unit,
-            t[order],
-            np.asarray(vs, dtype=float)[order],
-            np.asarray(fs, dtype=np.int64)[order],
-            topic,
-            field,
-            desc,
-        )
-    return out
+    return {name: _series(name, cols[name], meta[name]) for name in names}
+
+
+def _signal_meta(name: str, panel: Any) -> tuple[str, str, str, str]:
+    """(topic, field, unit, description) of a signal name, an ``fdr:<signal>`` channel included."""
+    if name.startswith("fdr:"):
+        from ...core.data.fdr import FDR_TOPIC
+
+        return FDR_TOPIC, name[4:], panel.signal(name[4:]).unit, "FDR channel"
+    return resolve_signal(name, panel)
+
+
+def _sample_time(leaves: dict[str, Any], msg: BagMessage) -> float:
+    """The header stamp [s] (sample time, sim time in lockstep; zero is frame 0's time, not "unknown" here, so
+    one time base holds); the log time only for a type without a header."""
+    sec = leaves.get("header.stamp.sec")
+    return sec + leaves["header.stamp.nanosec"] * 1e-9 if sec is not None else msg.log_time * 1e-9
+
+
+def _value(leaves: dict[str, Any], name: str, path: list[str], field: str, reader: BagReader, msg: BagMessage):
+    """The number of signal ``name`` in a decoded message; None for an FDR channel the table does not carry
+    (BagError for a field the type lacks or one that is not a number)."""
+    if name.startswith("fdr:"):
+        try:
+            return leaves["values"][leaves["names"].index(field)]
+        except (ValueError, KeyError, IndexError):
+            return None
+    value = leaves.get(".".join(path))
+    if value is None:
+        raise BagError(f"{reader.path}: {msg.topic} ({msg.type}) has no field {'.'.join(path)}")
+    if not isinstance(value, (int, float)):
+        raise BagError(f"{reader.path}: {msg.topic} ({msg.type}) field {'.'.join(path)} is not a number")
+    return value
+
+
+def _series(name: str, col: tuple[list, list, list], meta: tuple[str, str, str, str]) -> Series:
+    """One signal's collected samples as a :class:`Series`, in time order (stable for equal times)."""
+    import numpy as np
+
+    ts, vs, fs = col
+    t = np.asarray(ts, dtype=float)
+    order = np.argsort(t, kind="stable")
+    topic, field, unit, desc = meta
+    return Series(
+        name,
+        unit,
+        t[order],
+        np.asarray(vs, dtype=float)[order],
+        np.asarray(fs, dtype=np.int64)[order],
+        topic,
+        field,
+        desc,
+    )
 
 
 def _leaves(msg: BagMessage) -> dict[str, Any]:
