@@ -1,33 +1,11 @@
-"""``tifs rig``: the hardware-in-the-loop rig against emulated servos, from one rig description.
+"""``tifs rig``: the hardware-in-the-loop rig against emulated servos, from one rig description (config/rig.yaml).
 
-``tifs rig --scenario <name> [--clock lockstep|realtime] [--servos emulated|zenoh[:endpoint]]``
-
-1. reads ``config/rig.yaml`` (nodes, executables, parameters, remappings, bring-up order) and the scenario;
-2. starts every node as its own OS process, running the executable ``ros2 run tifs_vss <exe>`` runs
-   (``<prefix>/lib/tifs_vss/<exe>`` through the ament index), each in a session of its own so that a
-   Ctrl-C reaches the rig alone and the rig stops the nodes in order; stdout and stderr go to a log per node;
-3. configures every node, then activates every node, through the standard lifecycle services, in the order
-   of the description (the frame master, the airframe, last; it holds at frame 0 until released). With a
-   recorder (:mod:`tifs_vss.rig.recorder`, started and ready before the nodes are brought up) no frame is published
-   before the recorder hears it: the frame master is activated (and publishes frame 0) only once the
-   recorder has matched every publisher of the recorded topics of the other nodes and sees every node, and
-   the graph is released only once it has matched the frame master's publishers too;
-4. waits until the graph is healthy: every node active, OK on ``/diagnostics`` and done with frame 0;
-5. engages (``/vss/engage``, ``at_frame`` from the scenario) -- refused unless every node is active --
-   and releases the frame master to fly the scenario, holding at its last frame;
-6. prints a following-error summary and the stick-force-to-servo latency, and says where its outputs went;
-7. stops cleanly: lets every node finish the last frame, disengages, SIGINT to every node, each exits with
-   status 0, none is left behind; then stops the recorder and reads its counts.
-
-If a node dies the rig trips the VSS (a dump from station "rig"), says which node died and how (exit status
-or signal) and exits with status 1; a trip of the safety trip during the run also ends it with status 1.
-Shutdown or any error always ends disengaged: every node leaves the VSS disengaged on its way out.
-A flight whose bag lost data (any frame from 0 to the last missing on a frame topic, or a recorder that
-failed) says so on its last line and ends with status 3 (:data:`DATA_LOST`) where it would have ended with 0,
-unless ``--allow-drops``.
-
-The same description (:mod:`tifs_vss.rig.description`) generates ``launch/rig.launch.py`` and the graph
-picture ``docs/graph.md`` (:mod:`tifs_vss.rig.generated`), so the three cannot drift.
+It starts the nodes in the processes of the description's layout with the recorder beside them, brings each
+through its lifecycle (the frame master last, once the recorder hears every topic), runs the pre-flight check,
+engages at the scenario's frame, flies it in lockstep or real time, reports the model-following errors
+(report Section V) and the stick-to-servo latency, and stops every node disengaged. Exit status: 0 flown,
+1 a trip or a dead node, 2 bad configuration, 3 (:data:`DATA_LOST`) flown but the bag lost data, 130 Ctrl-C.
+Each step and its rules: docs/nodes_and_rig.md, The rig.
 """
 
 from __future__ import annotations

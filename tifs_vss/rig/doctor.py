@@ -1,37 +1,11 @@
 """``tifs doctor``: the pre-flight check of the VSS graph, each failure shown with its fix.
 
-Two groups of checks. ``tifs rig`` runs both after bring-up, before it engages (a value out
-of a parameter's range has by then already stopped its node, with its own line and status 2); ``tifs doctor``
-runs both against a graph that is up (or ``--static`` only, nothing started).
-
-**Static** (files only, nothing started):
-
-* every configuration file the graph reads loads through its own loader (the one the nodes use), so a bad
-  value stops here with its one line (file, key, value, expected) instead of in a node's configure;
-* parameters are sane: every key of ``config/nodes.yaml``, of the rig description and of ``--param`` is a
-  parameter the node declares (ROS ignores an undeclared one silently: a misspelt ``stall_timout`` would
-  pass unnoticed), in its range, and the cross-parameter rules hold (the safety trip's frame watchdog longer
-  than the lockstep stall);
-* the safety-trip configuration covers every servo and structural limit: travel, hinge moment and failure of
-  each servo channel (Table 4.1), the servo link, the structural and flight-envelope monitors of eqs. (3.14)
-  to (3.19), (3.22), (4.19) and the load-factor envelope, data age on every input, and supervision of every
-  node of the rig.
-
-**Graph** (rclpy graph introspection; no message is sent to the nodes):
-
-* every node of the rig is active (lifecycle ``get_state``);
-* QoS is compatible on every patch-panel link (``rclpy.qos.qos_check_compatible`` for every publisher and
-  subscription pair; each publisher offers the patch panel's reliability and durability);
-* message type hashes agree (RIHS01 ``topic_type_hash`` of every endpoint, rclpy's
-  ``get_publishers_info_by_topic``, against the type description installed here), and each topic has its
-  source node as its only publisher;
-* parameters are sane on the running nodes (``get_parameters``: range, and one frame rate and scenario for all);
-* the clock mode is consistent: one ``clock_mode`` and one ``use_sim_time`` for every node, and a ``/clock``
-  publisher when any node uses sim time.
-
-Exit status: 0 all passed (warnings allowed), 1 a check of the graph failed, 2 a configuration or parameter error
-in the files (the rig's status for the same errors). The command is :mod:`tifs_vss.cli.doctor`; ``tifs rig`` calls
-the checks here.
+Static checks (files only): every configuration loads through its own loader, every parameter is declared and
+in range, and the safety trip covers every servo and structural limit (Table 4.1; eqs. (3.14) to (3.19), (3.22),
+(4.19)). Graph checks (rclpy introspection, no message sent): every node active, QoS compatible on every
+patch-panel link, type hashes alike, one publisher per topic, one clock mode. ``tifs rig`` runs both before it
+engages; the command is :mod:`tifs_vss.cli.doctor`. The checks, their fixes and exit statuses:
+docs/reliability.md, section 3.
 
 Late imports, for start-up time (``tifs --help`` loads every command): rclpy (the node classes, QoS and parameter
 services), the bag's type hashes and gain synthesis, where a check needs them.

@@ -1,28 +1,11 @@
-"""``tifs record``: record patch-panel topics to a rosbag2 MCAP bag, crash-safe, with the FDR channel table.
+"""``tifs record``: record patch-panel topics to a rosbag2 MCAP bag, crash-safe, with the flight-data-recorder
+channel table of report Section VIII (``--fdr``, :mod:`tifs_vss.core.data.fdr`).
 
-The recorder is an rclpy node with one ``raw=True`` subscription per selected topic (config/patch_panel.yaml,
-QoS per its table), so it writes the CDR bytes exactly as they arrived, with the DDS receive time as the log
-time and the source time as the publish time, as rosbag2 does. It counts every message received and written
-per topic and the frames missing (every frame-synchronous tifs_msgs message carries its frame counter): every
-frame from 0 to the last frame of the frame master's state (``/tifs/state``) is expected on every frame topic
-that carried a message, so frames missing before a topic's first message (a recorder that matched late) or
-after its last count as much as a gap between two messages; it prints them at the end. With ``--use-sim-time``
-(the rig sets it in lockstep, as ``ros2 bag record --use-sim-time`` would) the log time is simulated time: the
-sample stamp of the message (every tifs_msgs frame message carries ``header.stamp = t_k``), or for a message
-without one the latest stamp seen, so a 10-s lockstep flight spans 10 s in a viewer, not the wall time the
-graph took to fly it. SIGINT and SIGTERM stop it cleanly: the bag is closed with its summary and
-``metadata.yaml``. After a kill -9, ``tifs record --recover <bag>`` makes the bag valid again (see
-:func:`tifs_vss.io.bag.recover`).
-
-Its first line on stdout is the ready line (``tifs record: recording ...``: every subscription exists); after
-it, each time they change, it reports how many publishers each of its subscriptions has matched and which
-nodes it sees in the graph (``tifs-record-graph: {...}``): the rig flies no frame before the recorder has
-matched every publisher of every recorded topic.
-
-With ``--fdr`` it also writes the flight-data-recorder channel table (report Section VIII;
-:mod:`tifs_vss.core.data.fdr`) on ``/fdr/channels`` alongside the full-rate topics.
-
-For the rig: :func:`start_recorder` runs it as a process and returns a :class:`RecorderProcess`.
+An rclpy node with one raw subscription per topic: it writes the CDR bytes as they arrived, counts the frames
+missing on every frame topic, reports what it has matched (the rig flies no frame before it hears every topic)
+and closes the bag on SIGINT or SIGTERM. For the rig, :func:`start_recorder` runs it as a process and returns a
+:class:`RecorderProcess`. Its counts, its output lines, log times in sim time and recovery after a kill -9:
+docs/data.md, Recording.
 """
 
 from __future__ import annotations

@@ -1,26 +1,10 @@
 """``tifs replay <bag>``: republish recorded topics onto DDS, so nodes can be re-run against recorded data.
 
-Two modes:
-
-- **Timed** (default): every message goes out at its recorded log-time spacing divided by ``--rate``,
-  between ``--start`` and ``--end`` [s from the first message], for the selected topics, as the raw CDR bytes
-  that were recorded (exact, no re-encoding), with the recorded QoS. ``--clock`` also publishes ``/clock``
-  from the messages' header stamps, for nodes on sim time.
-- **Lockstep** (``--lockstep``), as fast as the consumer allows: the messages are grouped by their frame
-  counter (every frame-synchronous tifs_msgs message carries one); frame k is published, then the replayer
-  waits until the consumer has published its output of frame k (a message with ``frame >= k`` on
-  ``--wait-topic``, e.g. the safety trip's ``/vss/status``) before it publishes frame k+1. The consumer's
-  own recorded topic is not republished. This is the frame protocol of docs/architecture.md, so a node
-  re-run in lockstep sees exactly the inputs, in the order, that it saw in the run.
-
-**Re-running the safety trip** (``--vss-requests``, lockstep): the services a station called in the flight
-(engage, the dump button, reset) are not on any topic, but the recorded ``/vss/status`` shows what they did.
-:func:`recorded_requests` reads them back from it -- engagement at the first engaged frame, a dump at the
-frame it latched (cause ``CAUSE_DUMP``), a reset at the frame the latch cleared -- and the replayer calls
-the same services of the fresh node between the same frames (station ``test_engineer``). A limit trip is not
-a request: the node under test must find it again in the data, which is the point.
-
-Use as a function: :func:`replay` (in-process) returns a :class:`ReplayResult`.
+Timed (the recorded spacing over ``--rate``, the recorded CDR bytes and QoS, ``/clock`` on request) or lockstep
+(frame k, then wait for the consumer's output of frame k on ``--wait-topic``: the frame protocol of
+docs/architecture.md). ``--vss-requests`` calls the flight's engage, dump and reset requests again between the
+same frames, read back from the recorded ``/vss/status`` (:func:`recorded_requests`). In code, :func:`replay`
+returns a :class:`ReplayResult`. Both modes and what was measured: docs/data.md, Replay.
 """
 
 from __future__ import annotations
