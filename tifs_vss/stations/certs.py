@@ -1,23 +1,8 @@
 """`tifs certs --out <dir>`: a development certificate set for the Zenoh links (mutual TLS).
 
-One certificate authority and one certificate per station of the rig:
-
-| role        | common name (ACL subject) | files                          |
-|-------------|---------------------------|--------------------------------|
-| `vss`       | `tifs-vss`                | `vss.pem`, `vss.key`           |
-| `servo_box` | `tifs-servo-box`          | `servo_box.pem`, `servo_box.key` |
-| `ground`    | `tifs-ground`             | `ground.pem`, `ground.key`     |
-
-plus `ca.pem` (the trust anchor every station gets) and `ca/ca.key` (the CA's private key, which stays on
-the machine that issues certificates). Every station certificate carries both extended key usages
-(serverAuth, clientAuth), because a Zenoh peer both listens and connects, and subject alternative names
-for its common name, ``localhost``, ``127.0.0.1`` and the hosts given with ``--<role>-host``, because the
-connecting side verifies the listener's name (``verify_name_on_connect``). The common names are what the
-access-control subjects of ``config/zenoh/*.json5`` match, so they are fixed.
-
-Keys are ECDSA P-256 (accepted by rustls, which Zenoh uses), PKCS#8 PEM, created with mode 0600 (never
-readable by others, not even for a moment). Made with the ``cryptography`` package. Keys are random, so two
-runs give different sets; a development set is for a lab, not for an aircraft.
+One certificate authority and one ECDSA P-256 certificate per station (``vss``, ``servo_box``, ``ground``), keys
+created with mode 0600, made with the ``cryptography`` package. The common names, files, extended key usages
+and subject alternative names, and why the names are fixed: docs/zenoh.md, Security model.
 """
 
 from __future__ import annotations

@@ -1,23 +1,10 @@
-"""`tifs ground`: the ground station. Subscribes over Zenoh to the telemetry downlink, shows a live strip chart
-and records what it receives as a rosbag2 MCAP bag (docs/zenoh.md).
+"""`tifs ground`: the ground station, the modern form of the report's quick look (Section VIII: "any 8 of the 58
+channels ... on the strip chart").
 
-The modern form of the report's quick look (Section VIII): "any 8 of the 58 channels ... on the strip chart".
-The downlink (:mod:`tifs_vss.nodes.telemetry_downlink`) sends ``tifs_msgs/SignalSample`` on
-``tifs/<rig>/telemetry``; the station
-
-* draws a **terminal strip chart** (one row per channel: name, value, unit and a trace of the last
-  ``--history`` seconds), redrawn a few times a second when stdout is a terminal, a status line otherwise;
-* serves a **web strip chart** on ``127.0.0.1`` only (``--web [PORT]``): stdlib ``http.server``, one page of
-  HTML and JavaScript drawing on a canvas, polling ``/data.json`` for new samples; no external assets;
-* **records** every sample as received (the CDR bytes, unchanged) into a bag (``--record DIR``) on topic
-  ``/ground/telemetry`` with the receive time as log time and the sample's stamp as publish time, through
-  :class:`tifs_vss.io.bag.BagWriter` (readable by ``ros2 bag``, rosbags and Foxglove);
-* counts what it gets: samples, refused payloads, gaps in the frame sequence (samples the link lost);
-* offers the same live **Foxglove** view of the downlink as the rig's (``--foxglove [PORT]``, 127.0.0.1):
-  ``/ground/telemetry`` with its ros2msg schema (:mod:`tifs_vss.stations.foxglove_bridge`).
-
-The station may join and leave at any time: it only subscribes, and the downlink never waits for it.
-Units come from the patch panel (``config/patch_panel.yaml``), channel names from the samples.
+It subscribes over Zenoh to the telemetry downlink (:mod:`tifs_vss.nodes.telemetry_downlink`), draws a terminal
+or web strip chart (127.0.0.1 only, no external assets), records the samples as received into a rosbag2 MCAP
+bag, counts the samples the link lost and offers a live Foxglove view. It only subscribes, so it may join and
+leave at any time. Its views, bag and counts: docs/zenoh.md, The ground downlink.
 """
 
 from __future__ import annotations

@@ -1,16 +1,10 @@
 """`tifs servo-box`: the servo emulation as a process of its own on the servo host, talking over Zenoh only.
 
-The box runs the same core block as the graph's ``servo_emulator`` node,
-:class:`tifs_vss.core.blocks.servo.ServoEmulator` (Table 4.1), built by the same factory, where the servo
-amplifiers would be, through the same step function (:func:`tifs_vss.core.sim.batch.servo_emulator_step`), with
-no DDS and no ROS runtime. Each ``servo/enable`` of
-frame k from the VSS side's ``zenoh_servo_bridge`` steps it once and ``servo/state`` of frame k goes back
-(key expressions: :mod:`tifs_vss.io.zenoh_link`). When the VSS link is lost or falls silent, the box steps on its
-own clock with no engage-enable, so the block's own heartbeat logic hands the surfaces to the safety pilot;
-the box adds no fail-safe logic of its own.
-
-Output: a line per event (``--json``: JSON lines) and a status line every ``--status-period`` seconds.
-SIGINT/SIGTERM stop the box cleanly. Design notes (order of effects, fail-safe time): docs/zenoh.md.
+The box steps the graph's own servo block (:class:`tifs_vss.core.blocks.servo.ServoEmulator`, Table 4.1, from
+the same factory, through :func:`tifs_vss.core.sim.batch.servo_emulator_step`) once per ``servo/enable`` of
+frame k and sends ``servo/state`` of frame k back. Without the VSS link it steps on its own clock with no
+engage-enable, so the block's own heartbeat logic hands the surfaces to the safety pilot. Order of effects and
+fail-safe times: docs/zenoh.md, Design notes.
 """
 
 from __future__ import annotations

@@ -1,18 +1,8 @@
 """What the evaluation cockpit's instruments show, from the graph's records (no rclpy: tested directly).
 
-The USAF PIFAX panel of Figure 8.2 (Section VIII), driven through the MF-RF patch panel "either from the TIFS
-sensors directly or that from the computed model being evaluated":
-
-* attitude director indicator: pitch, roll, turn rate and the two steering needles;
-* Mach / true-airspeed indicator with the digital indicated-airspeed readout the report describes ("altered
-  to provide a digital readout of indicated airspeed");
-* altimeter; vertical velocity with the radar altitude above the simulated ground ("sandwich type");
-* horizontal situation indicator (heading); sideslip meter; accelerometer at the pilot station (-2 to +4 g);
-* four engine instruments per engine -- percent thrust, percent rpm, EGT and fuel flow -- "all connected to
-  the model thrust signal": every one shows the model's thrust as a percentage of its maximum;
-* the lights: marker beacon, touchdown, the green ENGAGE light, and the disengage warning.
-
-Everything is SI in, display units out (deg, kt, ft, ft/min, g, lb, percent).
+The USAF PIFAX panel of Figure 8.2 (Section VIII), driven through the MF-RF patch panel from the TIFS's sensors
+or the computed model; SI in, display units out (deg, kt, ft, ft/min, g, lb, percent). Each instrument and
+light: docs/cockpit.md, The evaluation cockpit.
 """
 
 from __future__ import annotations

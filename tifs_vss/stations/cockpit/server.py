@@ -1,18 +1,10 @@
-"""``tifs cockpit``: the evaluation cockpit's server on 127.0.0.1, between the running graph and the page.
+"""``tifs cockpit``: the evaluation cockpit's server (Section VIII) on 127.0.0.1, between the graph and the page.
 
-An aiohttp application (one page, its static assets shipped in ``tifs_vss/stations/cockpit/static``, nothing from the
-internet) and one WebSocket per page:
-
-* **to the page**, ``display_rate`` times a second (config/cockpit.yaml): the instruments of the newest frame
-  of the source the MF-RF switch selects (``/model/state`` or ``/tifs/state`` with ``/tifs/air_data``), the
-  model's thrust, the VSS status (lights, warning, trip cause), the controls (``/cockpit/controls``,
-  ``/cockpit/pilot_forces``) and the rig's view of the pilot link (pilot_source's diagnostics);
-* **from the page**: its pilot forces (published on ``/cockpit/pilot_input`` for pilot_source, which puts them
-  into ``pilot[k]``: the feel system's gradients, breakout and bobweight act on them), the MF-RF switch, and
-  the safety pilot's DISENGAGE button, which calls ``/vss/disengage`` (station ``safety_pilot``): the same dump
-  path as the rig's, latched until a reset.
-
-The graph side listens with raw subscriptions and decodes only what it sends, at the display rate.
+An aiohttp application (one page, its assets shipped in ``static/``, nothing from the internet) with one
+WebSocket per page: to the page, at ``display_rate``, the instruments of the source the MF-RF switch selects,
+the VSS status and the controls; from the page, the pilot forces (``/cockpit/pilot_input``), the MF-RF switch
+and the safety pilot's DISENGAGE (``/vss/disengage``). The graph side listens with raw subscriptions and
+decodes only what it sends. Details: docs/cockpit.md.
 """
 
 from __future__ import annotations
