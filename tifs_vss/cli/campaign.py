@@ -1,17 +1,7 @@
 """``tifs campaign FILE``: a Monte Carlo campaign of batch-simulator flights (:mod:`tifs_vss.core.sim.campaign`) on
-``dask.distributed``, streamed to a store, resumable, summarized with its exceedance plots.
+``dask.distributed``, streamed to a store, resumable, summarized with its exceedance plots (report Section 4.4.4).
 
-Examples::
-
-    tifs campaign config/campaigns/rice_section_4_4_4.yaml                  # a LocalCluster of 2 workers
-    tifs campaign grid.yaml --workers 1 -o out/campaign/grid
-    tifs campaign grid.yaml --scheduler tcp://10.0.0.5:8786                  # a running cluster
-    tifs campaign grid.yaml --serial                                         # no Dask: the oracle
-
-The rows go to ``DIR/results.jsonl`` (one JSON object a line) as each task finishes; run the same command
-again after an interrupt and only the tasks not in the store are flown. Then ``DIR/summary.json``,
-``DIR/summary.html`` and ``DIR/exceedances.png``. Exit status: 0 every task flown, 1 a task failed or was
-lost, 2 bad input (one line), 130 interrupted (the store keeps what finished).
+Examples, the store, resuming and the exit statuses: docs/batch.md, `tifs campaign`.
 """
 
 from __future__ import annotations

@@ -1,23 +1,8 @@
 """``tifs gains``: synthesize, show, compare and write model-following gain sets (AFFDL-TR-72-39 Sections V, VI).
 
-Examples::
-
-    tifs gains --synthesize --condition conditions/landing_approach_island.yaml
-    tifs gains --synthesize --condition conditions/landing_approach_island.yaml --json
-    tifs gains --synthesize --condition conditions/landing_approach_island.yaml \\
-        --compare gains/landing_approach_island.yaml -o config/gains/synthesized_landing_approach_island.yaml
-    tifs gains --synthesize --altitude 10000ft --airspeed 135kt --airspeed-kind ias --fowler-flap 30deg \\
-        --fix direct_lift_flap=17deg --longitudinal-form equations_of_motion
-    tifs gains --synthesize --condition conditions/section_3_3_glide_slope.yaml --model models/bomber_table_3_1.yaml
-    tifs gains --show gains/phase_ii.yaml
-
-``--synthesize`` trims the TIFS at the condition (matching the model's angle of attack with the direct-lift flaps
-if ``--model`` is given), linearizes it and computes the feedforward (eq. 2.34, lumped as in Tables 5.1 and 5.3,
-or the equations-of-motion form 5.2-5.4), the gust compensation (6.3) and the feedback (designed with the
-report's loop structure, full-state LQR with ``--feedback lqr``, or copied from a gain file with ``--feedback
-FILE``), and prints the closed-loop eigenvalues at the condition. Flags override the
-condition file; values take a unit (``5000ft``, ``135kt``, ``-3deg``), bare numbers use ft, kt and deg.
-Exit status: 0 done; 1 no converged trim or an unstable closed loop; 2 bad input (one line naming what is wrong).
+``--synthesize`` trims the TIFS at the condition, linearizes it and computes the feedforward (eq. 2.34), the
+gust compensation (6.3) and the feedback, and prints the closed-loop eigenvalues. Examples, options and exit
+statuses: docs/model_following.md, `tifs gains`.
 """
 
 from __future__ import annotations

@@ -1,20 +1,8 @@
 """``tifs plan``: can the TIFS simulate this aircraft, and over what envelope? (AFFDL-TR-72-39, III and IV)
 
-Examples::
-
-    tifs plan --model models/bomber_table_3_1.yaml --condition conditions/section_3_3_190kt_sea_level.yaml
-    tifs plan --model models/bomber_table_3_1.yaml --altitude 0ft --airspeed 190kt --airspeed-kind eas --out plan
-    tifs plan --model models/bomber_table_3_1.yaml --condition conditions/section_3_3_190kt_sea_level.yaml --json
-    tifs plan ... --quick                 # the report's method only (no 6-DOF trim sweeps)
-    tifs plan ... --monte-carlo           # exceedance rates measured with the batch simulator beside Rice's
-    tifs plan ... --verify                # fly the batch simulator at each predicted edge and just beyond it
-    tifs plan ... --monte-carlo --verify --workers 2      # both on a Dask LocalCluster of 2 workers
-    tifs plan ... --monte-carlo --scheduler tcp://host:8786   # on a running Dask cluster
-
-The analysis is :mod:`tifs_vss.core.planner` (docs/planner.md); this module reads the inputs, writes the
-report -- ``<out>/plan.html`` with PNG figures in ``<out>/figures/`` and ``<out>/plan.json`` (SI values and the
-shown ones) -- and prints a summary. Flags override the condition file, as in ``tifs trim``. Exit status: 0
-planned, 1 a section could not be computed (its error is in the report), 2 bad input (one line naming it).
+The analysis is :mod:`tifs_vss.core.planner`; this module reads the inputs, writes the report (``plan.html``
+with PNG figures, ``plan.json``) and prints a summary. Examples, the report's files and the exit statuses:
+docs/planner.md.
 """
 
 from __future__ import annotations

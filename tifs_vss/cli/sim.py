@@ -1,21 +1,8 @@
 """``tifs sim``: fly scenarios through the closed loop in one process, no ROS (:mod:`tifs_vss.core.sim.batch`).
 
-Examples::
-
-    tifs sim --scenario elevator_step
-    tifs sim --scenario elevator_step aileron_step maneuvering -o bags/sim/
-    tifs sim --scenario config/scenarios/throttle_step.yaml --seed 7 --rate 200 --json
-    tifs sim --scenario rudder_doublet_flight_1 --ensemble 64
-    tifs sim --all
-
-For each scenario it prints the run (frames, rate, seed, gains, engagement), any safety trip, and the
-following-error summary: RMS and peak errors in q, theta, alpha, n_z, p, phi, beta and r over the frames the
-law flew engaged, next to the model's own peak excursion from its engage values; then the speed (frames per
-second of wall time and the factor over real time). ``-o/--out DIR`` writes ``DIR/<scenario>/``, the bag format of
-the recorder (:mod:`tifs_vss.io.bag`: rosbag2 MCAP, every patch-panel topic, stamped in simulated time).
-
-Exit status: 0 every run flew without a trip, 1 a run tripped or never engaged, 2 bad input (one line
-naming what is wrong).
+For each scenario (the Figure 5.1 to 5.7 inputs of report Section V, and more) it prints the run, any safety
+trip and the following-error summary over the engaged frames, and with ``-o/--out DIR`` writes the recorder's
+bag format (:mod:`tifs_vss.io.bag`). Options, output and exit statuses: docs/batch.md.
 """
 
 from __future__ import annotations
