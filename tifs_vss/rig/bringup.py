@@ -1,33 +1,11 @@
-"""``tifs rig``: the hardware-in-the-loop rig against emulated servos, from one rig description.
+"""``tifs rig``: the hardware-in-the-loop rig against emulated servos, from one rig description (config/rig.yaml).
 
-``tifs rig --scenario <name> [--clock lockstep|realtime] [--servos emulated|zenoh[:endpoint]]``
-
-1. reads ``config/rig.yaml`` (nodes, executables, parameters, remappings, bring-up order) and the scenario;
-2. starts every node as its own OS process, running the executable ``ros2 run tifs_vss <exe>`` runs
-   (``<prefix>/lib/tifs_vss/<exe>`` through the ament index), each in a session of its own so that a
-   Ctrl-C reaches the rig alone and the rig stops the nodes in order; stdout and stderr go to a log per node;
-3. configures every node, then activates every node, through the standard lifecycle services, in the order
-   of the description (the frame master, the airframe, last; it holds at frame 0 until released). With a
-   recorder (:mod:`tifs_vss.rig.recorder`, started and ready before the nodes are brought up) no frame is published
-   before the recorder hears it: the frame master is activated (and publishes frame 0) only once the
-   recorder has matched every publisher of the recorded topics of the other nodes and sees every node, and
-   the graph is released only once it has matched the frame master's publishers too;
-4. waits until the graph is healthy: every node active, OK on ``/diagnostics`` and done with frame 0;
-5. engages (``/vss/engage``, ``at_frame`` from the scenario) -- refused unless every node is active --
-   and releases the frame master to fly the scenario, holding at its last frame;
-6. prints a following-error summary and the stick-force-to-servo latency, and says where its outputs went;
-7. stops cleanly: lets every node finish the last frame, disengages, SIGINT to every node, each exits with
-   status 0, none is left behind; then stops the recorder and reads its counts.
-
-If a node dies the rig trips the VSS (a dump from station "rig"), says which node died and how (exit status
-or signal) and exits with status 1; a trip of the safety trip during the run also ends it with status 1.
-Shutdown or any error always ends disengaged: every node leaves the VSS disengaged on its way out.
-A flight whose bag lost data (any frame from 0 to the last missing on a frame topic, or a recorder that
-failed) says so on its last line and ends with status 3 (:data:`DATA_LOST`) where it would have ended with 0,
-unless ``--allow-drops``.
-
-The same description (:mod:`tifs_vss.rig.description`) generates ``launch/rig.launch.py`` and the graph
-picture ``docs/graph.md`` (:mod:`tifs_vss.rig.generated`), so the three cannot drift.
+It starts the nodes in the processes of the description's layout with the recorder beside them, brings each
+through its lifecycle (the frame master last, once the recorder hears every topic), runs the pre-flight check,
+engages at the scenario's frame, flies it in lockstep or real time, reports the model-following errors
+(report Section V) and the stick-to-servo latency, and stops every node disengaged. Exit status: 0 flown,
+1 a trip or a dead node, 2 bad configuration, 3 (:data:`DATA_LOST`) flown but the bag lost data, 130 Ctrl-C.
+Each step and its rules: docs/nodes_and_rig.md, The rig.
 """
 
 from __future__ import annotations
@@ -540,33 +518,7 @@ class Rig:
         old = signal.signal(signal.SIGINT, lambda *_: self.stop_requested.set())
         old_term = signal.signal(signal.SIGTERM, lambda *_: self.stop_requested.set())
         try:
-            self.start()
-            self.start_recording()
-            if self.views is not None:
-                self.views.start(self.say, self.out_dir / "logs", self.env)
-            self.bring_up()
-            try:
-                self._wait(
-                    "a healthy graph (every node active, OK, done with frame 0)",
-                    self.healthy,
-                    self.desc.timeouts["healthy"],
-                )
-            except RigError as exc:
-                raise RigError(f"{exc}:\n{self.unhealthy_report()}", exc.status) from None
-            self.say("graph healthy at frame 0")
-            self.preflight()
-            if self.views is not None:
-                self.views.before_engage(self)
-            self.engage()
-            self.release(self.scenario.n_frames - 1)
-            self.say(f"flying {self.scenario.name}: {self.scenario.n_frames} frames at {self.scenario.frame_rate:g} Hz")
-            t0 = time.monotonic()
-            self.fly()
-            summary["wall_time_s"] = time.monotonic() - t0
-            self.finish_last_frame()
-            summary["flight_monotonic_s"] = [t0, time.monotonic()]  # CLOCK_MONOTONIC, one clock for the host
-            if self.trip is not None:
-                status = 1
+            status = self._fly_scenario(summary)
         except KeyboardInterrupt:
             self.say("interrupted: stopping")
             status = 130
@@ -583,29 +535,68 @@ class Rig:
             status = 2
         finally:
             try:
-                if self.client is not None and status not in (2,):
-                    if status == 0:
-                        self._disengage_quietly()
-                    elif self.trip is None:
-                        self.dump("end of run")
-                    time.sleep(0.2)
-                if self.client is not None:
-                    summary["diagnostics"] = {n: self.client.diagnostic(n) for n in self.node_names()}
-                if self.monitor is not None:
-                    summary["following_errors"] = self.monitor.following_summary()
-                    summary["latency"] = self.monitor.latency_summary()
-                    summary["status_history"] = [
-                        {"frame": s.frame, "state": s.state, "cause": s.cause, "message": s.message}
-                        for s in self.monitor.status_history
-                    ]
-                self.stop()
-                rec = self.stop_recording()
-                if rec is not None:
-                    summary["bag"] = str(rec.bag)
-                    summary["recorder"] = {"status": rec.returncode, "dropped": rec.dropped, "losses": rec.losses()}
+                self._wind_down(status, summary)
             finally:
                 signal.signal(signal.SIGINT, old)
                 signal.signal(signal.SIGTERM, old_term)
+        return self._conclude(status, summary)
+
+    def _fly_scenario(self, summary: dict[str, Any]) -> int:
+        """Start, bring up, check, engage and fly the scenario to its last frame; 1 if the VSS tripped, else 0."""
+        self.start()
+        self.start_recording()
+        if self.views is not None:
+            self.views.start(self.say, self.out_dir / "logs", self.env)
+        self.bring_up()
+        try:
+            self._wait(
+                "a healthy graph (every node active, OK, done with frame 0)",
+                self.healthy,
+                self.desc.timeouts["healthy"],
+            )
+        except RigError as exc:
+            raise RigError(f"{exc}:\n{self.unhealthy_report()}", exc.status) from None
+        self.say("graph healthy at frame 0")
+        self.preflight()
+        if self.views is not None:
+            self.views.before_engage(self)
+        self.engage()
+        self.release(self.scenario.n_frames - 1)
+        self.say(f"flying {self.scenario.name}: {self.scenario.n_frames} frames at {self.scenario.frame_rate:g} Hz")
+        t0 = time.monotonic()
+        self.fly()
+        summary["wall_time_s"] = time.monotonic() - t0
+        self.finish_last_frame()
+        summary["flight_monotonic_s"] = [t0, time.monotonic()]  # CLOCK_MONOTONIC, one clock for the host
+        return 1 if self.trip is not None else 0
+
+    def _wind_down(self, status: int, summary: dict[str, Any]) -> None:
+        """However the run ended: leave the VSS disengaged, collect the nodes' diagnostics and the monitor's
+        summaries, stop every process and the recorder."""
+        if self.client is not None and status not in (2,):
+            if status == 0:
+                self._disengage_quietly()
+            elif self.trip is None:
+                self.dump("end of run")
+            time.sleep(0.2)
+        if self.client is not None:
+            summary["diagnostics"] = {n: self.client.diagnostic(n) for n in self.node_names()}
+        if self.monitor is not None:
+            summary["following_errors"] = self.monitor.following_summary()
+            summary["latency"] = self.monitor.latency_summary()
+            summary["status_history"] = [
+                {"frame": s.frame, "state": s.state, "cause": s.cause, "message": s.message}
+                for s in self.monitor.status_history
+            ]
+        self.stop()
+        rec = self.stop_recording()
+        if rec is not None:
+            summary["bag"] = str(rec.bag)
+            summary["recorder"] = {"status": rec.returncode, "dropped": rec.dropped, "losses": rec.losses()}
+
+    def _conclude(self, status: int, summary: dict[str, Any]) -> int:
+        """The exit status after the run (a node that did not exit cleanly: 1; a lossy bag: DATA_LOST, unless
+        --allow-drops), with the summary written and reported."""
         summary["exit_codes"] = self.exit_codes
         summary["processes"] = {name: list(c.nodes) for name, c in self.children.items()}
         summary["scheduling"] = self.scheduling.note or "normal (lockstep, or realtime.scheduling none)"
