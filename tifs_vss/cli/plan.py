@@ -393,11 +393,17 @@ def _structural(ax, st, _report, _extras) -> None:
             fontsize=6,
             color="0.4",
         )
-    ax.set(
-        xlabel="frequency [Hz]",
-        ylabel="largest sinusoidal Delta n [g]",
-        title="Acceleration capability vs frequency (4.26), (4.27); Table 9.2 modes",
+    _log_axes(
+        ax,
+        "frequency [Hz]",
+        "largest sinusoidal Delta n [g]",
+        "Acceleration capability vs frequency (4.26), (4.27); Table 9.2 modes",
     )
+
+
+def _log_axes(ax, xlabel: str, ylabel: str, title: str) -> None:
+    """Labels, a grid on the major and minor ticks of a log axis, and the legend."""
+    ax.set(xlabel=xlabel, ylabel=ylabel, title=title)
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=7)
 
@@ -423,13 +429,12 @@ def _rice(ax, rc, _report, extras: dict[str, Any]) -> None:
                 )
         ax.plot([], [], "ko", label="Monte Carlo (batch simulator)")
     ax.set_ylim(1e-7, 10)
-    ax.set(
-        xlabel="|control rate| level [deg/s]",
-        ylabel="exceedances per second, 2N",
-        title="Control-rate exceedances in turbulence (4.28)",
+    _log_axes(
+        ax,
+        "|control rate| level [deg/s]",
+        "exceedances per second, 2N",
+        "Control-rate exceedances in turbulence (4.28)",
     )
-    ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=7)
 
 
 # (section, PNG name, figure size [in], drawing function), in the report's order
