@@ -1,6 +1,9 @@
 # PYTHON_ARGCOMPLETE_OK
 """The ``tifs`` command: one module per subcommand, named as the command, and the helpers they share.
-Each has ``HELP``, ``add_arguments(parser)`` and ``run(args) -> int``; completion by argcomplete."""
+Each has ``HELP``, ``add_arguments(parser)`` and ``run(args) -> int``; completion by argcomplete.
+
+The scenario names are imported only when the shell asks for completions.
+"""
 
 from __future__ import annotations
 
@@ -12,6 +15,7 @@ from importlib import metadata
 
 import argcomplete
 
+from ..core.contract.config import ConfigError
 from ..io import dds_transport
 
 # subcommand -> module, in the order a user meets them
@@ -89,8 +93,6 @@ def build_parser(only: str | None = None) -> tuple[argparse.ArgumentParser, dict
 
 
 def main(argv: list[str] | None = None) -> int:
-    from ..core.contract.config import ConfigError
-
     argv = sys.argv[1:] if argv is None else list(argv)
     dds_transport.use_project_transport()  # before any participant: the rig's, the recorder's, its children's
     completing = "_ARGCOMPLETE" in os.environ

@@ -2,6 +2,8 @@
 ``dask.distributed``, streamed to a store, resumable, summarized with its exceedance plots (report Section 4.4.4).
 
 Examples, the store, resuming and the exit statuses: docs/batch.md, `tifs campaign`.
+
+matplotlib is imported by the plot, to keep it out of every ``tifs`` command's start-up.
 """
 
 from __future__ import annotations
