@@ -9,7 +9,11 @@ import math
 
 import numpy as np
 
-from helpers.two_host import FlightResult
+from helpers.two_host import CHANNELS, FlightResult
+from tifs_vss.core.contract import patch_panel
+
+# the downlink samples frame k once each of its channels' topics has published frame k
+DOWNLINK_TOPICS = tuple(dict.fromkeys(patch_panel.default().signal(name).topic for name in CHANNELS.split(",")))
 
 OUTAGE_LEAD = 1.0  # [s] a sample made this long before a ground-link outage may still be queued when it starts
 
@@ -17,8 +21,10 @@ OUTAGE_LEAD = 1.0  # [s] a sample made this long before a ground-link outage may
 def ground_accounting(r: FlightResult, outages: list[dict] = (), disturbed_at: float = math.inf) -> dict:
     """Every telemetry sample the ground station should have, against what its bag holds.
 
-    Expected: every even frame (decimation 2) from 0 to the rig's last frame. A frame is made when the rig
-    published its /tifs/state (the downlink's trigger), on the wall clock of the faults. Two causes of loss
+    Expected: every even frame (decimation 2) from 0 to the rig's last frame. A frame is made when the last
+    of the downlink's topics published it (/tifs/state, the model's state, the servo states: the servo states of
+    a frame come back over the servo link), on the wall clock of the faults; a frame one of whose topics never
+    published it was never made whole. Two causes of loss
     are allowed, and each is counted exactly:
 
     * lost on the ground link: samples the downlink sent that the station never received, only when a
@@ -34,8 +40,8 @@ def ground_accounting(r: FlightResult, outages: list[dict] = (), disturbed_at: f
     after the disturbance; a sample lost anywhere else breaks one of the three.
     """
     frames = r.ground_frames
-    made_at = r.rig_bag.times.get("/tifs/state", {})
-    last = max(made_at, default=-1)
+    made_at = made_whole_at(r)
+    last = max(r.rig_bag.times.get("/tifs/state", {}), default=-1)
     expected = set(range(0, last + 1, 2))
     missing = sorted(expected - set(frames))
     windows = []
@@ -44,7 +50,9 @@ def ground_accounting(r: FlightResult, outages: list[dict] = (), disturbed_at: f
         windows.append((ph["t0"] - OUTAGE_LEAD, resumed))
     in_outage = [k for k in missing if any(a <= made_at.get(k, math.inf) <= b for a, b in windows)]
     disturbed = min(disturbed_at, r.rig_bag.tripped_at, r.servo_link_lost_at)
-    after = [k for k in missing if k not in in_outage and made_at.get(k, math.inf) >= disturbed]
+    after = [
+        k for k in missing if k not in in_outage and math.isfinite(disturbed) and made_at.get(k, math.inf) >= disturbed
+    ]
     unexplained = sorted(set(missing) - set(in_outage) - set(after))
     queued, sent = int(r.downlink.get("downlink.queued", -1)), int(r.downlink.get("downlink.sent", -1))
     mismatched = [k for k in frames if k in r.rig_bag.q and r.ground_values[k][0] != r.rig_bag.q[k]]
@@ -71,6 +79,13 @@ def ground_accounting(r: FlightResult, outages: list[dict] = (), disturbed_at: f
         "last": max(frames, default=None),
         "last_expected": max(expected, default=None),
     }
+
+
+def made_whole_at(r: FlightResult) -> dict[int, float]:
+    """Per frame of /tifs/state: when the last of the downlink's topics published it [s, wall clock], or inf
+    when one of them never did."""
+    times = [r.rig_bag.times.get(t, {}) for t in DOWNLINK_TOPICS]
+    return {k: max(t.get(k, math.inf) for t in times) for k in r.rig_bag.times.get("/tifs/state", {})}
 
 
 def in_span(e: dict, ph: dict, after: float = 0.0) -> bool:
