@@ -48,6 +48,7 @@ from helpers.two_host_figures import (
     in_span,
     long_summary,
     phase_table,
+    revert_bound,
     revert_within_bound,
 )
 
@@ -221,7 +222,7 @@ def test_the_two_host_rig_flies_through_link_faults(lab, certs, tmp_path):
     for rev in box["reverts"]:
         # the block's third frame without an engage-enable (fewer in this run if a link back paused an earlier one)
         assert rev["reason"] in ("vss link lost", "silence") and 1 <= rev["free_frames"] <= 3, rev
-        bound = box["bound_s"] if rev["reason"] == "vss link lost" else box["silence_bound_s"]
+        bound = revert_bound(box, rev)
         assert revert_within_bound(rev, bound), (rev, bound)
     assert r.trips() and r.rig_status == 1 and "error" not in r.summary, out
 
@@ -335,7 +336,7 @@ def test_long_trials_of_each_link_fault(lab, certs, tmp_path, fault):
         out.write_text(json.dumps(results, indent=1))
         box, ground = row["box"], row["ground"]
         for rev in box["reverts"]:
-            bound = box["bound_s"] if rev["reason"] == "vss link lost" else box["silence_bound_s"]
+            bound = revert_bound(box, rev)
             assert revert_within_bound(rev, bound), (rev, bound)
         assert not box["reverts"] or r.trips(), "a hand-over to the safety pilot trips the VSS"
         assert ground["unexplained"] == [] and ground["reported_gaps"] == ground["missing"], ground

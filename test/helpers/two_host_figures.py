@@ -97,12 +97,25 @@ def box_outcome(r: FlightResult) -> dict:
     """What the servo box did: the hand-overs to the safety pilot and the VSS link's losses."""
     ready = (r.box("ready") or [{}])[0]
     reverts = [
-        {k: e[k] for k in ("t", "reason", "since_last_s", "since_last_frame_s", "own_delay_s", "frame", "free_frames")}
+        {
+            k: e[k]
+            for k in (
+                "t",
+                "reason",
+                "since_last_s",
+                "since_last_frame_s",
+                "own_delay_s",
+                "frame",
+                "free_frames",
+                "vss_clock",
+            )
+        }
         for e in r.box("reverted")
     ]
     return {
         "bound_s": ready.get("fail_safe_bound_s"),
         "silence_bound_s": ready.get("silence_bound_s"),
+        "lockstep_silence_bound_s": ready.get("lockstep_silence_bound_s"),
         "engaged_at": [e["frame"] for e in r.box("engaged")],
         "reverts": reverts,
         "link_losses": [
@@ -117,6 +130,15 @@ def r_end(r: FlightResult) -> float:
     end of the flight, not faults."""
     driven = [e["t"] for e in r.box_events if e.get("event") == "status" and e.get("vss_link")]
     return max(driven, default=math.inf)
+
+
+def revert_bound(box: dict, revert: dict) -> float:
+    """The bound a hand-over was due within (the box's ``ready`` event, docs/zenoh.md): the link's detection
+    bound when the VSS link was lost, else the silence of the VSS's clock (a lockstep VSS may be slow while
+    alive), each with the block's heartbeat_timeout_frames."""
+    if revert["reason"] == "vss link lost":
+        return box["bound_s"]
+    return box["silence_bound_s"] if revert["vss_clock"] == "realtime" else box["lockstep_silence_bound_s"]
 
 
 def revert_within_bound(revert: dict, bound: float, margin: float = 0.002) -> bool:

@@ -89,6 +89,7 @@ def _serve(args, link, settings, rig: str, rate: float, emulator, say) -> int:
         frame_rate=rate,
         fail_safe_bound_s=settings.detection_bound + tail,
         silence_bound_s=settings.heartbeat_timeout + tail,
+        lockstep_silence_bound_s=settings.lockstep_silence + tail,
         link_bound_s=settings.detection_bound,
     )
     wd.start()

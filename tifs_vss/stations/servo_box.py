@@ -261,6 +261,7 @@ class ServoBox:
                 "free_frames": self.stats.frames_free - self._free_frames_before,
                 "own_delay_s": self._free_delay,
                 "frame": k,
+                "vss_clock": self.vss_clock,  # which silence applied
             }
             self.stats.reverts.append(revert)
             self.event("reverted", **revert)
