@@ -219,7 +219,7 @@ def test_the_two_host_rig_flies_through_link_faults(lab, certs, tmp_path):
 
     # every hand-over to the safety pilot within the fail-safe bound, and the VSS tripped
     assert box["reverts"], "the servo partition hands the surfaces to the safety pilot, if nothing did before"
-    for rev in box["reverts"]:
+    for rev in box["reverts"] + box["after_flight"]:
         # the block's third frame without an engage-enable (fewer in this run if a link back paused an earlier one)
         assert rev["reason"] in ("vss link lost", "silence") and 1 <= rev["free_frames"] <= 3, rev
         bound = revert_bound(box, rev)
@@ -234,12 +234,12 @@ def test_the_two_host_rig_flies_through_link_faults(lab, certs, tmp_path):
     # the ground station: nothing lost but what the partitions ate, every loss reported, the rig's values
     assert ground["in_order"] and ground["value_mismatches"] == [], ground
     assert ground["recorded"] == ground["reported_samples"] == ground["received"], ground
-    assert ground["first"] == 0 and ground["last"] == ground["last_expected"], ground
+    assert ground["first"] == 0 and ground["missing_tail_before_disturbance"] == 0, ground
     assert ground["unexplained"] == [], ground
     assert ground["lost_on_link"] == ground["missing_in_outage"], ground
     assert ground["never_sampled"] == ground["missing_after_disturbance"], ground
     assert ground["downlink_frames"] == ground["frames_made"], ground
-    assert ground["reported_gaps"] == ground["missing"], "the station reports every sample it lost"
+    assert ground["reported_gaps"] + ground["missing_tail"] == ground["missing"], "the station reports every gap"
     assert r.downlink["downlink.dropped_queue_full"] == "0" and r.downlink["downlink.send_errors"] == "0"
     assert ground["downlink_queued"] == ground["downlink_sent"], ground
 
@@ -335,11 +335,12 @@ def test_long_trials_of_each_link_fault(lab, certs, tmp_path, fault):
         results.append(row)
         out.write_text(json.dumps(results, indent=1))
         box, ground = row["box"], row["ground"]
-        for rev in box["reverts"]:
+        for rev in box["reverts"] + box["after_flight"]:
             bound = revert_bound(box, rev)
             assert revert_within_bound(rev, bound), (rev, bound)
         assert not box["reverts"] or r.trips(), "a hand-over to the safety pilot trips the VSS"
-        assert ground["unexplained"] == [] and ground["reported_gaps"] == ground["missing"], ground
+        assert ground["unexplained"] == [] and ground["missing_tail_before_disturbance"] == 0, ground
+        assert ground["reported_gaps"] + ground["missing_tail"] == ground["missing"], ground
         assert ground["lost_on_link"] == ground["missing_in_outage"], ground
         assert ground["never_sampled"] == ground["missing_after_disturbance"], ground
         assert ground["downlink_frames"] == ground["frames_made"], ground

@@ -37,7 +37,8 @@ def ground_accounting(r: FlightResult, outages: list[dict] = (), disturbed_at: f
 
     ``unexplained`` lists the missing frames that neither explains: made before the disturbance and outside
     every outage. ``lost_on_link`` must equal the missing frames inside the outages and ``never_sampled`` those
-    after the disturbance; a sample lost anywhere else breaks one of the three.
+    after the disturbance; a sample lost anywhere else breaks one of the three. The station reports the gaps
+    between the samples it received; a missing tail (only ever after the disturbance) is counted here.
     """
     frames = r.ground_frames
     made_at = made_whole_at(r)
@@ -64,6 +65,10 @@ def ground_accounting(r: FlightResult, outages: list[dict] = (), disturbed_at: f
         "reported_gaps": r.ground_stopped.get("gaps"),
         "missing": len(missing),
         "missing_head_or_tail": sum(1 for k in missing if not frames or k < min(frames) or k > max(frames)),
+        # after the last sample the station received it cannot tell a gap: the downlink's counters count it
+        "missing_tail": sum(1 for k in missing if frames and k > max(frames)),
+        # a tail the downlink never sampled once the servo link was disturbed is counted there; any other is lost
+        "missing_tail_before_disturbance": sum(1 for k in missing if frames and k > max(frames) and k not in after),
         "missing_in_outage": len(in_outage),
         "missing_after_disturbance": len(after),
         "unexplained": unexplained,
@@ -93,31 +98,25 @@ def in_span(e: dict, ph: dict, after: float = 0.0) -> bool:
     return ph["m0"] <= e["t"] <= ph["m1"] + after
 
 
+REVERT_KEYS = ("t", "reason", "since_last_s", "since_last_frame_s", "own_delay_s", "frame", "free_frames", "vss_clock")
+
+
 def box_outcome(r: FlightResult) -> dict:
-    """What the servo box did: the hand-overs to the safety pilot and the VSS link's losses."""
+    """What the servo box did: the hand-overs to the safety pilot and the VSS link's losses.
+
+    A hand-over on a frame past the rig's last one (``after_flight``) is the end of the flight: the rig
+    disengaged and stopped its frames, and the box fell back to the safety pilot when they fell silent before
+    the rig's orderly stop reached it. It is listed, not counted as a fault's."""
     ready = (r.box("ready") or [{}])[0]
-    reverts = [
-        {
-            k: e[k]
-            for k in (
-                "t",
-                "reason",
-                "since_last_s",
-                "since_last_frame_s",
-                "own_delay_s",
-                "frame",
-                "free_frames",
-                "vss_clock",
-            )
-        }
-        for e in r.box("reverted")
-    ]
+    last = max(r.rig_bag.times.get("/tifs/state", {}), default=-1)
+    reverts = [{k: e[k] for k in REVERT_KEYS} for e in r.box("reverted")]
     return {
         "bound_s": ready.get("fail_safe_bound_s"),
         "silence_bound_s": ready.get("silence_bound_s"),
         "lockstep_silence_bound_s": ready.get("lockstep_silence_bound_s"),
         "engaged_at": [e["frame"] for e in r.box("engaged")],
-        "reverts": reverts,
+        "reverts": [e for e in reverts if e["frame"] <= last],
+        "after_flight": [e for e in reverts if e["frame"] > last],
         "link_losses": [
             {k: e[k] for k in ("t", "detection_s", "own_delay_s")} for e in r.box("vss_link_lost") if e["t"] < r_end(r)
         ],
@@ -215,6 +214,7 @@ def long_summary(rows: list[dict]) -> dict:
         "fault": rows[0]["fault"] if rows else "",
         "trials": len(rows),
         "handed_over_and_tripped": f"{handed} of {len(rows)} (tripped {tripped})",
+        "hand_overs_after_the_flight": sum(len(r["box"]["after_flight"]) for r in rows),
         "hand_over_ms_after_last_heartbeat": _range([rev["since_last_s"] for rev in reverts]),
         "box_own_delay_ms": _range([rev["own_delay_s"] for rev in reverts]),
         "link_losses_in_phase": [ph["box_link_losses"] for ph in fault_phases],
@@ -227,6 +227,6 @@ def long_summary(rows: list[dict]) -> dict:
         "ground_missing": [g["missing"] for g in ground],
         "ground_never_sampled": [g["never_sampled"] for g in ground],
         "ground_lost_on_link": [g["lost_on_link"] for g in ground],
-        "ground_reported_every_loss": all(g["reported_gaps"] == g["missing"] for g in ground),
+        "ground_reported_every_loss": all(g["reported_gaps"] + g["missing_tail"] == g["missing"] for g in ground),
         "ground_unexplained": sum(len(g["unexplained"]) for g in ground),
     }
