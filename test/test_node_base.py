@@ -298,7 +298,9 @@ def _stop(proc):
 def test_lifecycle_lockstep_frames_diagnostics_and_clean_exit(client, ros_env):
     from tifs_vss.rig.graph_client import wait_for
 
-    proc = _start(ros_env, "-p", "clock_mode:=lockstep", "-p", "stall_timeout:=0.4", "-p", "gain:=3.0")
+    # the stall timeout outlasts this test's own turn (a /diagnostics report, then a send) on a loaded machine:
+    # frame 1 must wait for vss[0], which a stall would lose
+    proc = _start(ros_env, "-p", "clock_mode:=lockstep", "-p", "stall_timeout:=2.0", "-p", "gain:=3.0")
     try:
         h = Harness(client)
         assert wait_for(lambda: client.get_state("base_relay", 1.0) == "unconfigured", 30)
@@ -336,7 +338,7 @@ def test_lifecycle_lockstep_frames_diagnostics_and_clean_exit(client, ros_env):
         # a stall: air[2] never comes; after stall_timeout the frame goes with air[1], age 1
         h.send("vss", _vss(1))
         h.send("tifs", _state(2, q=2.0))
-        assert h.wait_gust(4, timeout=5)
+        assert h.wait_gust(4, timeout=10)
         g2 = h.gust[3]
         assert (g2.frame, g2.alpha_g, g2.beta_g) == (2, 1.0, 1.0)
         diag = wait_for(lambda: (d := client.diagnostic("base_relay")) and d.get("air.lost") == "1" and d, 5)
