@@ -231,15 +231,25 @@ def pull_up(inputs: PlanInputs, *, with_trims: bool = True) -> PlanSection:
     normal acceleration ((4.46), (4.48): C_L = n C_L,trim) and attitude; its alpha falls as the flight path
     steepens until a lift limit is met: gamma_m,max = (V_m/V - 1)^-1 (alpha_m - alpha) (4.47)."""
     sec = PlanSection("pull_up", "Pull-up with velocity not matched", "Section 4.5.2, (4.47)-(4.50)")
-    st = inputs.settings
     mc = mismatch_case(inputs)
-    k = mc.speed_factor
-    mm = inputs.mismatch_model
-    n = st.maneuver_load_factor
-    loads = np.linspace(1.0, n + 0.1, 5)
+    _pull_up_lines(sec, inputs, mc)
+    n = inputs.settings.maneuver_load_factor
+    for tag, nn in (("", n), ("_push_over", 2.0 - n)):
+        _sustained_maneuver(sec, inputs, mc, tag, nn, with_trims)
+    return sec
+
+
+def _pull_up_lines(sec: PlanSection, inputs: PlanInputs, mc: MismatchCase) -> None:
+    """The model's pull-up line C_L,m = a + b alpha_m (4.49), (4.50), fitted to model trims from 1 g to n + 0.1 g,
+    and the TIFS line it asks for, scaled by C_L,trim / C_L,m,trim (4.48)."""
+    st = inputs.settings
+    loads = np.linspace(1.0, st.maneuver_load_factor + 0.1, 5)
     mts = [
         trim.require_converged(
-            trim.trim(mm, model_condition(inputs, st.mismatch_model_airspeed, gamma=0.0, load_factor=float(x)))
+            trim.trim(
+                inputs.mismatch_model,
+                model_condition(inputs, st.mismatch_model_airspeed, gamma=0.0, load_factor=float(x)),
+            )
         )
         for x in loads
     ]
@@ -250,64 +260,57 @@ def pull_up(inputs: PlanInputs, *, with_trims: bool = True) -> PlanSection:
     sec.add("lift_ratio", "C_L,trim / C_L,m,trim", ratio, equation="(4.48)")
     sec.add("tifs_line_intercept", "TIFS C_L = a + b alpha_m: a", ratio * a, equation="(4.48)")
     sec.add("tifs_line_slope", "TIFS line: b", ratio * b, "1/deg", equation="(4.48)")
-    for tag, nn in (("", n), ("_push_over", 2.0 - n)):
-        mtn = trim.require_converged(
-            trim.trim(mm, model_condition(inputs, st.mismatch_model_airspeed, gamma=0.0, load_factor=nn))
-        )
-        am = mtn.outputs["alpha"]
-        cl = nn * mc.lift_coefficient
-        res = alpha_range_at_lift(inputs, cl, am, ve=mc.ve, load_factor=nn)
-        e = res["lower"] if nn > 1 else res["upper"]
-        gm = (am - e.value) / k
-        what = "pull-up" if nn > 1 else "push-over"
-        sec.add(f"load_factor{tag}", f"{what} load factor", nn, "g")
-        sec.add(f"model_lift{tag}", f"model C_L,m in the {what}", mtn.coefficients["C_L"])
-        sec.add(f"model_alpha{tag}", f"model alpha_m in the {what}", am, "deg")
-        sec.add(f"tifs_lift{tag}", f"TIFS C_L in the {what}", cl, equation="(4.48)")
-        sec.add(
-            f"tifs_alpha_limit{tag}", f"TIFS alpha at the limit ({what}, report method)", e.value, "deg", limit=e.limit
-        )
-        sec.add(f"gamma_m_max{tag}", f"gamma_m reached ({what})", gm, "deg", limit=e.limit, equation="(4.47)")
-        rate = G0 * (nn - 1.0) / mc.model_tas
-        sec.add(
-            f"duration{tag}",
-            f"seconds of sustained {what}",
-            gm / rate,
-            "s",
-            limit=e.limit,
-            equation="gamma_m,max / (g (n - 1) / V_m)",
-        )
-        nlo, nhi = inputs.envelope.limits(
-            mc.ve, limits.DLF_OPERATIONAL_LIMIT if nn > 1 else -limits.DLF_OPERATIONAL_LIMIT
-        )
-        sec.add(
-            f"envelope_margin{tag}", f"load-factor envelope margin at {nn:g} g", float(min(nhi - nn, nn - nlo)), "g"
-        )
-        if with_trims:
-            tr = alpha_range_trim(inputs, am, ve=mc.ve, load_factor=nn, guess=(res["lower"].value, res["upper"].value))
-            et = tr["lower"] if nn > 1 else tr["upper"]
-            sec.add(
-                f"tifs_alpha_limit_trim{tag}",
-                f"TIFS alpha at the limit ({what}, 6-DOF trims)",
-                et.value,
-                "deg",
-                limit=et.limit,
-            )
-            sec.add(
-                f"gamma_m_max_trim{tag}",
-                f"gamma_m reached ({what}, 6-DOF trims)",
-                (am - et.value) / k,
-                "deg",
-                limit=et.limit,
-            )
-            sec.add(
-                f"duration_trim{tag}",
-                f"seconds of sustained {what} (6-DOF trims)",
-                (am - et.value) / k / rate,
-                "s",
-                limit=et.limit,
-            )
-    return sec
+
+
+def _sustained_maneuver(
+    sec: PlanSection, inputs: PlanInputs, mc: MismatchCase, tag: str, nn: float, with_trims: bool
+) -> None:
+    """One sustained maneuver at load factor ``nn`` (a pull-up above 1 g, a push-over below): the TIFS alpha at
+    its lift limit, gamma_m,max (4.47) and how long it lasts, by the report's method and by 6-DOF trims."""
+    st = inputs.settings
+    k = mc.speed_factor
+    mtn = trim.require_converged(
+        trim.trim(inputs.mismatch_model, model_condition(inputs, st.mismatch_model_airspeed, gamma=0.0, load_factor=nn))
+    )
+    am = mtn.outputs["alpha"]
+    cl = nn * mc.lift_coefficient
+    res = alpha_range_at_lift(inputs, cl, am, ve=mc.ve, load_factor=nn)
+    e = res["lower"] if nn > 1 else res["upper"]
+    gm = (am - e.value) / k
+    what = "pull-up" if nn > 1 else "push-over"
+    sec.add(f"load_factor{tag}", f"{what} load factor", nn, "g")
+    sec.add(f"model_lift{tag}", f"model C_L,m in the {what}", mtn.coefficients["C_L"])
+    sec.add(f"model_alpha{tag}", f"model alpha_m in the {what}", am, "deg")
+    sec.add(f"tifs_lift{tag}", f"TIFS C_L in the {what}", cl, equation="(4.48)")
+    sec.add(f"tifs_alpha_limit{tag}", f"TIFS alpha at the limit ({what}, report method)", e.value, "deg", limit=e.limit)
+    sec.add(f"gamma_m_max{tag}", f"gamma_m reached ({what})", gm, "deg", limit=e.limit, equation="(4.47)")
+    rate = G0 * (nn - 1.0) / mc.model_tas
+    sec.add(
+        f"duration{tag}",
+        f"seconds of sustained {what}",
+        gm / rate,
+        "s",
+        limit=e.limit,
+        equation="gamma_m,max / (g (n - 1) / V_m)",
+    )
+    nlo, nhi = inputs.envelope.limits(mc.ve, limits.DLF_OPERATIONAL_LIMIT if nn > 1 else -limits.DLF_OPERATIONAL_LIMIT)
+    sec.add(f"envelope_margin{tag}", f"load-factor envelope margin at {nn:g} g", float(min(nhi - nn, nn - nlo)), "g")
+    if not with_trims:
+        return
+    tr = alpha_range_trim(inputs, am, ve=mc.ve, load_factor=nn, guess=(res["lower"].value, res["upper"].value))
+    et = tr["lower"] if nn > 1 else tr["upper"]
+    sec.add(
+        f"tifs_alpha_limit_trim{tag}", f"TIFS alpha at the limit ({what}, 6-DOF trims)", et.value, "deg", limit=et.limit
+    )
+    gm_trim = (am - et.value) / k
+    sec.add(f"gamma_m_max_trim{tag}", f"gamma_m reached ({what}, 6-DOF trims)", gm_trim, "deg", limit=et.limit)
+    sec.add(
+        f"duration_trim{tag}",
+        f"seconds of sustained {what} (6-DOF trims)",
+        gm_trim / rate,
+        "s",
+        limit=et.limit,
+    )
 
 
 def level_turn(inputs: PlanInputs, pull: PlanSection | None = None, steady: PlanSection | None = None) -> PlanSection:
