@@ -6,6 +6,9 @@ engages at the scenario's frame, flies it in lockstep or real time, reports the 
 (report Section V) and the stick-to-servo latency, and stops every node disengaged. Exit status: 0 flown,
 1 a trip or a dead node, 2 bad configuration, 3 (:data:`DATA_LOST`) flown but the bag lost data, 130 Ctrl-C.
 Each step and its rules: docs/nodes_and_rig.md, The rig.
+
+The monitor (rclpy), the recorder, the pre-flight doctor and the Zenoh servo bridge are imported where the
+flight needs them: ``tifs rig --help`` and a bad configuration's exit 2 start without them (2 s).
 """
 
 from __future__ import annotations
@@ -21,11 +24,15 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+from tifs_msgs.srv import Disengage, Engage
+
 from ..core.contract import patch_panel as pp
 from ..core.contract import signals
 from ..core.contract.config import ConfigError, repo_root
 from ..core.sim import scenario as scenario_mod
+from ..nodes import realtime
 from .description import NodeSpec, RigDescription, node_class, process_command
+from .graph_client import GraphClient
 from .processes import Child, Scheduling, describe_exit
 
 DATA_LOST = 3  # exit status: flown, but the bag lost data
@@ -175,8 +182,6 @@ class Rig:
             for n in specs:
                 self.host[n.name] = proc
         if sched.active:  # the rig itself (its monitor, client and their DDS threads, created later) below the chain
-            from ..nodes import realtime
-
             realtime.child_setup(sched.priority(["monitor"]), None, sched.nice.get("monitor"))
         n_nodes = sum(len(c.nodes) for c in self.children.values())
         self.say(
@@ -212,7 +217,6 @@ class Rig:
             time.sleep(period)
 
     def bring_up(self) -> None:
-        from .graph_client import GraphClient
         from .monitor import Monitor
 
         self.client = GraphClient("tifs_rig")
@@ -319,8 +323,6 @@ class Rig:
         return findings
 
     def engage(self) -> None:
-        from tifs_msgs.srv import Engage
-
         states = {name: self.client.get_state(name, 2.0) for name in self.node_names()}
         inactive = {n: s for n, s in states.items() if s != "active"}
         if inactive:
@@ -403,8 +405,6 @@ class Rig:
 
     def dump(self, why: str) -> None:
         """Disengage now (the rig's dump button); the safety trip latches the trip."""
-        from tifs_msgs.srv import Disengage
-
         st = self.child_of("safety_trip")
         if self.client is None or st is None or st.poll() is not None or not st.started:
             return
@@ -415,8 +415,6 @@ class Rig:
     def _wait_started(self, timeout: float) -> None:
         """Let nodes that are still starting up reach their spin loop, so that SIGINT finds their handler."""
         if self.client is None:
-            from .graph_client import GraphClient
-
             self.client = GraphClient("tifs_rig")
         end = time.monotonic() + timeout
         for c in self.children.values():
@@ -614,8 +612,6 @@ class Rig:
         return status
 
     def _disengage_quietly(self) -> None:
-        from tifs_msgs.srv import Disengage
-
         st = self.child_of("safety_trip")
         if st is not None and st.started and st.poll() is None:
             self.client.call(Disengage, "/vss/disengage", Disengage.Request(station="rig"), 3.0)

@@ -1,5 +1,9 @@
 """The rig description (``config/rig.yaml``): nodes, executables, parameters, remappings, process layouts
-and bring-up order, and the command line that starts each node's process (report Section VIII)."""
+and bring-up order, and the command line that starts each node's process (report Section VIII).
+
+The node classes (:mod:`tifs_vss.nodes.container`, 0.25 s with the node framework) are imported where a
+node's class is looked up: every command that reads the description starts without them.
+"""
 
 from __future__ import annotations
 
@@ -8,6 +12,9 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
+
+import yaml
+from ament_index_python.packages import PackageNotFoundError, get_package_prefix
 
 from ..core.contract import patch_panel as pp
 from ..core.contract.config import ConfigError, Section
@@ -200,8 +207,6 @@ def patch_remappings(node: NodeSpec, selection: Mapping[str, str], panel: pp.Pat
 
 def executable_path(package: str, executable: str) -> Path:
     """What ``ros2 run <package> <executable>`` runs: ``<prefix>/lib/<package>/<executable>``."""
-    from ament_index_python.packages import PackageNotFoundError, get_package_prefix
-
     try:
         prefix = Path(get_package_prefix(package))
     except PackageNotFoundError:
@@ -257,7 +262,6 @@ def process_command(
     extra = extra or {}
     if len(nodes) == 1:
         return node_command(desc, nodes[0], scenario=scenario, clock=clock, extra=extra.get(nodes[0].name))
-    import yaml
 
     if params_path is None:
         raise ValueError("a composed process needs a params file path")

@@ -7,8 +7,8 @@ patch-panel link, type hashes alike, one publisher per topic, one clock mode. ``
 engages; the command is :mod:`tifs_vss.cli.doctor`. The checks, their fixes and exit statuses:
 docs/reliability.md, section 3.
 
-Late imports, for start-up time (``tifs --help`` loads every command): rclpy (the node classes, QoS and parameter
-services), the bag's type hashes and gain synthesis, where a check needs them.
+Late imports, for start-up time (``tifs --help`` loads every command): rclpy (the node classes and framework, QoS
+and parameter services, 0.2 s) and gain synthesis, where a check needs them.
 """
 
 from __future__ import annotations
@@ -23,6 +23,7 @@ from ..core.contract import signals
 from ..core.contract.config import ConfigError, load_yaml
 from ..core.physics import trim
 from ..core.physics.aircraft import load_aircraft
+from ..io.definitions import type_hash
 
 PASS, WARN, FAIL = "pass", "warn", "fail"
 
@@ -359,8 +360,6 @@ def check_links(
 
 def _type_findings(t: pp.Topic, pubs: list[Any], subs: list[Any]) -> list[Finding]:
     """Every endpoint of topic ``t`` has the patch panel's type, with this install's RIHS01 type hash."""
-    from ..io.definitions import type_hash
-
     out = []
     expected_hash = type_hash(f"tifs_msgs/msg/{t.type}")
     for e in [*pubs, *subs]:

@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -238,8 +239,6 @@ def _pretty(value: Any) -> str:
 
 def _ruff(text: str, rel: Path) -> str:
     """The generated Python as the project's formatter and import sorter write it (the lint test covers it)."""
-    import shutil
-
     ruff = shutil.which("ruff") or str(Path(sys.executable).parent / "ruff")
     for args in (["check", "--fix", "--select", "I", "--quiet"], ["format", "--quiet"]):
         proc = subprocess.run(

@@ -3,6 +3,9 @@
 The rig (:mod:`tifs_vss.rig.bringup`) and the integration tests drive the nodes through this one class, with the
 standard lifecycle services (``/<node>/change_state``, ``/<node>/get_state``). It owns an rclpy context and
 spins it in a background thread, so the caller's thread can block on a transition or wait for a condition.
+
+rclpy and the ROS message packages are imported when a client is made or calls a service (0.4 s): the
+modules that hold a client import without them.
 """
 
 from __future__ import annotations

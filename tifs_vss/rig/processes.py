@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import ctypes
 import json
+import os
 import signal
 import subprocess
 from collections.abc import Callable, Mapping, Sequence
@@ -83,7 +84,6 @@ class Scheduling:
         """The environment of a child: ``TIFS_REALTIME`` when there is anything to ask."""
         if not self.active:
             return dict(base) if base is not None else None
-        import os
 
         env = dict(base if base is not None else os.environ)
         ask = {"lock_memory": self.lock_memory, "frame_master_priority": self.priorities.get("frame_master")}

@@ -6,6 +6,9 @@ missing on every frame topic, reports what it has matched (the rig flies no fram
 and closes the bag on SIGINT or SIGTERM. For the rig, :func:`start_recorder` runs it as a process and returns a
 :class:`RecorderProcess`. Its counts, its output lines, log times in sim time and recovery after a kill -9:
 docs/data.md, Recording.
+
+rclpy is imported where the recorder node or a QoS profile is made (0.1 s): the rig imports this module to start
+the recorder as a process.
 """
 
 from __future__ import annotations

@@ -5,6 +5,9 @@ Timed (the recorded spacing over ``--rate``, the recorded CDR bytes and QoS, ``/
 docs/architecture.md). ``--vss-requests`` calls the flight's engage, dump and reset requests again between the
 same frames, read back from the recorded ``/vss/status`` (:func:`recorded_requests`). In code, :func:`replay`
 returns a :class:`ReplayResult`. Both modes and what was measured: docs/data.md, Replay.
+
+rclpy and the recorder's QoS (2 s with the recorder's data system) are imported where a replay starts:
+``tifs replay --help`` starts without them.
 """
 
 from __future__ import annotations
@@ -16,7 +19,12 @@ import time
 from collections import defaultdict
 from collections.abc import Iterable, Sequence
 
+from rosgraph_msgs.msg import Clock
+
+from tifs_msgs import srv
+
 from ..core.contract import patch_panel as patch_panel_mod
+from ..core.contract import signals
 from ..io import bag, cdr, definitions
 
 SUMMARY_PREFIX = "tifs-replay-summary: "
@@ -142,8 +150,6 @@ def recorded_requests(bag_path, status_topic: str = "/vss/status") -> list[VssRe
     An engage becomes a request for its engaged frame, issued before frame 1 (the node refuses one before it
     has computed a frame); a dump (``CAUSE_DUMP`` latched at frame D) a Disengage before frame D; a latch that
     clears at frame R a ResetTrip before frame R."""
-    from ..core.contract import signals
-
     S = signals.VssStatus
     reader = bag.BagReader(bag_path)
     if status_topic not in reader.topics():
@@ -203,7 +209,6 @@ class Replayer:
         self.clock_pub = None
         if clock:
             from rclpy.qos import QoSProfile
-            from rosgraph_msgs.msg import Clock
 
             self._clock_cls = Clock
             self.clock_pub = node.create_publisher(Clock, "/clock", QoSProfile(depth=10))
@@ -349,8 +354,6 @@ class Replayer:
 
     def _call(self, executor, req: VssRequest, k: int, timeout: float) -> dict:
         """Call one VSS service of the consumer and wait for the answer (before frame ``k`` goes out)."""
-        from tifs_msgs import srv
-
         panel = patch_panel_mod.default()
         spec = panel.services[req.service]
         cls = getattr(srv, spec["type"])
