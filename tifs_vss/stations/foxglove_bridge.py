@@ -1,18 +1,10 @@
-"""The live Foxglove view of the rig: a Foxglove WebSocket server (``foxglove-sdk``) on 127.0.0.1.
+"""The live Foxglove view of the rig (``tifs rig --foxglove``, report Section VIII): a Foxglove WebSocket server on
+127.0.0.1 with every patch-panel topic (its ros2msg schema, the CDR bytes as they arrive), ``/tf`` (REP-105:
+``map`` in ENU to each airplane's FLU ``base_link``) and both airplanes as a 3D scene; :func:`layout` is
+``layouts/foxglove_tifs_rig.json``. Frames, encoding, channels and tests: docs/cockpit.md, The live Foxglove view.
 
-``python -m tifs_vss.stations.foxglove_bridge [--port 8765]`` (started by ``tifs rig --foxglove``) advertises
-
-* every patch-panel topic (config/patch_panel.yaml) with its ``ros2msg`` schema (the complete definition, as
-  rosbag2 embeds it: :func:`tifs_vss.io.definitions.message_definition`) and passes on the CDR bytes as they arrive;
-* ``/tf`` (``tf2_msgs/msg/TFMessage``): REP-105 frames ``map`` (ENU) -> ``tifs/base_link`` and ``map`` ->
-  ``model/base_link`` (FLU), from ``/tifs/state`` and ``/model/state``, so Foxglove's 3D panel shows both
-  airplanes. The messages' own axes stay NED/FRD (the declared exception); the transform is where they meet
-  REP-103: ENU = (east, north, -down), FLU = FRD turned 180 deg about x. The ROS type in CDR by the one codec
-  (:mod:`tifs_vss.io.cdr`), not Foxglove's ``FrameTransforms``: Foxglove's 3D panel reads both, ROS tools only it;
-* ``/scene/airplanes`` (``foxglove.SceneUpdate``): a box fuselage and wing on each base_link.
-
-The layout with the Figure 5.x plots and the 3D view is ``layouts/foxglove_tifs_rig.json``
-(:func:`layout`, ``python -m tifs_vss.stations.foxglove_bridge --write-layout``).
+scipy's rotations are imported where a /tf pose is made: the ground station's Foxglove view (:func:`serve_records`)
+starts without them (0.4 s).
 """
 
 from __future__ import annotations
@@ -29,8 +21,16 @@ from pathlib import Path
 from types import SimpleNamespace
 from typing import Any
 
+import foxglove
+import foxglove.layouts as fl
+from foxglove.channels import SceneUpdateChannel
+from foxglove.messages import Color, CubePrimitive, Pose, Quaternion, SceneEntity, SceneUpdate, Vector3
+
 from ..core.contract import patch_panel as pp
+from ..core.contract.config import repo_root
 from ..io import cdr, definitions
+from ..nodes.framework import topic_qos
+from ..rig.graph_client import GraphClient
 
 READY_LINE = "tifs foxglove: serving"
 LAYOUT_FILE = Path("layouts") / "foxglove_tifs_rig.json"
@@ -103,12 +103,6 @@ class Bridge:
     """Raw subscriptions to the patch panel, one Foxglove channel each, plus /tf and the airplane scene."""
 
     def __init__(self, port: int, host: str = "127.0.0.1", topics: dict[str, str] | None = None, client: Any = None):
-        import foxglove
-        from foxglove.channels import SceneUpdateChannel
-
-        from ..nodes.framework import topic_qos
-        from ..rig.graph_client import GraphClient
-
         panel = pp.default()
         chosen = topics or {t.topic: t.type for t in panel.topics.values()}
         prefixes = {t.topic: p for p, t in panel.topics.items()}
@@ -158,8 +152,6 @@ class Bridge:
 
     def publish_scene(self) -> None:
         """Each airplane as a fuselage and a wing (C-131H-like proportions) on its base_link."""
-        from foxglove.messages import Color, CubePrimitive, Pose, Quaternion, SceneEntity, SceneUpdate, Vector3
-
         unit = Quaternion(x=0.0, y=0.0, z=0.0, w=1.0)
         colors = {"tifs": Color(r=0.9, g=0.9, b=0.95, a=0.9), "model": Color(r=0.2, g=0.8, b=0.3, a=0.5)}
         entities = []
@@ -183,8 +175,6 @@ class Bridge:
 
 def ros2msg_channels(topics: dict[str, str]) -> dict[str, Any]:
     """One Foxglove channel per ``{topic: type}``, with the type's complete ros2msg schema and CDR messages."""
-    import foxglove
-
     channels = {}
     for topic, type_name in topics.items():
         full = definitions.normalize_type(type_name)
@@ -196,15 +186,12 @@ def ros2msg_channels(topics: dict[str, str]) -> dict[str, Any]:
 def serve_records(port: int, topics: dict[str, str], host: str = "127.0.0.1") -> tuple[Any, dict[str, Any]]:
     """A Foxglove server with one ros2msg/CDR channel per ``{topic: type}`` (the ground station's downlink):
     ``(server, {topic: channel})``; log CDR bytes with ``channel.log(data)``."""
-    import foxglove
-
     channels = ros2msg_channels(topics)  # before the server, as in :class:`Bridge`
     return foxglove.start_server(name="tifs_vss", host=host, port=port), channels
 
 
 def layout() -> str:
     """The Foxglove layout: the 3D view of both airplanes and the Figure 5.x plots (model vs TIFS)."""
-    import foxglove.layouts as fl
 
     def plot(title: str, series: list[tuple[str, str]]) -> Any:
         paths = [fl.PlotSeries(value=v, label=label, timestamp_method="headerStamp") for v, label in series]
@@ -267,8 +254,6 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--write-layout", action="store_true", help=f"write {LAYOUT_FILE} and exit")
     args = p.parse_args(argv)
     if args.write_layout:
-        from ..core.contract.config import repo_root
-
         path = repo_root() / LAYOUT_FILE
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(layout())

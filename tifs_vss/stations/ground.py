@@ -5,6 +5,9 @@ It subscribes over Zenoh to the telemetry downlink (:mod:`tifs_vss.nodes.telemet
 or web strip chart (127.0.0.1 only, no external assets), records the samples as received into a rosbag2 MCAP
 bag, counts the samples the link lost and offers a live Foxglove view. It only subscribes, so it may join and
 leave at any time. Its views, bag and counts: docs/zenoh.md, The ground downlink.
+
+The bag writer (:mod:`tifs_vss.io.bag`, 0.13 s) is imported where the recording starts: ``tifs --help`` loads
+this module through ``tifs ground``.
 """
 
 from __future__ import annotations

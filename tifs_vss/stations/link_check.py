@@ -1,13 +1,21 @@
 """``python -m tifs_vss.stations.link_check {ping,echo,heartbeat,dds-ping,dds-echo}``: check a Zenoh link by
-hand, its round trip beside the same over DDS (docs/zenoh.md)."""
+hand, its round trip beside the same over DDS (docs/zenoh.md).
+
+rclpy and tifs_msgs are imported by the echo and the DDS subcommands: the Zenoh checks run on a host without
+a ROS runtime.
+"""
 
 from __future__ import annotations
 
+import argparse
 import json
 import math
+import sys
 import threading
 import time
 from collections.abc import Callable
+
+import numpy as np
 
 from ..core.contract import signals
 from ..core.contract.config import ConfigError
@@ -28,8 +36,6 @@ from ..io.zenoh_link import (
 
 
 def _stats(rtts: list[float], sent: int) -> dict:
-    import numpy as np
-
     a = np.asarray(rtts) * 1e3
     return {
         "sent": sent,
@@ -230,9 +236,6 @@ def main(argv: list[str] | None = None) -> int:
     On host B ``... echo --listen tls/0.0.0.0:7447 --certs DIR``; on host A
     ``... ping --connect tls/hostB:7447 --certs DIR`` prints the round-trip median and p99 as JSON.
     """
-    import argparse
-    import sys
-
     parser = argparse.ArgumentParser(prog="python -m tifs_vss.stations.link_check", description=main.__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
     parsers = {}

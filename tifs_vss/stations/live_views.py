@@ -8,16 +8,22 @@
 
 A view that dies is reported; the flight goes on (a dead cockpit loses the pilot input, and the safety trip
 acts on that as on any lost input).
+
+Each view's modules (the cockpit's server and settings, the Foxglove bridge) are imported where that view starts:
+one view runs without the other's (0.9 s for the cockpit's).
 """
 
 from __future__ import annotations
 
+import signal
+import subprocess
 import sys
 import time
 from pathlib import Path
 from typing import Any
 
 from ..core.contract.config import ConfigError, Section
+from ..rig.processes import Child
 
 
 def feel_stall_timeout(parameters_file: Path, extra: dict[str, dict[str, Any]]) -> float:
@@ -55,8 +61,6 @@ class LiveViews:
         return {"pilot_input": "cockpit", "cockpit_timeout": self.lost_after}
 
     def start(self, say, log_dir: Path, env: Any = None) -> None:
-        from ..rig.processes import Child
-
         py = [sys.executable, "-m", "tifs_vss.cli"]
         plans = []
         if self.cockpit:
@@ -112,9 +116,6 @@ class LiveViews:
                 say(f"the {name} view stopped ({c.poll()}); last lines of {c.log_path}:\n{c.tail()}")
 
     def stop(self) -> dict[str, int | None]:
-        import signal
-        import subprocess
-
         codes = {}
         for name, c in self.children.items():
             if c.poll() is None:

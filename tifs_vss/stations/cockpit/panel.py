@@ -15,6 +15,8 @@ from typing import Any
 from ...core.contract import units
 from ...core.contract.signals import VssStatus
 from ...core.physics import atmosphere
+from ...core.physics.aircraft import load_aircraft
+from ...core.physics.trim import trim
 from .settings import AXES, CockpitSettings
 
 STANDARD_RATE = 3.0 * units.DEG  # [rad/s] a standard-rate turn: the turn needle's reference deflection
@@ -80,9 +82,6 @@ class ModelThrust:
 
     @classmethod
     def for_scenario(cls, scenario: Any) -> ModelThrust:
-        from ...core.physics.aircraft import load_aircraft
-        from ...core.physics.trim import trim
-
         model = load_aircraft(str(scenario.model_file))
         return cls(model, trim(model, scenario.flight_condition()).controls)
 

@@ -5,6 +5,8 @@ WebSocket per page: to the page, at ``display_rate``, the instruments of the sou
 the VSS status and the controls; from the page, the pilot forces (``/cockpit/pilot_input``), the MF-RF switch
 and the safety pilot's DISENGAGE (``/vss/disengage``). The graph side listens with raw subscriptions and
 decodes only what it sends. Details: docs/cockpit.md.
+
+aiohttp is imported where the app is made (0.2 s): ``tifs --help`` loads this module through ``tifs cockpit``.
 """
 
 from __future__ import annotations
@@ -18,9 +20,20 @@ from collections import OrderedDict
 from pathlib import Path
 from typing import Any
 
+from rclpy.serialization import deserialize_message
+
+from tifs_msgs.srv import Disengage
+
+from ...core.contract import patch_panel as pp
+from ...io import convert
+from ...io.cdr import peek_header
+from ...io.definitions import BagError
+from ...nodes.framework import message_type, topic_qos
 from ...nodes.pilot_source import PILOT_INPUT_TOPIC
+from ...rig.graph_client import GraphClient
 from . import STATION
 from . import settings as settings_mod
+from .panel import ModelThrust, Panel
 
 READY_LINE = "tifs cockpit: serving"
 STATIC = Path(__file__).with_name("static")
@@ -32,11 +45,6 @@ class CockpitHub:
     """The graph side: raw subscriptions, the newest frames, the pilot-input publisher and the dump button."""
 
     def __init__(self, cfg: settings_mod.CockpitSettings, scenario: Any = None, client: Any = None):
-        from ...core.contract import patch_panel as pp
-        from ...nodes.framework import message_type, topic_qos
-        from ...rig.graph_client import GraphClient
-        from .panel import ModelThrust, Panel
-
         self.cfg = cfg
         self.source = cfg.instruments
         thrust = ModelThrust.for_scenario(scenario) if scenario is not None else None
@@ -55,9 +63,6 @@ class CockpitHub:
         self.pages = 0
 
     def _on_raw(self, prefix: str):
-        from ...io.cdr import peek_header
-        from ...io.definitions import BagError
-
         def on_message(data: bytes) -> None:
             try:
                 frame = peek_header(data)[2]
@@ -76,9 +81,6 @@ class CockpitHub:
 
     def _record(self, prefix: str, frame: int | None = None) -> Any:
         """The record of ``frame`` (None: the newest) of a topic, or None."""
-        from rclpy.serialization import deserialize_message
-
-        from ...io import convert
 
         with self._lock:
             buf = self._raw[prefix]
@@ -111,8 +113,6 @@ class CockpitHub:
 
     def send_input(self, forces: dict[str, float], seq: int) -> None:
         """The page's forces [N] onto /cockpit/pilot_input (clipped to the Table 7.1 maximum forces)."""
-        from ...nodes.framework import message_type
-
         msg = message_type("pilot")()
         now = time.time()
         msg.header.stamp.sec, msg.header.stamp.nanosec = int(now), int((now % 1.0) * 1e9)
@@ -129,8 +129,6 @@ class CockpitHub:
 
     def disengage(self) -> tuple[bool, str]:
         """The safety pilot's dump button: /vss/disengage, the rig's own dump path (latched)."""
-        from tifs_msgs.srv import Disengage
-
         resp = self.client.call(Disengage, "/vss/disengage", Disengage.Request(station=STATION), 5.0)
         if resp is None:
             return False, "no answer from /vss/disengage"
