@@ -3,6 +3,9 @@
 The analysis is :mod:`tifs_vss.core.planner`; this module reads the inputs, writes the report (``plan.html``
 with PNG figures, ``plan.json``) and prints a summary. Examples, the report's files and the exit statuses:
 docs/planner.md.
+
+matplotlib is imported where the figures are drawn, its backend (Agg) chosen first (0.4 s): ``tifs --help`` and
+a plan stopped by a bad input start without it.
 """
 
 from __future__ import annotations
@@ -20,6 +23,8 @@ import numpy as np
 from ..core import planner
 from ..core.contract.config import ConfigError
 from ..core.contract.units import DEG
+from . import campaign_runner
+from .campaign_runner import check_scheduler
 from .trim import condition_from_args, parse_quantity
 
 HELP = "capability planner: the envelope over which the TIFS can simulate a model aircraft (report III, IV)"
@@ -154,8 +159,6 @@ def _json_default(x):
 
 def _check_dask_args(args) -> None:
     """--workers/--scheduler only with what flies the batch simulator, and in range (one line, exit 2)."""
-    from .campaign_runner import check_scheduler
-
     if args.workers is None and args.scheduler is None:
         return
     opt = "--workers" if args.workers is not None else "--scheduler"
@@ -173,7 +176,6 @@ def _simulate(inputs, report, args, *, quiet: bool) -> dict[str, Any]:
     progress = None if quiet else _stderr
     if args.workers is None and args.scheduler is None:
         return _simulate_on(inputs, report, args, None, progress)
-    from . import campaign_runner
 
     client, cluster = campaign_runner.connect(args.scheduler, args.workers or 1)
     try:

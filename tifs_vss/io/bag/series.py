@@ -1,5 +1,9 @@
 """Signals from bags by their patch-panel names (``tifs.q``, ``model.alpha``): one :class:`Series` per signal,
-with times, values, frames and units, read by the per-message decoder."""
+with times, values, frames and units, read by the per-message decoder.
+
+numpy and the recorder's channel table (:mod:`tifs_vss.core.data.fdr`, with scipy.signal: 1.3 s) are imported
+where signals are read: writing and scanning a bag need neither (the ground station records without them).
+"""
 
 from __future__ import annotations
 
