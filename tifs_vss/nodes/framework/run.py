@@ -14,6 +14,8 @@ import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
+import yaml
+
 from ...core.contract import patch_panel as pp
 from ...core.contract.config import ConfigError
 from ...io import dds_transport
@@ -62,8 +64,6 @@ def _params_files(argv: Sequence[str]) -> list[str]:
 
 def _bad_arguments(argv: Sequence[str], exc: Exception) -> str:
     """Why ROS could not parse the command line: the params file's YAML error with its line, else rcl's text."""
-    import yaml
-
     for path in _params_files(argv):
         try:
             with open(path) as f:
