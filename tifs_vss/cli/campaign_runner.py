@@ -1,13 +1,7 @@
 """Running a campaign's tasks (:mod:`tifs_vss.core.sim.campaign`): serially in this process (the oracle), or on
 ``dask.distributed`` (a LocalCluster here, or a running scheduler), each row streamed to the store as its task
-finishes.
-
-The store is one JSON object a line (``results.jsonl``): any tool reads it (``pandas.read_json(path,
-lines=True)``, ``jq``), a row is appended and flushed to disk as its task finishes, and a run killed mid-write
-leaves at most one partial last line, which the next run cuts off. Beside it ``campaign.json`` names the
-campaign and the fingerprint of its tasks, so a store is never resumed with another grid. A row's ``key``
-is its task's: a task whose key is in the store is not flown again, and a row that arrives twice (a task
-a lost worker had finished, flown again) is written once.
+finishes. The store (``results.jsonl``, one JSON object a line, beside ``campaign.json``), its crash safety and
+resuming by task key: docs/batch.md.
 
 dask.distributed is imported where a cluster is used: the serial runner and every ``tifs`` command start
 without it.

@@ -4,15 +4,7 @@ The header carries the record's ``stamp`` (time the sample represents) and ``fra
 pass unchanged, so a message round trip is exact and the graph reproduces the batch simulator.
 
 :func:`received` is the node's intake: the record of a message, or :class:`InputRejectedError` with the reason when the
-message must not be used (the node counts it per input on /diagnostics and the frame goes on without it):
-
-* an infinite value in any float field -- the messages define NaN as "unknown" (AircraftState.msg, AirData.msg,
-  GustEstimate.msg, SurfaceCommands.msg: "no command on this channel"), so NaN passes, and a block that reads
-  it propagates it to the safety trip, which trips on it (CAUSE_NON_FINITE); no message gives Inf a meaning;
-* a header stamp that is no time (nanoseconds of 10^9 or more, negative seconds);
-* a frame counter beyond :data:`MAX_FRAME` (a corrupt counter would otherwise capture a node's frame sequence);
-* a string longer than :data:`MAX_STRING` characters (every string the graph writes is a name or one line);
-* a header frame id other than the topic's (:func:`expected_frame_id`): data in another axis system.
+message must not be used (the node counts it per input on /diagnostics and the frame goes on without it).
 """
 
 from __future__ import annotations
@@ -159,7 +151,15 @@ def _check_fields(record: Any, prefix: str = "") -> None:
 
 
 def received(msg: Any, frame_id: str | None = None) -> Any:
-    """The record of a received message, checked (see the module docstring); :class:`InputRejectedError` if unusable.
+    """The record of a received message, checked; :class:`InputRejectedError` if unusable. It refuses:
+
+    * an infinite value in any float field -- the messages define NaN as "unknown" (AircraftState.msg, AirData.msg,
+      GustEstimate.msg, SurfaceCommands.msg: "no command on this channel"), so NaN passes, and a block that reads
+      it propagates it to the safety trip, which trips on it (CAUSE_NON_FINITE); no message gives Inf a meaning;
+    * a header stamp that is no time (nanoseconds of 10^9 or more, negative seconds);
+    * a frame counter beyond :data:`MAX_FRAME` (a corrupt counter would otherwise capture a node's frame sequence);
+    * a string longer than :data:`MAX_STRING` characters (every string the graph writes is a name or one line);
+    * a header frame id other than the topic's (:func:`expected_frame_id`): data in another axis system.
 
     :param frame_id: the header frame id the topic carries (:func:`expected_frame_id`); None: not checked."""
     header = getattr(msg, "header", None)

@@ -1,23 +1,9 @@
 """The nodes' wire path: signal records to CDR bytes and back, without rclpy's Python message objects.
 
-rclpy publishes a message by converting the Python object field by field into its C struct and serializing that,
-and takes one by deserializing into a C struct and building a Python object field by field (each field a
-checked property), which the node then copies into its record (:mod:`tifs_vss.io.convert`): four conversions of
-every field of every message, tens of microseconds each. Here each tifs_msgs type is compiled once, from its
-``.msg`` definition, into the source of two plain functions over :mod:`struct`:
-
-* ``encode(record) -> bytes``: the CDR of the record (XCDR1 little endian, as rmw_fastrtps writes it), published
-  through ``Publisher.publish(bytes)``; the bytes are those rclpy would write but for the padding (zeros here);
-* ``decode(data, frame_id) -> record | None``: the record of a raw subscription's bytes, with every intake check
-  of :func:`tifs_vss.io.convert.received` on the way (no Inf in a float, a stamp that is a time, a frame counter
-  below ``MAX_FRAME``, strings of at most ``MAX_STRING`` characters, the topic's header frame id); ``None`` when a
-  check fails or the bytes do not parse, and the caller takes the message through ``convert.received`` to get the
-  exact reason (the slow path runs only for messages that are refused anyway).
-
-Float64 values pass as the same 8 bytes both ways and stamps are converted by the same formulas as
-``convert``, so a record crosses a topic bit for bit, as before (``test_lockstep_equals_batch``). Types with
-sequences (only ``SignalSample``, which no node reads) are not compiled: :func:`codec` returns None and the
-node keeps rclpy's path for them.
+Each tifs_msgs type is compiled once, from its ``.msg`` definition, into two plain functions over :mod:`struct`:
+``encode(record) -> bytes`` (XCDR1 little endian, as rmw_fastrtps writes it) and ``decode(data, frame_id) ->
+record | None``, with every intake check of :func:`tifs_vss.io.convert.received`. A record crosses a topic bit for
+bit. Why, and the types left to rclpy: docs/data.md, Design notes: records on the wire.
 """
 
 from __future__ import annotations

@@ -1,17 +1,9 @@
 """The `airframe` node: the TIFS plant and its sensors, the frame master of the graph (owns simulated time).
 
-Steps 0 and 8 of the frame (docs/architecture.md): it publishes ``tifs[k]`` (the inertial state from the
-sensors) and ``air[k]`` (vanes and pitot-static) of :class:`tifs_vss.core.blocks.airframe.Airframe`, and integrates
-x_p[k] -> x_p[k+1] with ``servo[k]``. The clock, the hold at a frame, the re-send of an incomplete frame and
-the real-time deadline loop are the :class:`~tifs_vss.nodes.framework.FrameMasterNode`'s; this file is the wiring.
-
-It starts at the TIFS trim of the scenario's flight condition and flies through the natural turbulence of
-config/turbulence.yaml (section ``natural``), seeded ``[seed, BLOCK_ID_NATURAL_TURBULENCE]``, switched on
-or off by the scenario (``gust.natural_turbulence``) or the ``turbulence`` parameter.
-
-Fail-safe: if the servo states stop arriving (a dead servo box; lost after ``stall_timeout`` in lockstep,
-late by ``servo_lost_frames`` in real time), the surfaces follow the safety pilot's controls directly -- the
-TIFS's mechanical linkage, which is what the report's "the system automatically disengages" leaves.
+Steps 0 and 8 of the frame (docs/architecture.md): it publishes ``tifs[k]`` and ``air[k]`` of
+:class:`tifs_vss.core.blocks.airframe.Airframe` and integrates x_p[k] -> x_p[k+1] with ``servo[k]``; the clock,
+hold, re-send and deadline loop are the :class:`~tifs_vss.nodes.framework.FrameMasterNode`'s. Its trim, natural
+turbulence and the fail-safe on lost servo states: docs/nodes_and_rig.md, Design notes: the nodes.
 """
 
 from __future__ import annotations

@@ -1,16 +1,9 @@
 """``vss_container``: several VSS nodes in one process, on one executor -- composition, the ROS 2 way.
 
 ``ros2 run tifs_vss vss_container airframe pilot_source feel_system [--ros-args ...]`` constructs each named node
-(an executable of this package, optionally ``executable:name``) in one process and spins them all on one
-executor, as rclpy's composition example does (ros2/examples, ``composed.py``). Each stays its own node: its
-own name, parameters (from ``--params-file`` sections under its name, ``/**`` for all), lifecycle services,
-diagnostics and topics; remappings for one node use rcl's node prefix (``-r model_computer:/a:=/b``). What
-composition saves is the process: one interpreter, one DDS participant and one executor instead of one per node
-(memory, start-up time and the per-process wake-ups of every frame).
-
-``tifs rig`` starts the processes of ``config/rig.yaml``'s layout so (:func:`tifs_vss.rig.bringup.process_command`);
-the safety trip and the servo emulation always keep processes of their own (the fail-safe chain must not share a
-fate with what it watches), and ``ros2 run tifs_vss <node>`` still runs any node alone.
+(an executable of this package, optionally ``executable:name``) and spins them all on one executor, as rclpy's
+composition example does (ros2/examples, ``composed.py``). What composition keeps and saves, and what the rig
+composes: docs/nodes_and_rig.md, Design notes: the nodes.
 
 rclpy's argument parser is imported by :func:`main`: the node classes are looked up (:func:`node_class`, by
 the rig and ``tifs doctor``) without a ROS runtime.

@@ -1,21 +1,7 @@
 """Intra-process delivery between the nodes of one composed process (rclcpp's intra-process communication,
-for rclpy, which has none).
-
-Every node still publishes every output on DDS, for the recorder, the rig's monitor and the nodes of other
-processes. A node whose every input of the current frame is published in its own process (k-1 feedbacks may
-come from outside; the frame master reads its inputs at its deadlines, so it always qualifies) takes the local
-ones from here instead of from DDS subscriptions (:meth:`tifs_vss.nodes.framework.VssNode._local_topics`): the
-publisher posts the CDR bytes it has just published (or the rclpy message, where the codec does not apply), and
-the subscriber takes them through the same intake as a DDS sample (:meth:`tifs_vss.nodes.framework.VssNode._on_input`:
-decoded into a fresh record, every check applied), so a record crosses the process exactly as it would cross a
-topic, without the DDS round trip, the reader thread and the executor's wake-up (the frame chain's deliveries
-inside the process, about two thirds of them).
-
-Deliveries run breadth first, in the order they were posted, on the thread that posted the first of them: a
-node's outputs are all published before any of them is delivered, and the nodes they trigger publish theirs
-after every earlier delivery, which is the order DDS gives them (a node triggers on its last input and finds
-the others already in). One thread delivers at a time; a post from another thread while one delivers is
-delivered by that one.
+for rclpy, which has none): a record crosses the process as it would cross a topic, through the same intake,
+without the DDS round trip; every node still publishes every output on DDS. Which inputs are taken here, and
+the order of delivery: docs/nodes_and_rig.md, Design notes: the nodes.
 """
 
 from __future__ import annotations

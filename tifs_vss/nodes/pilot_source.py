@@ -1,26 +1,10 @@
 """The `pilot_source` node: the scripted evaluation pilot and safety pilot, and the canned-turbulence tape.
 
-Step 1 of the frame (docs/architecture.md): on ``tifs[k]`` it plays the scenario at t_k and publishes
-``pilot[k]`` (evaluation-pilot forces), ``safety_pilot[k]`` (the safety pilot's control positions: the TIFS
-trim plus the scenario's ``safety_pilot.*`` inputs), ``auto[k]`` (automatic inputs into the model computer)
-and, when the scenario connects the model's gust input to canned turbulence, ``canned_gust[k]`` (the report
-fed "a taped gust signal to the model", Section 2.5: this node is that tape).
-
-The same :class:`tifs_vss.core.sim.scenario.InputPlayer` feeds the batch simulator, so both see the same inputs.
-
-``pilot_input`` selects who flies the evaluation cockpit: ``scenario`` (scripted), ``keyboard`` (a person at
-the terminal: w/s column push/pull, a/d wheel left/right, q/e pedals left/right, space releases all forces;
-each key press adds one force step, forces hold until released) or ``joystick`` (pygame, if installed:
-axes 0/1/3 = wheel/column/pedals at full scale = the Table 7.1 maximum forces) or ``cockpit`` (the browser
-evaluation cockpit, :mod:`tifs_vss.stations.cockpit`: the page's forces arrive on ``/cockpit/pilot_input``). The
-interactive sources replace the scenario's ``pilot.*`` forces; the safety pilot, automatic inputs and canned
-gusts still play.
-
-The cockpit is a wall-clock device on a link. Until its page is first heard from the forces are zero; once
-heard from, a page silent for longer than ``cockpit_timeout`` (the rig sets the feel system's lost-input bound,
-``stall_timeout``) has lost the pilot input: the forces are released, and the frame's outputs carry the page's
-age in frames as their ``input_age``, so the safety trip trips on it as on any lost input (docs/architecture.md).
-A page that comes back is the pilot input again (after a trip the VSS stays latched until a reset).
+Step 1 of the frame (docs/architecture.md): on ``tifs[k]`` it plays the scenario at t_k (the batch simulator's
+:class:`tifs_vss.core.sim.scenario.InputPlayer`) and publishes ``pilot[k]``, ``safety_pilot[k]``, ``auto[k]``
+and ``canned_gust[k]`` (the report's "taped gust signal to the model", Section 2.5). ``pilot_input`` selects who
+flies the evaluation cockpit: ``scenario``, ``keyboard``, ``joystick`` or the browser ``cockpit``. The sources,
+their keys and axes, and a lost cockpit: docs/nodes_and_rig.md, Design notes: the nodes.
 
 pygame, an optional package, is imported only for a joystick.
 """

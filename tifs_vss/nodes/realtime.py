@@ -2,17 +2,7 @@
 memory locked, CPU affinity -- when the user may set them, and one line saying what is missing when not.
 
 The rig (``tifs rig --clock realtime``) applies ``config/rig.yaml``'s ``realtime`` section to every process it
-starts: the policy and priority (and the CPUs) are set in the child between fork and exec (:func:`child_setup`,
-what ``chrt -f`` and ``taskset`` do), so that every thread of the process inherits them -- the DDS transport's
-receive threads too, which rclpy creates at ``init`` and which carry every sample to the executor. Memory is
-locked by the process itself (:func:`setup_process`, from ``TIFS_REALTIME`` in its environment) with
-``MCL_ONFAULT``: the pages in use and every page touched later stay in RAM (no major fault in a frame), and
-nothing is faulted in ahead (an ``mlockall`` of every mapped library would more than double the resident set).
-The frame master's deadline loop raises its own thread above the process (:func:`boost_thread`): its wake-up
-is the graph's clock.
-
-Nothing here is needed for lockstep, where the graph runs as fast as the chain allows; a FIFO process that is
-always busy would take a core from everything else on the machine, so the rig applies it in real time only.
+starts, in real time only. How each is set, and why: docs/nodes_and_rig.md, Design notes: the nodes.
 """
 
 from __future__ import annotations

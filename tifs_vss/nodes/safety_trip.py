@@ -2,28 +2,9 @@
 
 Step 6 of the frame (docs/architecture.md): ``cmd[k]``, ``tifs[k]``, ``air[k]``, ``err[k]`` and ``servo[k-1]``
 into :class:`tifs_vss.core.blocks.safety.SafetyTrip`; out ``vss[k]`` (VssStatus: engage light, disengage warning,
-trip latch and cause) and ``enable[k]`` (the engage-enable heartbeat the servos obey, Section VIII).
-
-Node supervision is by data age, not DDS liveliness (a killed process stays in the DDS graph for the ~20 s
-lease): the node also reads one output of every node that does not feed it otherwise (``model_ctl`` of the
-feel system, ``model_tcg`` of the model computer, ``gust`` of the gust estimator). A node is *active* when
-its topics have a publisher (publishers exist only while a node is active: nodes/framework/) and its data is
-younger than the safety trip's stale limit; the block trips on ``CAUSE_NODE_LOST`` otherwise. In lockstep
-these inputs are waited for like the others, so the ages -- and the trips -- are those of the batch run.
-
-Services: ``/vss/engage`` (refused unless every node is active, then the block's own checks, ``at_frame``
-scheduling), ``/vss/disengage`` (the dump button, from any station) and ``/vss/reset_trip``.
-
-**Frame watchdog.** Data ages are counted in frames, so they cannot grow when no frame comes at all: a dead
-or frozen frame master (the airframe) stops every frame of the graph, in either clock mode. While engaged,
-or with a dump accepted that no frame has processed yet (the last heartbeat still says engage: the rig dumps
-when it sees the frame master's process die), no new frame reaching here for ``frame_watchdog`` seconds of
-wall time (a steady clock, immune to system-clock steps; a frame computed on a stall counts from its arrival,
-so a frame master stopped mid-frame is seen from then) trips the VSS without waiting for a frame: the block
-latches (a dump from "frame watchdog", recorded at the next frame; a pending dump keeps its own cause) and a
-tripped status and an ``engage = false`` heartbeat go out at once, once per stop of the frames, so the servos
-revert as soon as their own stall handling computes a frame. In lockstep the watchdog must be longer than
-``stall_timeout``: a lost input stops the frames for one stall, and is then named as the cause.
+trip latch and cause) and ``enable[k]`` (the engage-enable heartbeat the servos obey, Section VIII). Services
+``/vss/engage``, ``/vss/disengage`` and ``/vss/reset_trip``. Node supervision by data age and the frame
+watchdog: docs/nodes_and_rig.md, Design notes: the nodes.
 """
 
 from __future__ import annotations

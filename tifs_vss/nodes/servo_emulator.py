@@ -2,26 +2,8 @@
 
 Step 7 of the frame: ``cmd[k]``, ``enable[k]``, ``safety_pilot[k]`` and ``tifs[k]`` (q-bar and alpha for the
 hinge moments, airspeed and altitude for the thrust) into :class:`tifs_vss.core.blocks.servo.ServoEmulator`; out
-``servo[k]``. The node only feeds the block: the block obeys ``cmd`` only while the heartbeat is fresh
-(its ``sequence`` advancing) and otherwise drives the surfaces to the safety pilot's positions.
-
-A heartbeat that did not arrive for this frame (late in real time, lost in lockstep after two stalls: the
-safety trip waits out its own on the same data first, and its decision for the frame, a trip included, must
-arrive) is given to the block as missing, so a dead or frozen safety trip disengages the servos by itself. On
-the first frame the surfaces start at the safety pilot's positions (the trim), as in the batch simulator. Frames
-the node never computed (frozen, or jumped over to rejoin the graph after a fault) count as missed heartbeats:
-a thawed emulator reverts at once.
-
-**Failure injection** (the emulation's FAILURE_* hooks, Table 4.1 servos): the dynamic parameters
-``failure.<channel>`` (``none``, ``stuck``, ``hardover_max``, ``hardover_min``, ``float``, ``hydraulics``,
-``slow``) fail a servo mid-flight, at the first frame >= ``failure_at_frame`` (-1: the next frame computed), so a
-lockstep run fails it on a chosen frame, as the batch simulator's ``sim.at(frame, ...)`` does::
-
-    ros2 param set /servo_emulator failure_at_frame 250
-    ros2 param set /servo_emulator failure.elevator hardover_max
-
-The frame each failure took effect is on /diagnostics (``failure_frame.<channel>``). A failure stays until set
-to ``none`` (or the node is activated again): a failed valve does not heal when the VSS disengages.
+``servo[k]``. Servo failures are injected through the dynamic parameters ``failure.<channel>`` and
+``failure_at_frame``. The missing heartbeat and the failures: docs/nodes_and_rig.md, Design notes: the nodes.
 """
 
 from __future__ import annotations

@@ -1,23 +1,7 @@
-"""The `telemetry_downlink` node: selected patch-panel channels, sampled to SignalSample, put on Zenoh for the
-ground station (``tifs ground``, :mod:`tifs_vss.stations.ground`; docs/zenoh.md).
-
-The modern form of the report's quick look (Section VIII: "any 8 of the 58 channels ... played back on the strip
-chart"; in flight, the VSS's Brush recorder): up to 8 channels named as in ``config/patch_panel.yaml``
-(``tifs.q``, ``servo.elevator.position``, ...), sampled every ``decimation`` frames into one
-``tifs_msgs/SignalSample`` (frame k, stamp t_k, names, values) on ``tifs/<rig>/telemetry``.
-
-The ground link is unreliable and must never touch the flight loop:
-
-* The node only listens to the graph (its subscriptions are like any recorder's) and publishes nothing on DDS.
-* A sample goes into a bounded queue (``downlink.queue``); when it is full the *oldest* sample is dropped and
-  counted: the callback never waits. A thread of its own sends the queue over Zenoh with congestion control
-  "drop", so a slow, stopped or absent ground station costs the sender a dropped sample, not time.
-* Counters on ``/diagnostics``: samples queued, sent, dropped (queue full), queue depth, the longest put, and
-  whether a ground station is subscribed (Zenoh matching status).
-
-Parameters (besides the common ones): ``channels`` (comma-separated; empty: ``downlink.channels`` of the link
-config), ``decimation`` (0: the config's), ``listen`` (Zenoh endpoint the ground station connects to),
-``profile``, ``certs``, ``rig_name``, ``link_config``.
+"""The `telemetry_downlink` node: up to 8 patch-panel channels, sampled to SignalSample every ``decimation``
+frames, put on Zenoh for the ground station (``tifs ground``, :mod:`tifs_vss.stations.ground`): the modern form of
+the report's quick look (Section VIII: "any 8 of the 58 channels ... played back on the strip chart"). How it
+never touches the flight loop, and its parameters: docs/zenoh.md, Design notes: the VSS's Zenoh nodes.
 """
 
 from __future__ import annotations

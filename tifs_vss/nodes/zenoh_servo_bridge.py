@@ -1,32 +1,10 @@
 """The `zenoh_servo_bridge` node: the VSS end of the servo link to a servo box over Zenoh (docs/zenoh.md).
 
-It takes the place of the graph's ``servo_emulator`` (step 7 of the frame) when the servos run elsewhere
-(``tifs servo-box``, :mod:`tifs_vss.stations.servo_box`): the same inputs, synchronized the same way
-(:class:`~tifs_vss.nodes.framework.FrameSync`, trigger ``enable``), go down to the box, and the box's servo states
-come back on ``/vss/servo_states``.
-
-Down, per frame k, in this order: ``servo/cmd``, ``servo/safety_pilot``, ``servo/flight_condition`` (tifs[k]:
-q-bar and alpha for the hinge moments, airspeed and altitude for the thrust), then ``servo/enable``, whose
-attachment names the frame of each input the bridge used (:func:`tifs_vss.io.zenoh_link.frames_attachment`:
-Zenoh does not keep the order of samples across keys). When the safety trip's engage-enable for frame k is
-missing (late in real time, lost in lockstep) the bridge still sends frame k's trigger, with ``"enable": null``
-in the attachment: the box then steps with no heartbeat, exactly as the servo_emulator node does, and its
-block counts it towards the fail-safe. Leaving the active state it sends one engage-enable with
-``engage = false`` (fresh), so the box disengages at once rather than after the silence.
-
-Up: each ``servo/state`` is checked (strict CDR decoding) and published unchanged (the same bytes) while the
-link is up and the state is at most ``max_state_lag`` frames behind the newest frame sent down. In lockstep
-the states of frames the bridge never sent (the box stepping on its own clock after a hold longer than
-``lockstep_silence``) are dropped and counted, because the graph would take their frame numbers for frames
-of its own; in real time they are the servos' present states and pass. On link loss
-(the box's heartbeat silent for the timeout, :class:`tifs_vss.io.zenoh_link.LinkWatchdog`) the bridge stops
-publishing servo states and says so on ``/diagnostics`` (ERROR "servo link lost", at once, not at the next
-report). It does not trip anything itself: the safety trip trips on the age of the servo states it no
-longer gets (docs/architecture.md: data age, not liveliness), within its ``stale_after_frames`` in real
-time; the link report follows within the heartbeat bound.
-
-Parameters (besides the common ones): ``endpoint`` (the box's Zenoh endpoint), ``profile``, ``certs``,
-``rig_name``, ``link_config``. ``--servos zenoh[:endpoint]`` of ``tifs rig``: :func:`servo_link_plan`.
+It takes the place of the graph's ``servo_emulator`` (step 7 of the frame, the Table 4.1 servos) when the servos
+run elsewhere (``tifs servo-box``, :mod:`tifs_vss.stations.servo_box`): the same inputs go down to the box, and
+the box's servo states come back on ``/vss/servo_states``. ``--servos zenoh[:endpoint]`` of ``tifs rig``:
+:func:`servo_link_plan`. Order, missing heartbeats, lag and link loss: docs/zenoh.md, Design notes: the VSS's
+Zenoh nodes.
 """
 
 from __future__ import annotations

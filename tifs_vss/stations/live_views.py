@@ -1,13 +1,8 @@
-"""The rig's live views, started by ``tifs rig --cockpit`` and ``tifs rig --foxglove``: each its own process.
-
-* the **evaluation cockpit** (:mod:`tifs_vss.stations.cockpit.server`) on ``http://127.0.0.1:<port>/``: the pilot
-  source reads the page's forces (``pilot_input: cockpit``), the rig waits for the page before it engages
-  (the evaluation pilot takes the seat), and a page silent for the feel system's lost-input bound
-  (``stall_timeout``, config/nodes.yaml) has lost the pilot input;
-* the **Foxglove bridge** (:mod:`tifs_vss.stations.foxglove_bridge`) on ``ws://127.0.0.1:<port>``.
-
-A view that dies is reported; the flight goes on (a dead cockpit loses the pilot input, and the safety trip
-acts on that as on any lost input).
+"""The rig's live views, started by ``tifs rig --cockpit`` and ``tifs rig --foxglove``, each its own process: the
+evaluation cockpit (:mod:`tifs_vss.stations.cockpit.server`, Section VIII) on ``http://127.0.0.1:<port>/``, which
+the rig waits for before it engages, and the Foxglove bridge (:mod:`tifs_vss.stations.foxglove_bridge`) on
+``ws://127.0.0.1:<port>``. A view that dies is reported and the flight goes on (a dead cockpit loses the pilot
+input, and the safety trip acts on that as on any lost input). The views: docs/cockpit.md.
 
 Each view's modules (the cockpit's server and settings, the Foxglove bridge) are imported where that view starts:
 one view runs without the other's (0.9 s for the cockpit's).
