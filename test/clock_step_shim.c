@@ -1,4 +1,4 @@
-/* A clock step of one process, for the reliability tests (test/reliability_harness.py).
+/* A clock step of one process, for the reliability tests (test/reliability_graph.py).
  *
  * LD_PRELOAD this library and set TIFS_CLOCK_SHIFT_DIR: at start-up the process maps the 8-byte file
  * <dir>/<pid> (created here, zero), and every read of CLOCK_REALTIME (clock_gettime, gettimeofday, time)

@@ -1,6 +1,6 @@
 """Kill -9 and restart of one node, then the next flight (test_reliability_faults.py; docs/reliability.md).
 
-A restart trial on the fault harness's graph (:class:`reliability_harness.FaultGraph`, every node its own process
+A restart trial on the fault harness's graph (:class:`reliability_graph.FaultGraph`, every node its own process
 over real DDS on loopback, lockstep):
 
 1. a clean flight engaged at ``ENGAGE_FRAME`` flies to a random frame 40 to 100 (seeded);
@@ -32,7 +32,9 @@ from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from reliability_harness import ENGAGE_FRAME, NODES, FaultGraph, _commit
+from reliability_bounds import ENGAGE_FRAME, NODES
+from reliability_graph import FaultGraph
+from reliability_harness import _commit
 
 RESTART_FRAMES = 120  # the next flight flies engaged to this frame, compared with a clean one
 

@@ -38,7 +38,7 @@ def sc(desc):
 @pytest.fixture(autouse=True, scope="module")
 def _graph_released_at_module_end():
     """The shared graph must not outlive this module: later modules start nodes of the same names."""
-    from reliability_harness import release_shared_graph
+    from reliability_graph import release_shared_graph
 
     yield
     release_shared_graph()
@@ -113,7 +113,7 @@ def test_tifs_doctor_static_cli(tmp_path):
 @pytest.mark.slow
 def test_the_graph_checks_pass_on_a_healthy_graph_and_fail_on_each_fault_with_its_fix(ros_env, tmp_path_factory):
     from rclpy.qos import QoSProfile, ReliabilityPolicy
-    from reliability_harness import shared_graph
+    from reliability_graph import shared_graph
 
     from tifs_vss.nodes.framework import message_type
     from tifs_vss.rig.graph_client import wait_for

@@ -1,5 +1,6 @@
 """Fault injection during an engaged lockstep flight, every node a process of its own over real DDS (the
-harness is test/reliability_harness.py, the figures are in docs/reliability.md).
+harness is test/reliability_graph.py, its bounds test/reliability_bounds.py, the figures are in
+docs/reliability.md).
 
 Faults: ``kill`` (SIGKILL), ``stop`` (SIGSTOP, SIGCONT 5 s later), ``flood`` (a babbling process replaying the
 node's inputs as fast as it can for 2 s) and ``clock_step`` (the node's system clock stepped back 10 minutes, as
@@ -36,20 +37,9 @@ from dataclasses import asdict
 import numpy as np
 import pytest
 from conftest import ROOT
-from reliability_harness import (
-    ENGAGE_FRAME,
-    FAULTS,
-    FLOOD,
-    NODES,
-    REFLY_BOUND,
-    Bounds,
-    Trial,
-    markdown,
-    plan,
-    problems,
-    shared_graph,
-    summarize,
-)
+from reliability_bounds import ENGAGE_FRAME, FAULTS, FLOOD, NODES, REFLY_BOUND, Bounds, Trial, problems
+from reliability_graph import shared_graph
+from reliability_harness import markdown, plan, summarize
 from restart_harness import fly_restarts, restart_problems, summarize_restarts
 
 # kill: the safety trip (the heartbeat fail-safe, and a restarted monitor powering up disengaged); stop: the
@@ -64,7 +54,7 @@ LONG_TRIALS = 20
 @pytest.fixture(autouse=True, scope="module")
 def _graph_released_at_module_end():
     """The shared graph must not outlive this module: later modules start nodes of the same names."""
-    from reliability_harness import release_shared_graph
+    from reliability_graph import release_shared_graph
 
     yield
     release_shared_graph()
@@ -210,7 +200,7 @@ def test_a_thawed_servo_emulator_counts_the_frames_it_missed_as_missed_heartbeat
     commands for heartbeat_timeout_frames (3) more frames -- servo states engaged after the trip. The frames it
     never computed now count as missed heartbeats: it reverts on the first frame it computes."""
     from node_harness import NodeUnderTest
-    from reliability_harness import release_shared_graph
+    from reliability_graph import release_shared_graph
     from test_node_servo_emulator import _frame
 
     release_shared_graph()  # its servo_emulator would answer for this one

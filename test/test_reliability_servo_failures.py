@@ -38,7 +38,7 @@ LONG_CASES = [
 @pytest.fixture(autouse=True, scope="module")
 def _graph_released_at_module_end():
     """The shared graph must not outlive this module: later modules start nodes of the same names."""
-    from reliability_harness import release_shared_graph
+    from reliability_graph import release_shared_graph
 
     yield
     release_shared_graph()
@@ -84,7 +84,7 @@ def batch_failure(channel: str, failure: str, frames_only: set[int] | None = Non
     frame): engaged at ENGAGE_FRAME as the rig trials are, the servo failed before frame FAIL_AT is computed."""
     import dataclasses
 
-    from reliability_harness import ENGAGE_FRAME
+    from reliability_bounds import ENGAGE_FRAME
 
     from tifs_vss.core.sim import batch
     from tifs_vss.core.sim import scenario as scenario_mod
@@ -151,7 +151,7 @@ def test_the_failure_parameters_fail_the_servo_on_the_chosen_frame_as_the_block_
     """failure_at_frame and failure.<channel> set on the running node (ros2 param set) fail the servo exactly
     on that frame, with the numbers of ServoEmulator.set_failure at that frame; ``none`` clears it."""
     from node_harness import NodeUnderTest, same
-    from reliability_harness import release_shared_graph
+    from reliability_graph import release_shared_graph
     from test_node_servo_emulator import _expect, _frame
 
     release_shared_graph()  # its servo_emulator would answer for this one
@@ -198,7 +198,7 @@ def test_the_failure_parameters_fail_the_servo_on_the_chosen_frame_as_the_block_
     "cases", [pytest.param(CI_CASES, id="ci"), pytest.param(LONG_CASES, id="long", marks=pytest.mark.long)]
 )
 def test_servo_failures_trip_and_the_transient_is_bounded(cases, tmp_path_factory, ros_env):
-    from reliability_harness import shared_graph
+    from reliability_graph import shared_graph
 
     g = shared_graph(ros_env, tmp_path_factory.mktemp("graph"))
     results = [fly_failure(g, channel, failure) for channel, failure in cases]
@@ -249,7 +249,7 @@ def test_every_servo_failure_on_the_batch_simulator():
 if __name__ == "__main__":  # pragma: no cover
     import sys
 
-    from reliability_harness import FaultGraph
+    from reliability_graph import FaultGraph
 
     with FaultGraph(dict(os.environ), Path("/tmp/servo_failures")) as g:
         for ch, f in LONG_CASES if "--all" in sys.argv else CI_CASES:
