@@ -47,6 +47,14 @@ def peek_header(data: bytes) -> tuple[int, str, int | None]:
     return sec * 1_000_000_000 + nanosec, frame_id, frame
 
 
+def peek_frame(data: bytes) -> int | None:
+    """The ``frame`` of :func:`peek_header`, or None if the message has none or is not such CDR."""
+    try:
+        return peek_header(data)[2]
+    except CdrError:
+        return None
+
+
 def time_fields(t: float) -> dict:
     # as tifs_vss.io.convert: NaN (unknown) is the zero time
     if t is None or not math.isfinite(t):

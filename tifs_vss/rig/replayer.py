@@ -302,10 +302,7 @@ class Replayer:
         answers: list[dict] = []
 
         def on_ack(data: bytes) -> None:
-            try:
-                k = cdr.peek_header(data)[2]
-            except bag.BagError:
-                return
+            k = cdr.peek_frame(data)
             if k is not None:
                 acked[0] = max(acked[0], int(k))
 
@@ -379,10 +376,7 @@ class Replayer:
 
 
 def _frame(m: bag.BagMessage) -> int | None:
-    try:
-        return cdr.peek_header(m.data)[2]
-    except bag.BagError:
-        return None
+    return cdr.peek_frame(m.data)
 
 
 def _stamp_or_log(m: bag.BagMessage) -> int:

@@ -22,7 +22,7 @@ from mcap.writer import CompressionType, IndexType
 from mcap.writer import Writer as McapWriter
 
 from ...core.contract import patch_panel as patch_panel_mod
-from ..cdr import encode_record, peek_header
+from ..cdr import encode_record, peek_frame
 from ..definitions import DELIMITER, BagError, message_definition, normalize_type, type_hash
 
 ROS_DISTRO = "kilted"
@@ -358,10 +358,7 @@ class BagWriter:
 
     @staticmethod
     def _count_frame(stats: TopicStats, data: bytes) -> None:
-        try:
-            frame = peek_header(data)[2]
-        except BagError:
-            return
+        frame = peek_frame(data)
         if frame is None:
             return
         if stats.first_frame is None or frame < stats.first_frame:

@@ -26,8 +26,7 @@ from tifs_msgs.srv import Disengage
 
 from ...core.contract import patch_panel as pp
 from ...io import convert
-from ...io.cdr import peek_header
-from ...io.definitions import BagError
+from ...io.cdr import peek_frame
 from ...nodes.framework import message_type, topic_qos
 from ...nodes.pilot_source import PILOT_INPUT_TOPIC
 from ...rig.graph_client import GraphClient
@@ -64,10 +63,7 @@ class CockpitHub:
 
     def _on_raw(self, prefix: str):
         def on_message(data: bytes) -> None:
-            try:
-                frame = peek_header(data)[2]
-            except BagError:
-                return
+            frame = peek_frame(data)
             if frame is None:
                 return
             with self._lock:
