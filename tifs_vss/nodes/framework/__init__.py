@@ -1,14 +1,6 @@
-"""The node framework of the VSS graph: lifecycle, parameters, the frame synchronizer, diagnostics.
-
-A node of the graph is a :class:`VssNode` (an rclpy ``LifecycleNode``) that declares its ``INPUTS``,
-``OUTPUTS`` and ``PARAMETERS`` in the patch panel's vocabulary (``config/patch_panel.yaml``), builds its core
-block in ``configure_block`` and computes a frame in ``step``. The base class declares the parameters with
-unit and range (:class:`ParamSpec`; a bad value stops the process with one line, exit status 2), runs the
-lifecycle (subscriptions at configure, publishers at activate, :meth:`VssNode.leave_disengaged` on every way
-down), turns arriving samples into frames (:class:`FrameSync`, lockstep or real time, the frame protocol of
-docs/architecture.md) and publishes health and timing on ``/diagnostics``.
-
-Design notes (an example node, each lifecycle step, the synchronizer's rules): docs/nodes_and_rig.md.
+"""The node framework of the VSS graph: the lifecycle node (:class:`VssNode`), parameters with unit and range
+(:class:`ParamSpec`), the frame synchronizer (:class:`FrameSync`), the frame master and ``main``. Design notes (an
+example node, each lifecycle step, the synchronizer's rules): docs/nodes_and_rig.md.
 """
 
 from __future__ import annotations
