@@ -4,8 +4,9 @@ The analysis is :mod:`tifs_vss.core.planner`; this module reads the inputs, writ
 with PNG figures, ``plan.json``) and prints a summary. Examples, the report's files and the exit statuses:
 docs/planner.md.
 
-matplotlib is imported where the figures are drawn, its backend (Agg) chosen first (0.4 s): ``tifs --help`` and
-a plan stopped by a bad input start without it.
+matplotlib is imported where the figures are drawn, its backend (Agg) chosen first (0.4 s), and the campaign runner
+(with the batch simulator, 0.1-0.25 s) only with ``--workers`` or ``--scheduler``: a plan that flies no Monte Carlo
+on a cluster starts without it.
 """
 
 from __future__ import annotations
@@ -23,8 +24,6 @@ import numpy as np
 from ..core import planner
 from ..core.contract.config import ConfigError
 from ..core.contract.units import DEG
-from . import campaign_runner
-from .campaign_runner import check_scheduler
 from .trim import condition_from_args, parse_quantity
 
 HELP = "capability planner: the envelope over which the TIFS can simulate a model aircraft (report III, IV)"
@@ -167,6 +166,8 @@ def _check_dask_args(args) -> None:
     if args.workers is not None and not 1 <= args.workers <= 256:
         raise ConfigError("<command line>", "--workers", args.workers, "a number of workers in [1, 256]")
     if args.scheduler is not None:
+        from .campaign_runner import check_scheduler
+
         check_scheduler(args.scheduler)
 
 
@@ -176,6 +177,7 @@ def _simulate(inputs, report, args, *, quiet: bool) -> dict[str, Any]:
     progress = None if quiet else _stderr
     if args.workers is None and args.scheduler is None:
         return _simulate_on(inputs, report, args, None, progress)
+    from . import campaign_runner
 
     client, cluster = campaign_runner.connect(args.scheduler, args.workers or 1)
     try:
