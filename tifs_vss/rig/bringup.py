@@ -7,8 +7,9 @@ engages at the scenario's frame, flies it in lockstep or real time, reports the 
 1 a trip or a dead node, 2 bad configuration, 3 (:data:`DATA_LOST`) flown but the bag lost data, 130 Ctrl-C.
 Each step and its rules: docs/nodes_and_rig.md, The rig.
 
-The monitor (rclpy), the recorder, the pre-flight doctor and the Zenoh servo bridge are imported where the
-flight needs them: ``tifs rig --help`` and a bad configuration's exit 2 start without them (2 s).
+tifs_msgs' services, the monitor (rclpy), the recorder, the pre-flight doctor and the Zenoh servo bridge are
+imported where the flight needs them (2 s): ``tifs`` and its ``--help`` run without a ROS runtime, and a bad
+configuration's exit 2 comes without them.
 """
 
 from __future__ import annotations
@@ -23,8 +24,6 @@ import time
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
-
-from tifs_msgs.srv import Disengage, Engage
 
 from ..core.contract import patch_panel as pp
 from ..core.contract import signals
@@ -323,6 +322,8 @@ class Rig:
         return findings
 
     def engage(self) -> None:
+        from tifs_msgs.srv import Engage
+
         states = {name: self.client.get_state(name, 2.0) for name in self.node_names()}
         inactive = {n: s for n, s in states.items() if s != "active"}
         if inactive:
@@ -405,6 +406,8 @@ class Rig:
 
     def dump(self, why: str) -> None:
         """Disengage now (the rig's dump button); the safety trip latches the trip."""
+        from tifs_msgs.srv import Disengage
+
         st = self.child_of("safety_trip")
         if self.client is None or st is None or st.poll() is not None or not st.started:
             return
@@ -612,6 +615,8 @@ class Rig:
         return status
 
     def _disengage_quietly(self) -> None:
+        from tifs_msgs.srv import Disengage
+
         st = self.child_of("safety_trip")
         if st is not None and st.started and st.poll() is None:
             self.client.call(Disengage, "/vss/disengage", Disengage.Request(station="rig"), 3.0)

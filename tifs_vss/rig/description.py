@@ -1,8 +1,9 @@
 """The rig description (``config/rig.yaml``): nodes, executables, parameters, remappings, process layouts
 and bring-up order, and the command line that starts each node's process (report Section VIII).
 
-The node classes (:mod:`tifs_vss.nodes.container`, 0.25 s with the node framework) are imported where a
-node's class is looked up: every command that reads the description starts without them.
+The node classes (:mod:`tifs_vss.nodes.container`, 0.25 s with the node framework) and ament_index_python are
+imported where a node's class or executable is looked up: every command that reads the description starts without
+them, and without a ROS runtime.
 """
 
 from __future__ import annotations
@@ -14,7 +15,6 @@ from pathlib import Path
 from typing import Any
 
 import yaml
-from ament_index_python.packages import PackageNotFoundError, get_package_prefix
 
 from ..core.contract import patch_panel as pp
 from ..core.contract.config import ConfigError, Section
@@ -207,6 +207,8 @@ def patch_remappings(node: NodeSpec, selection: Mapping[str, str], panel: pp.Pat
 
 def executable_path(package: str, executable: str) -> Path:
     """What ``ros2 run <package> <executable>`` runs: ``<prefix>/lib/<package>/<executable>``."""
+    from ament_index_python.packages import PackageNotFoundError, get_package_prefix
+
     try:
         prefix = Path(get_package_prefix(package))
     except PackageNotFoundError:

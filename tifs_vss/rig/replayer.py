@@ -6,8 +6,8 @@ docs/architecture.md). ``--vss-requests`` calls the flight's engage, dump and re
 same frames, read back from the recorded ``/vss/status`` (:func:`recorded_requests`). In code, :func:`replay`
 returns a :class:`ReplayResult`. Both modes and what was measured: docs/data.md, Replay.
 
-rclpy and the recorder's QoS (2 s with the recorder's data system) are imported where a replay starts:
-``tifs replay --help`` starts without them.
+rclpy, the ROS message packages and the recorder's QoS (2 s with the recorder's data system) are imported where
+a replay needs them: ``tifs replay --help`` starts without them, and without a ROS runtime.
 """
 
 from __future__ import annotations
@@ -18,10 +18,6 @@ import threading
 import time
 from collections import defaultdict
 from collections.abc import Iterable, Sequence
-
-from rosgraph_msgs.msg import Clock
-
-from tifs_msgs import srv
 
 from ..core.contract import patch_panel as patch_panel_mod
 from ..core.contract import signals
@@ -209,6 +205,7 @@ class Replayer:
         self.clock_pub = None
         if clock:
             from rclpy.qos import QoSProfile
+            from rosgraph_msgs.msg import Clock
 
             self._clock_cls = Clock
             self.clock_pub = node.create_publisher(Clock, "/clock", QoSProfile(depth=10))
@@ -351,6 +348,8 @@ class Replayer:
 
     def _call(self, executor, req: VssRequest, k: int, timeout: float) -> dict:
         """Call one VSS service of the consumer and wait for the answer (before frame ``k`` goes out)."""
+        from tifs_msgs import srv
+
         panel = patch_panel_mod.default()
         spec = panel.services[req.service]
         cls = getattr(srv, spec["type"])

@@ -6,7 +6,8 @@ the VSS status and the controls; from the page, the pilot forces (``/cockpit/pil
 and the safety pilot's DISENGAGE (``/vss/disengage``). The graph side listens with raw subscriptions and
 decodes only what it sends. Details: docs/cockpit.md.
 
-aiohttp is imported where the app is made (0.2 s): ``tifs --help`` loads this module through ``tifs cockpit``.
+aiohttp (0.2 s), rclpy's deserializer and tifs_msgs' services are imported where they are used: ``tifs --help``
+loads this module through ``tifs cockpit``, and runs without a ROS runtime.
 """
 
 from __future__ import annotations
@@ -19,10 +20,6 @@ import time
 from collections import OrderedDict
 from pathlib import Path
 from typing import Any
-
-from rclpy.serialization import deserialize_message
-
-from tifs_msgs.srv import Disengage
 
 from ...core.contract import patch_panel as pp
 from ...io import convert
@@ -77,6 +74,7 @@ class CockpitHub:
 
     def _record(self, prefix: str, frame: int | None = None) -> Any:
         """The record of ``frame`` (None: the newest) of a topic, or None."""
+        from rclpy.serialization import deserialize_message
 
         with self._lock:
             buf = self._raw[prefix]
@@ -125,6 +123,8 @@ class CockpitHub:
 
     def disengage(self) -> tuple[bool, str]:
         """The safety pilot's dump button: /vss/disengage, the rig's own dump path (latched)."""
+        from tifs_msgs.srv import Disengage
+
         resp = self.client.call(Disengage, "/vss/disengage", Disengage.Request(station=STATION), 5.0)
         if resp is None:
             return False, "no answer from /vss/disengage"
