@@ -3,6 +3,10 @@
 The analysis is :mod:`tifs_vss.core.planner`; this module reads the inputs, writes the report (``plan.html``
 with PNG figures, ``plan.json``) and prints a summary. Examples, the report's files and the exit statuses:
 docs/planner.md.
+
+matplotlib is imported where the figures are drawn, its backend (Agg) chosen first (0.4 s), and the campaign runner
+(with the batch simulator, 0.1-0.25 s) only with ``--workers`` or ``--scheduler``: a plan that flies no Monte Carlo
+on a cluster starts without it.
 """
 
 from __future__ import annotations
@@ -154,8 +158,6 @@ def _json_default(x):
 
 def _check_dask_args(args) -> None:
     """--workers/--scheduler only with what flies the batch simulator, and in range (one line, exit 2)."""
-    from .campaign_runner import check_scheduler
-
     if args.workers is None and args.scheduler is None:
         return
     opt = "--workers" if args.workers is not None else "--scheduler"
@@ -164,6 +166,8 @@ def _check_dask_args(args) -> None:
     if args.workers is not None and not 1 <= args.workers <= 256:
         raise ConfigError("<command line>", "--workers", args.workers, "a number of workers in [1, 256]")
     if args.scheduler is not None:
+        from .campaign_runner import check_scheduler
+
         check_scheduler(args.scheduler)
 
 

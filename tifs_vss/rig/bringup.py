@@ -6,6 +6,10 @@ engages at the scenario's frame, flies it in lockstep or real time, reports the 
 (report Section V) and the stick-to-servo latency, and stops every node disengaged. Exit status: 0 flown,
 1 a trip or a dead node, 2 bad configuration, 3 (:data:`DATA_LOST`) flown but the bag lost data, 130 Ctrl-C.
 Each step and its rules: docs/nodes_and_rig.md, The rig.
+
+tifs_msgs' services, the monitor (rclpy), the recorder, the pre-flight doctor and the Zenoh servo bridge are
+imported where the flight needs them (2 s): ``tifs`` and its ``--help`` run without a ROS runtime, and a bad
+configuration's exit 2 comes without them.
 """
 
 from __future__ import annotations
@@ -25,7 +29,9 @@ from ..core.contract import patch_panel as pp
 from ..core.contract import signals
 from ..core.contract.config import ConfigError, repo_root
 from ..core.sim import scenario as scenario_mod
+from ..nodes import realtime
 from .description import NodeSpec, RigDescription, node_class, process_command
+from .graph_client import GraphClient
 from .processes import Child, Scheduling, describe_exit
 
 DATA_LOST = 3  # exit status: flown, but the bag lost data
@@ -175,8 +181,6 @@ class Rig:
             for n in specs:
                 self.host[n.name] = proc
         if sched.active:  # the rig itself (its monitor, client and their DDS threads, created later) below the chain
-            from ..nodes import realtime
-
             realtime.child_setup(sched.priority(["monitor"]), None, sched.nice.get("monitor"))
         n_nodes = sum(len(c.nodes) for c in self.children.values())
         self.say(
@@ -212,7 +216,6 @@ class Rig:
             time.sleep(period)
 
     def bring_up(self) -> None:
-        from .graph_client import GraphClient
         from .monitor import Monitor
 
         self.client = GraphClient("tifs_rig")
@@ -415,8 +418,6 @@ class Rig:
     def _wait_started(self, timeout: float) -> None:
         """Let nodes that are still starting up reach their spin loop, so that SIGINT finds their handler."""
         if self.client is None:
-            from .graph_client import GraphClient
-
             self.client = GraphClient("tifs_rig")
         end = time.monotonic() + timeout
         for c in self.children.values():

@@ -5,6 +5,9 @@ Timed (the recorded spacing over ``--rate``, the recorded CDR bytes and QoS, ``/
 docs/architecture.md). ``--vss-requests`` calls the flight's engage, dump and reset requests again between the
 same frames, read back from the recorded ``/vss/status`` (:func:`recorded_requests`). In code, :func:`replay`
 returns a :class:`ReplayResult`. Both modes and what was measured: docs/data.md, Replay.
+
+rclpy, the ROS message packages and the recorder's QoS (2 s with the recorder's data system) are imported where
+a replay needs them: ``tifs replay --help`` starts without them, and without a ROS runtime.
 """
 
 from __future__ import annotations
@@ -17,6 +20,7 @@ from collections import defaultdict
 from collections.abc import Iterable, Sequence
 
 from ..core.contract import patch_panel as patch_panel_mod
+from ..core.contract import signals
 from ..io import bag, cdr, definitions
 
 SUMMARY_PREFIX = "tifs-replay-summary: "
@@ -142,8 +146,6 @@ def recorded_requests(bag_path, status_topic: str = "/vss/status") -> list[VssRe
     An engage becomes a request for its engaged frame, issued before frame 1 (the node refuses one before it
     has computed a frame); a dump (``CAUSE_DUMP`` latched at frame D) a Disengage before frame D; a latch that
     clears at frame R a ResetTrip before frame R."""
-    from ..core.contract import signals
-
     S = signals.VssStatus
     reader = bag.BagReader(bag_path)
     if status_topic not in reader.topics():
@@ -297,10 +299,7 @@ class Replayer:
         answers: list[dict] = []
 
         def on_ack(data: bytes) -> None:
-            try:
-                k = cdr.peek_header(data)[2]
-            except bag.BagError:
-                return
+            k = cdr.peek_frame(data)
             if k is not None:
                 acked[0] = max(acked[0], int(k))
 
@@ -376,10 +375,7 @@ class Replayer:
 
 
 def _frame(m: bag.BagMessage) -> int | None:
-    try:
-        return cdr.peek_header(m.data)[2]
-    except bag.BagError:
-        return None
+    return cdr.peek_frame(m.data)
 
 
 def _stamp_or_log(m: bag.BagMessage) -> int:
