@@ -46,6 +46,9 @@ setup(
         (f"share/{PACKAGE}/config/scenarios", glob("config/scenarios/*.yaml")),
         (f"share/{PACKAGE}/config/zenoh", glob("config/zenoh/*.json5")),
         (f"share/{PACKAGE}/launch", glob("launch/*.py")),
+        # the message definitions the core reads without ROS (core/contract/msgdef.py), for `pip install .`
+        ("share/tifs_msgs/msg", glob("tifs_msgs/msg/*.msg")),
+        ("share/tifs_msgs/srv", glob("tifs_msgs/srv/*.srv")),
     ],
     python_requires=">=3.11,<3.12",
     # what `tifs` and the nodes import (ROS 2 itself comes from requirements-ros.txt or the distribution);

@@ -75,6 +75,43 @@ def test_node_executable_runs_without_traceback(name, ros_env):
 
 
 @pytest.mark.slow
+def test_pip_install_gives_a_working_tifs_outside_the_checkout(tmp_path):
+    """`pip install .` into a venv of its own (offline: the build and the dependencies come from this venv, put on
+    its path by a .pth file), then its `tifs` run from elsewhere with no ROS workspace on AMENT_PREFIX_PATH: the
+    message definitions and the configuration come from the install's share/, and `tifs reduce` reduces a bag."""
+    import sysconfig
+
+    venv = tmp_path / "venv"
+    subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(venv)], check=True, timeout=120)
+    py = venv / "bin" / "python"
+    site = subprocess.run(
+        [str(py), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+        capture_output=True, text=True, check=True,
+    ).stdout.strip()  # fmt: skip
+    Path(site, "dependencies.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
+    install = [sys.executable, "-m", "pip", "--python", str(py), "install", "-q", "--no-deps", "--no-build-isolation"]
+    proc = subprocess.run([*install, "--no-index", str(ROOT)], capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    env = {k: v for k, v in os.environ.items() if k not in ("AMENT_PREFIX_PATH", "PYTHONPATH", "VIRTUAL_ENV")}
+    env.pop("TIFS_CONFIG_DIR", None)
+    env["PATH"] = f"{venv / 'bin'}{os.pathsep}{env.get('PATH', '')}"
+
+    def run(*argv: str) -> subprocess.CompletedProcess:
+        return subprocess.run(argv, capture_output=True, text=True, timeout=300, env=env, cwd=tmp_path)
+
+    where = run(
+        str(py), "-c", "from tifs_vss.core.contract import config, msgdef; print(config.config_dir(), msgdef.msg_dir())"
+    )
+    assert where.returncode == 0, where.stderr
+    assert all(Path(d).is_relative_to(venv) for d in where.stdout.split()), where.stdout
+    version = run(str(venv / "bin" / "tifs"), "--version")
+    assert version.returncode == 0 and version.stdout.startswith("tifs "), version.stderr
+    reduced = run(str(venv / "bin" / "tifs"), "reduce", str(ROOT / "bags" / "aileron_step_sim"), "-o", "out", "--quiet")
+    assert reduced.returncode == 0 and "Traceback" not in reduced.stderr, reduced.stderr
+    assert (tmp_path / "out" / "index.html").is_file()
+
+
+@pytest.mark.slow
 def test_colcon_build_puts_executables_where_ros2_run_looks(tmp_path):
     """`colcon build --base-paths . tifs_msgs`, the documented build for users with colcon."""
     env = dict(os.environ)

@@ -65,6 +65,17 @@ def repo_root() -> Path:
     return Path(__file__).resolve().parents[3]
 
 
+def installed_share(*parts: str) -> Path | None:
+    """An installed ``share/<parts>`` directory: under a prefix of ``$AMENT_PREFIX_PATH`` (a ROS 2 workspace),
+    else under this interpreter's prefix (``pip install .``); None if neither has it."""
+    prefixes = [p for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p] + [sys.prefix]
+    for prefix in prefixes:
+        candidate = Path(prefix, "share", *parts)
+        if candidate.is_dir():
+            return candidate
+    return None
+
+
 def config_dir() -> Path:
     """The configuration directory: ``$TIFS_CONFIG_DIR``, the checkout's ``config/``, or an installed share."""
     env = os.environ.get("TIFS_CONFIG_DIR")
@@ -73,11 +84,7 @@ def config_dir() -> Path:
     local = repo_root() / "config"
     if local.is_dir():
         return local
-    for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
-        candidate = Path(prefix) / "share" / "tifs_vss" / "config"
-        if prefix and candidate.is_dir():
-            return candidate
-    return local
+    return installed_share("tifs_vss", "config") or local
 
 
 def resolve(path: str | os.PathLike) -> Path:

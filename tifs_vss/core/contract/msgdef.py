@@ -7,11 +7,13 @@ records from them (:mod:`.signals`) and the patch panel takes each signal's unit
 
 from __future__ import annotations
 
-import os
 import re
+import sys
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
+
+from .config import installed_share, repo_root
 
 _FIELD = re.compile(r"^\s*([A-Za-z_][\w/]*)(\[\d*\])?\s+([A-Za-z_]\w*)\s*(?:=\s*([^#]+?))?\s*(?:#\s*(.*))?$")
 _UNIT = re.compile(r"\[([^\]]+)\]")
@@ -60,14 +62,13 @@ class MsgDef:
 
 def msg_dir() -> Path:
     """Where the ``.msg`` files are: the checkout's ``tifs_msgs/msg``, else an installed ``share``."""
-    local = Path(__file__).resolve().parents[3] / "tifs_msgs" / "msg"
+    local = repo_root() / "tifs_msgs" / "msg"
     if local.is_dir():
         return local
-    for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
-        candidate = Path(prefix) / "share" / "tifs_msgs" / "msg"
-        if prefix and candidate.is_dir():
-            return candidate
-    raise FileNotFoundError("tifs_msgs/msg not found in the checkout or on AMENT_PREFIX_PATH")
+    installed = installed_share("tifs_msgs", "msg")
+    if installed is None:
+        raise FileNotFoundError(f"tifs_msgs/msg not found in the checkout, on AMENT_PREFIX_PATH or in {sys.prefix}")
+    return installed
 
 
 def parse(text: str, name: str) -> MsgDef:
