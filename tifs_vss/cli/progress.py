@@ -1,16 +1,8 @@
 """Progress on stderr for the ``tifs`` tools, on tqdm: one bar per long job, silent when stderr is no terminal.
 
-The tools' work is counted in bytes (reading a bag), frames (a simulation), sections (the planner) or steps
-(the phases of a reduction, the benchmarks); a reporter shows one bar for it and, above it, the lines a tool
-has to say on the way (``note``). Nothing is written when stderr is not a terminal (a pipe, a log file, a
-test), unless the user asks (``--progress on``). Use::
-
-    with Progress("reading flight_042", total=size, unit="B") as bar:   # bytes, shown in kB/MB
-        reader = BagReader(path, progress=bar.to)                      # a callback (done, total)
-    with Progress("plan", total=len(sections), unit="section") as bar:
-        for key in sections:
-            bar.step(key)                                              # the bar shows what is being done
-            ...
+A reporter counts bytes (a bag), frames (a simulation), sections (the planner) or steps (a reduction, the
+benchmarks), and prints the lines a tool has to say on the way (``note``) above its bar; ``--progress on`` forces
+it. Use and design notes: docs/architecture.md.
 """
 
 from __future__ import annotations

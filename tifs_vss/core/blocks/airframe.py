@@ -1,32 +1,10 @@
 """The TIFS plant block: the C-131H airframe flying through the air, for the graph and the batch simulator.
 
-``Airframe(config).reset(trim)``, then every frame k (docs/architecture.md, steps 0 and 8)::
-
-    tifs_k, air_k = airframe.output(k, t_k)        # step 0: state x_p[k], sensors, the gust of frame k
-    ...                                            # the other blocks run
-    airframe.step(dt, servo_k)                     # step 8: integrate x_p[k] -> x_p[k+1] with servo[k] held
-
-Order of effects in :meth:`output`: (1) the gust of frame k -- the ``gust`` argument, else the block's own
-natural-turbulence source (``turbulence``, a :class:`~tifs_vss.core.blocks.turbulence.TurbulenceSource`), else
-smooth air -- is latched for the frame; (2) the derivatives at x_p[k] with the surfaces and thrust latched
-by the previous :meth:`step` (the surfaces are where servo[k-1] left them: zero-order hold); (3) the
-AircraftState record (true inertial state at the c.g., total air data, accelerometers at c.g. and pilot
-station, eq. 4.5); (4) the air-data sensors (``sensors``, an :class:`~tifs_vss.core.blocks.sensors.AirDataSensors`,
-see that module) produce the AirData record; without sensors, a perfect pitot-static system and vanes at the
-c.g. (:func:`tifs_vss.core.physics.atmosphere.air_data`).
-
-Order of effects in :meth:`step`: (1) surface positions from the ServoStates record (``<channel>.position``)
-or a mapping; a missing or non-finite position keeps the last good one and counts an input fault (one per
-frame, ``input_faults``; the channels in ``last_faults``); (2) thrust from
-``ServoStates.thrust`` (the servo emulation owns the throttle-to-thrust lag); NaN thrust (or ``thrust=None``
-at reset) means the static thrust fit (3.21) at the throttle position, evaluated at every integration stage
-(an infinite thrust is a fault and is treated as NaN);
-(3) RK4 over ``dt`` with surfaces, thrust and the latched gust held; (4) a non-finite result (e.g. an altitude
-outside the ISA) is not propagated: the state is kept, ``diverged`` is set and the outputs are NaN from then
-on, so the safety trip sees non-finite signals.
-
-There is no ground model: the block is the airplane in flight (the report's subject). Everything broadcasts
-over an ensemble when the trim state is given as an array of states.
+``Airframe(config).reset(trim)``; every frame k, :meth:`Airframe.output` gives x_p[k] with its sensors and the gust
+of frame k (docs/architecture.md step 0), and :meth:`Airframe.step` integrates x_p[k] -> x_p[k+1] by RK4 with
+servo[k] held (step 8). Accelerometers at c.g. and pilot station, eq. (4.5); thrust from the servo emulation or
+the static fit (3.21). No ground model; everything broadcasts over an ensemble.
+Order of effects, faults and divergence: docs/physics.md.
 """
 
 from __future__ import annotations
@@ -61,7 +39,7 @@ class PlantTruth:
 
 
 class Airframe:
-    """The TIFS airframe (config/tifs.yaml by default); see the module doc for the frame protocol."""
+    """The TIFS airframe (config/tifs.yaml by default); see docs/physics.md for the frame protocol."""
 
     def __init__(
         self,
@@ -135,7 +113,7 @@ class Airframe:
 
     # -- frame protocol ----------------------------------------------------------------------------------
     def output(self, frame: int, t: float, gust=None):
-        """(AircraftState, AirData) of frame k at x_p[k]; latches the gust of frame k (module doc)."""
+        """(AircraftState, AirData) of frame k at x_p[k]; latches the gust of frame k (docs/physics.md)."""
         self._require_reset()
         self.frame, self.time = frame, t
         if gust is None and self.turbulence is not None:

@@ -1,37 +1,10 @@
 """The model computer: the simulated airplane's equations of motion, driven by the evaluation pilot (through the
 feel system) and by automatic test inputs, with an optional gust input (AFFDL-TR-72-39 Sections 2.3 to 2.5).
 
-The model is any aircraft file (config/models/*.yaml); its equations are the full nonlinear set or the
-small-angle set of Section 2.1 (``equations``). Every frame it outputs the model state at its own c.g.
-(AircraftState, reference MODEL_CG) and transformed to the TIFS c.g. (reference MODEL_AT_TIFS_CG; eqs. 4.5 and
-4.10 to 4.15, exact or small-angle), the input of model following.
-
-The TIFS c.g. in the model body axes, r_bar = (x-bar, y-bar, z-bar), follows from aligning the two pilot seats
-(Section 4.1, Figure 4.1; axes parallel): r_bar = (model pilot station - model c.g.) - (TIFS pilot station -
-TIFS c.g.), unless given. For the TIFS identity model it is zero.
-
-Frame rule (docs/architecture.md, step 4): :meth:`step` returns x_m[k] with its derivatives evaluated at
-u_m[k], then integrates x_m[k] -> x_m[k+1] with u_m[k] held. Order of effects in :meth:`step`:
-
-1. **Engagement.** While ``engaged`` is false the model tracks the TIFS: its outputs are the TIFS state (its
-   accelerations included) at the TIFS c.g. and moved to the model c.g. (``tifs_state`` required); nothing is
-   integrated. On the first engaged frame it is initialized
-   from the TIFS state (:meth:`initialize_from`): position and heading from the TIFS, the model's own trim at
-   the TIFS's flight condition (airspeed, altitude, flight path) for the rest and the trim controls, so that
-   the model starts in equilibrium and the engagement is smooth (Section 2.5: "the initial conditions
-   supplied to the model in flight are signals from the plant sensor output"). The trim is computed ahead
-   (:meth:`prepare_engagement`), from the TIFS state of the frame :data:`ENGAGEMENT_TRIM_LEAD` before the
-   frame the pending engage request is for (``engage_frame``, from the safety trip's status of frame k-1), or
-   of the first frame the request is seen if that is later, and again every :data:`ENGAGEMENT_TRIM_REFRESH`
-   while the request stays pending, so that the engaged frame costs no more than any other (the trim is
-   20 to 50 ms of CPU). Without a prepared trim (no request seen) the engaged frame computes it.
-2. **Controls.** u_m = the feel-system deflections (ModelControls fields mapped by the model file's
-   ``model.inputs``; absolute positions; NaN means "the trim value") + the automatic inputs (increments, NaN
-   is 0); controls the model does not take from ModelControls are held (``model.held``: a value, or ``trim``).
-   With ``controls="incremental"`` the feel-system deflections are increments from trim as well.
-3. **Outputs** at x_m[k], u_m[k] and the gust of frame k (``gust``: a GustEstimate, the measured or canned
-   turbulence of the patch panel; None or SOURCE_NONE: smooth air).
-4. **Integration** to k+1 (RK4, inputs held). A non-finite result keeps the state and sets ``diverged``.
+The model is any aircraft file (config/models/*.yaml), on the full or the small-angle equations (Section 2.1).
+Each frame it outputs the model at its own c.g. and at the TIFS c.g. (eqs. 4.5, 4.10 to 4.15), the input of model
+following (docs/architecture.md step 4). Disengaged it tracks the TIFS; engaged, it starts in its own trim from
+the TIFS state, computed ahead of the engage (Section 2.5). Order of effects and engagement: docs/physics.md.
 """
 
 from __future__ import annotations
@@ -57,7 +30,7 @@ ENGAGEMENT_TRIM_REFRESH = 1.0
 
 
 class ModelComputer:
-    """The model aircraft block (module doc)."""
+    """The model aircraft block (docs/physics.md)."""
 
     def __init__(
         self,
@@ -149,19 +122,19 @@ class ModelComputer:
         return res if res.converged else None
 
     def prepare_engagement(self, tifs_state, *, frame: int = 0, tifs_controls: dict | None = None) -> None:
-        """The engagement trim of :meth:`initialize_from`, computed ahead from this TIFS state (module doc)."""
+        """The engagement trim of :meth:`initialize_from`, computed ahead from this TIFS state (docs/physics.md)."""
         cond = self._engagement_condition(tifs_state, self._held_at_engagement(tifs_controls))
         self.prepared = (frame, self._engagement_trim(cond))
 
     def _track_request(self, dt: float, frame: int, engage_frame: int, tifs_state, tifs_controls) -> None:
-        """While disengaged: prepare, refresh or drop the engagement trim for a pending request (module doc)."""
+        """While disengaged: prepare, refresh or drop the engagement trim for a pending request (docs/physics.md)."""
         if engage_frame < 0:
             self.prepared = None
         elif _trim_due(dt, frame, engage_frame, self.prepared):
             self.prepare_engagement(tifs_state, frame=frame, tifs_controls=tifs_controls)
 
     def initialize_from(self, tifs_state, *, retrim: bool = True, tifs_controls: dict | None = None) -> None:
-        """Smooth engagement (module doc, step 1): the model at the TIFS's flight condition, in its own trim.
+        """Smooth engagement (docs/physics.md, step 1): the model at the TIFS's flight condition, in its own trim.
 
         ``tifs_controls`` [SI by TIFS control name] give the values of the controls the model file holds at
         ``trim`` (the identity model holds the DLF, SFS, Fowler flap and gear where the TIFS has them); without
@@ -192,7 +165,7 @@ class ModelComputer:
 
     # -- the frame ---------------------------------------------------------------------------------------
     def model_controls(self, pilot=None, auto=None) -> dict[str, Any]:
-        """u_m (module doc, step 2) [SI by control name]."""
+        """u_m (docs/physics.md, step 2) [SI by control name]."""
         u = dict(self.trim_controls)
         inputs = self.aircraft.model.inputs
         incremental = self.controls_mode == "incremental"
@@ -236,7 +209,7 @@ class ModelComputer:
         """(model state at its c.g., model state at the TIFS c.g.) of frame k; then integrate to k+1.
 
         ``engage_frame``: the frame a pending engage request is for (vss[k-1]; -1: none), for the
-        engagement trim computed ahead (module doc, step 1)."""
+        engagement trim computed ahead (docs/physics.md, step 1)."""
         if not (dt > 0 and math.isfinite(dt)):
             raise ValueError(f"dt = {dt!r}: expected a finite time step > 0 s")
         if not engaged:
@@ -280,7 +253,7 @@ class ModelComputer:
 
 
 def _trim_due(dt: float, frame: int, engage_frame: int, prepared: tuple | None) -> bool:
-    """Frame ``frame`` prepares the engagement trim for a request pending for ``engage_frame`` (module doc)."""
+    """Frame ``frame`` prepares the engagement trim for a request pending for ``engage_frame`` (docs/physics.md)."""
     if frame < engage_frame - round(ENGAGEMENT_TRIM_LEAD / dt):
         return False
     return prepared is None or frame - prepared[0] >= round(ENGAGEMENT_TRIM_REFRESH / dt)

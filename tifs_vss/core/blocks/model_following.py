@@ -1,15 +1,9 @@
 """The model-following controller of the TIFS (AFFDL-TR-72-39 Section V, eqs. 5.1 to 5.5; Sections 2.3 to 2.5,
 6.1 to 6.3): docs/architecture.md step 5.
 
-Each command is feedforward of model signals, feedback of model-minus-TIFS errors (with their integrals) and
-gust compensation (Section 5.1), for the elevator, aileron, rudder, throttle, side-force surfaces and
-direct-lift flaps, with the gains of a :class:`~.gain_synthesis.GainSet` (lumped (5.1)/(5.5) or the
-equations-of-motion form (5.2)-(5.4), compiled to one lumped matrix). Signals are inertial and compared in the
-plant's axes (Sections 2.4, 2.5); a velocity mismatch uses the pseudo angle of attack (2.46)-(2.47); the
-direct-lift flaps' (3.12) shape is compensated. :meth:`ModelFollowing.step` documents its order of effects in
-the design notes. A non-finite input makes the commands NaN (the safety trip trips on them); everything
-broadcasts over a leading ensemble dimension.
-
+Each command is feedforward of model signals, feedback of model-minus-TIFS errors (with their integrals) and gust
+compensation (Section 5.1), for the six TIFS controls, with the gains of a :class:`~.gain_synthesis.GainSet`.
+A non-finite input makes the commands NaN (the safety trip trips on them); everything broadcasts over an ensemble.
 Design notes (signals, axes, gust reference, order of effects, control shapes): docs/model_following.md.
 """
 
@@ -82,8 +76,8 @@ class ModelFollowingSettings:
     design point); ``pseudo_state=False`` follows Delta alpha itself. ``gust_reference``: "engage" (the gust
     increment from engage is compensated) or "zero" (the whole gust). ``schedule_feedback``: feedback gains
     times q-bar_design / q-bar, limited to ``schedule_limits``. ``shapes``: control -> :class:`ControlShape`
-    (module doc, "Control shapes"); None: :func:`control_shapes` of config/tifs.yaml; ``{}``: the linear law.
-    ``plant_axes``: the model's motion in the axes of the TIFS at engage (module doc, "In the plant's axes").
+    (design notes, "Control shapes"); None: :func:`control_shapes` of config/tifs.yaml; ``{}``: the linear law.
+    ``plant_axes``: the model's motion in the axes of the TIFS at engage (design notes, "In the plant's axes").
     """
 
     travel: dict[str, tuple[float, float]] | None = None
@@ -106,7 +100,7 @@ _SHAPE_STEP = 0.05 * math.pi / 180.0  # table spacing [rad]
 
 @dataclass(frozen=True)
 class ControlShape:
-    """A control's effect E over its travel (module doc, "Control shapes"): ``positions`` [rad] increasing,
+    """A control's effect E over its travel (design notes, "Control shapes"): ``positions`` [rad] increasing,
     ``effect`` strictly increasing or decreasing, ``slope`` dE/d(position) at the positions. Beyond the table
     E goes on with its end slopes. Broadcasts."""
 
@@ -211,7 +205,7 @@ def _stack(values: Mapping[str, Any], names: Iterable[str]) -> np.ndarray:
 
 class ModelFollowing:
     """``step(dt, model_tcg, tifs, gust, vss, safety_pilot) -> (SurfaceCommands, FollowingErrors)``
-    (docs/architecture.md step 5; module doc for the law and the order of effects)."""
+    (docs/architecture.md step 5; design notes for the law and the order of effects)."""
 
     def __init__(self, gains: GainSet, settings: ModelFollowingSettings | None = None):
         self.gains = gains
@@ -321,7 +315,7 @@ class ModelFollowing:
 
     # -- the frame -------------------------------------------------------------------------------------------
     def step(self, dt: float, model_tcg: Any, tifs: Any, gust: Any, vss: Any, safety_pilot: Any):
-        """One frame (module doc). Returns (SurfaceCommands, FollowingErrors) stamped with the TIFS frame."""
+        """One frame (design notes). Returns (SurfaceCommands, FollowingErrors) stamped with the TIFS frame."""
         if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
             raise ValueError(f"dt must be a positive number of seconds, got {dt!r}")
         s = self.settings
@@ -397,7 +391,7 @@ class ModelFollowing:
         return cmd, err
 
     def _in_plant_axes(self, model: Any, tifs: Any, engaged: Any) -> Any:
-        """The model record in the axes of the TIFS at engage (module doc): D is set on the first engaged frame
+        """The model record in the axes of the TIFS at engage (design notes): D is set on the first engaged frame
         and frozen; disengaged it is the identity (the errors then are the plain model-minus-TIFS differences)."""
         C_m = transforms.body_to_earth(model.phi, model.theta, model.psi)
         C_p = transforms.body_to_earth(tifs.phi, tifs.theta, tifs.psi)
@@ -420,7 +414,7 @@ class ModelFollowing:
         return dataclasses.replace(model, **fields)
 
     def _command(self, du: np.ndarray) -> np.ndarray:
-        """Engage position + increments; a shaped control through its shape (module doc)."""
+        """Engage position + increments; a shaped control through its shape (design notes)."""
         u = self._u_ref + du
         for c, shape in self.shapes.items():
             i = CONTROLS.index(c)

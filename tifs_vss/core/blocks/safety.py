@@ -1,16 +1,10 @@
 """The VSS safety trip: engage, trip and reset as an explicit state machine (report Sections IV.3.1, VIII, IX).
 
-"The TIFS variable stability system has built into it a safety trip system that will disengage the variable
-stability system and return control of the aircraft to the safety pilots if the action commanded of a control
-surface would exceed the structural or other preselected limitation of the basic airframe" (Section VIII).
-States DISENGAGED, ENGAGE_PENDING, ENGAGED and TRIPPED (``State``); a trip or a dump latches with its cause,
-signal, value, limit, frame and time (VssStatus) and clears only through reset, never straight back to
-ENGAGED. Each ``step`` (docs/architecture.md step 6) returns VssStatus and the EngageEnable heartbeat, so a
-dump or a limit exceedance disengages the servos within one frame.
-
-Arrays over ``batch_shape`` (an ensemble, each member with its own state and trip record); signals and limits
-in SI. The conditions it checks: :mod:`.safety_checks`; its configuration: :mod:`.safety_config`. Design
-notes (transitions, engage conditions, order of effects): docs/servo_feel_safety.md.
+States DISENGAGED, ENGAGE_PENDING, ENGAGED and TRIPPED (``State``); a trip or a dump latches with its cause and
+clears only through reset. Each ``step`` (docs/architecture.md step 6) returns VssStatus and the EngageEnable
+heartbeat, so a dump or a limit exceedance disengages the servos within one frame (Section VIII). Arrays over
+``batch_shape``; SI. Its checks: :mod:`.safety_checks`; its configuration: :mod:`.safety_config`.
+Design notes (transitions, engage conditions, order of effects): docs/servo_feel_safety.md.
 """
 
 from __future__ import annotations
@@ -105,7 +99,7 @@ def _fmt(value: float, unit: str) -> str:
 
 
 class SafetyTrip:
-    """The safety-trip block (docs/architecture.md step 6). See the module docstring for states and order.
+    """The safety-trip block (docs/architecture.md step 6). See docs/servo_feel_safety.md for states and order.
 
     ``config``: a SafetyConfig or a path (default ``config/safety.yaml``); ``servo_config`` for travel and
     hinge-moment limits (default ``config/servos.yaml``); ``aircraft``: the TIFS AircraftModel for the

@@ -1,34 +1,10 @@
 """The TIFS air-data sensors as the airframe produces them: flow vanes on the nose boom and the pitot-static
 system with its air-data computer (report Sections 2.5, 5.3, 6.1; the atmosphere is core/physics/atmosphere.py).
 
-Vane kinematics (exact, rigid body). A probe at body position r (from the c.g., FRD) moves through the air at
-
-    v_probe = V_I + omega_I x r - W(r)                                     (1)
-
-where V_I and omega_I are the inertial velocity and rates and W(r) the air-mass velocity at the probe. In the
-linear gust field of the turbulence module, W(r) = W_cg - omega_g x r, so with V_T = V_I - W_cg (the
-air-relative velocity at the c.g., from the state's airspeed, alpha and beta) and omega_T = omega_I + omega_g:
-
-    v_probe = V_T + omega_T x r,  omega_T x r = (q_T z - r_T y,  r_T x - p_T z,  p_T y - q_T x)      (2)
-
-An angle-of-attack vane, hinged about body y, aligns with the flow in the x-z plane, and a sideslip vane,
-hinged about body z, with the flow in the x-y plane:
-
-    alpha_vane = atan2(w_probe, u_probe),   beta_vane = atan2(v_probe, u_probe)                      (3)
-
-beta_vane is the flank angle, not the sideslip asin(v/V): tan(beta_flank) = tan(beta) / cos(alpha). To first
-order (3) gives the familiar alpha_vane ~ alpha_T - q_T x/V + p_T y/V and beta_vane ~ beta_T + r_T x/V -
-p_T z/V. A local-flow calibration (upwash of the fuselage and wing at the boom, Section 6.1's "position
-error") follows: vane = gain * local angle + bias. ``wind_at`` may instead give W(r) directly (any field,
-e.g. a frozen field sampled at the probe): then (1) is used as it stands.
-
-The pitot probe measures the total pressure of the local flow at its position (|v_probe|, isentropic below
-Mach 1, Rayleigh above). The static source reads p_s + k q_c (k the static position error; the report notes
-thrust and yaw-rate effects on the TIFS static source, Section 5.3, without numbers, so k is 0 by default).
-The air-data computer inverts the pressures: pressure altitude from the (corrected) static pressure,
-impact pressure q_c = p_t - p_s, Mach from q_c/p_s, calibrated airspeed from q_c (indicated airspeed from the
-uncorrected q_c: the two differ only by the position error), true airspeed from Mach and the measured static
-temperature, equivalent airspeed from TAS and density. All of it broadcasts over an ensemble.
+Vane angles from the exact rigid-body flow at the probe, v_probe = V_T + omega_T x r, with a local-flow
+calibration (Section 6.1's "position error"); pitot and static pressures of the local flow, and the air-data
+computer's inversion to h_p, q_c, Mach, CAS, IAS, TAS and EAS. Everything broadcasts over an ensemble.
+Design notes (the kinematics, equations (1) to (3), the pressures): docs/turbulence_and_gust_estimation.md.
 """
 
 from __future__ import annotations
@@ -191,8 +167,9 @@ class SecondOrderLag:
 class AirDataSensors:
     """Vanes and pitot-static system of the TIFS: ``step(dt, true_state, gust=None) -> AirData``.
 
-    Order of effects: (1) local air velocity at each probe, eq. (2) with the true gust's rate terms (or eq.
-    (1) with ``wind_at``); (2) vane angles, eq. (3); (3) local-flow calibration (gain, bias); (4) vane
+    Order of effects (equations of docs/turbulence_and_gust_estimation.md): (1) local air velocity at each
+    probe, eq. (2) with the true gust's rate terms (or eq. (1) with ``wind_at``); (2) vane angles, eq. (3); (3)
+    local-flow calibration (gain, bias); (4) vane
     dynamics (second order, if enabled); (5) vane noise; (6) stuck failures hold the last output; (7) true
     pressures at the probes, static position error, pressure noise, stuck failures; (8) the air-data
     computer. Noise is off by default and seeded (``default_rng([seed, BLOCK_ID_AIR_DATA])``). Non-finite

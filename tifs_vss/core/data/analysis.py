@@ -1,27 +1,11 @@
 """Data reduction of flight records (report Section VIII, Section VI, Section 4.4.4): pure numpy and scipy.
 
-The report's data system reduced the tapes overnight with "least squares programs, harmonic analyses,
-various plotting programs ... programs to compute the natural frequency and damping ratio of freely
-oscillating, lightly damped second-order systems or, alternately, of heavily damped modes with the maximum
-slope method" (Section VIII), power spectra (Figures 6.2 to 6.12) and exceedance statistics (Rice's
-equation, eqs. 4.28 to 4.30). This module is those programs:
+The programs of the report's data system: Welch spectra and frequency responses, log decrement and maximum slope,
+least squares, harmonic analysis, following-error statistics and time delay, and exceedance counts against Rice
+(eqs. 4.28 to 4.30). Times in s, frequencies in Hz; along the last axis, so they broadcast over an ensemble; bad
+input raises ValueError with the reason. Design notes and checks: docs/data.md.
 
-- :func:`psd`, :func:`cross_spectrum`, :func:`transfer_function`: Welch spectra and H1 frequency response;
-- :func:`log_decrement`: natural frequency and damping of a free, lightly damped oscillation;
-- :func:`maximum_slope`: natural frequency and damping of a heavily damped step response;
-- :func:`least_squares`: linear models, e.g. identifying derivatives ``q_dot = M_alpha alpha + M_q q + ...``;
-- :func:`harmonic`, :func:`harmonic_response`: Fourier coefficients at a given frequency;
-- :func:`following_error`, :func:`time_delay`: model-following statistics; :func:`engaged_error_statistics`:
-  the following-error summary of a flight (``tifs sim`` and ``tifs rig``);
-- :func:`level_crossings`, :func:`rice_rate`, :func:`rice_parameters`: exceedance counts against Rice.
-
-Times in s, frequencies in Hz unless a name says ``omega`` (rad/s); signals in any consistent unit. Functions
-that are elementwise over time (RMS, peak, PSD) work along the last axis, so they broadcast over a leading
-ensemble dimension. Bad input (too short, not finite, no oscillation) raises ValueError with the reason.
-
-Late imports, for the nodes' memory and start-up (docs/performance.md): scipy.signal, scipy.optimize and
-scipy.stats are imported by the functions that use them, since every node imports the batch simulator, whose
-results use this module's following-error statistics.
+Late imports for the nodes' start-up: scipy.signal, scipy.optimize and scipy.stats, in the functions that use them.
 """
 
 from __future__ import annotations

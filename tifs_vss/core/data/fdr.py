@@ -1,28 +1,10 @@
-"""Flight-data-recorder mode, after the TIFS data system (report Section VIII).
+"""Flight-data-recorder mode, after the TIFS data system (report Section VIII: "up to 58 channels ... 50 or 100
+samples of each channel per second ... a 10-bit binary number plus a sign bit").
 
-    "Up to 58 channels of these data can be recorded during a flight test on the onboard digital tape
-    recorder ... The tape can be recorded at speeds of 50 or 100 samples of each channel per second. The
-    system will record a 10-bit binary number plus a sign bit. The resulting recording system accuracy is
-    approximately 2/10% or better. Each channel is filtered to avoid aliasing errors. The filter cutoff
-    frequency changes automatically with the system record speed so that the best possible recording
-    bandwidth is utilized."
-
-The block, per frame, in this order of effects:
-
-1. **Anti-aliasing filter** (:class:`AntiAliasFilter`), on every channel at the frame rate: a Butterworth
-   low-pass whose cutoff is ``cutoff_ratio`` times the *sample* rate, so it follows the record speed
-   (0.25: 12.5 Hz at 50 samples/s, 25 Hz at 100 samples/s). The report gives no filter type or corner; a
-   Butterworth keeps the pass band flat, and a quarter of the sample rate is half its Nyquist frequency.
-2. **Sampling** every ``frame_rate / sample_rate`` frames (frames with ``frame % decimation == 0``).
-3. **Quantization** (optional) to a 10-bit magnitude plus sign of the channel's full scale
-   (:func:`quantize`): 1023 steps of ``full_scale / 1023`` each side of zero, values beyond full scale
-   held at full scale and flagged saturated. One step is 0.098 % of full scale, within the report's
-   "approximately 2/10 % or better".
-
-A non-finite input (NaN: unknown) gives NaN out on that channel and restarts the channel's filter at the
-next finite value, so one bad sample never poisons the record. The channels are patch-panel signals
-(``config/fdr.yaml``); the tools write each sample as a ``tifs_msgs/SignalSample`` on :data:`FDR_TOPIC`.
-Arrays broadcast over a leading ensemble dimension: values have shape ``(..., n_channels)``.
+Per frame: an anti-aliasing Butterworth whose cutoff follows the record speed, sampling every
+``frame_rate / sample_rate`` frames, and optional 10-bit-plus-sign quantization of each channel's full scale.
+The channels are patch-panel signals (``config/fdr.yaml``), written as ``tifs_msgs/SignalSample`` on
+:data:`FDR_TOPIC`; values broadcast as ``(..., n_channels)``. Design notes: docs/data.md.
 """
 
 from __future__ import annotations

@@ -1,21 +1,9 @@
 """ICAO/ISA standard atmosphere by pressure altitude, and the airspeed conversions of the air-data system.
 
-The report flies by pressure altitude h_p and quotes speeds as true (V, ft/s), equivalent (V_e, KEAS) and
-indicated airspeed (V_ind, KIAS; Section 5.3). This module is the one place where they are related:
-
-* :func:`isa` -- temperature, pressure, density and speed of sound at pressure altitude ``h_p`` [m]. The
-  layers are the ISA (ICAO Doc 7488, ISO 2533) troposphere (lapse -6.5 K/km to 11 km), the isothermal lower
-  stratosphere (216.65 K, 11 to 20 km) and the first +1 K/km layer (20 to 32 km). Pressure altitude is the
-  geopotential altitude of the standard atmosphere having that static pressure, so the formulas are exact by
-  definition. Outside -610 m ... 32 km (the ISA table limits) the result is NaN, so that a bad altitude
-  never passes silently: it propagates to the monitored signals and the safety trip acts on it (or pass
-  ``strict=True`` to raise).
-* Airspeeds: ``V_e = V sqrt(rho/rho_0)`` (nomenclature of the report). Calibrated airspeed is the speed at
-  which sea-level standard air gives the same impact pressure ``q_c = p_t - p_s``; with no position error it is
-  the indicated airspeed. ``q_c`` uses the isentropic (Saint-Venant) relation below Mach 1 and the Rayleigh
-  pitot relation above it, so the conversions are exact for any flight speed.
-
-All functions broadcast over numpy arrays (a leading ensemble dimension is fine). SI in, SI out.
+The report flies by pressure altitude h_p and quotes true, equivalent (KEAS) and indicated (KIAS) airspeeds
+(Section 5.3): :func:`isa` to 32 km (NaN outside -610 m ... 32 km, or ``strict=True`` to raise), and exact
+conversions between TAS, EAS, CAS (= IAS without position error) and Mach through the impact pressure
+(isentropic below Mach 1, Rayleigh above). SI in, SI out; everything broadcasts. Design notes: docs/physics.md.
 """
 
 from __future__ import annotations

@@ -1,26 +1,9 @@
 """Load-factor envelope of the TIFS for the safety trip (report Sections 4.3.1 and IX).
 
-Figures 4.2 to 4.7 of the report (load-factor limits against DLF deflection at 152 to 260 kt, at 75 % of
-allowable load) are images that the OCR text does not hold. The default envelope is therefore *derived*
-from the design values the text quotes, and stays replaceable by a table (``config/safety.yaml``,
-``load_factor_envelope.table``) when the figures are digitized:
-
-* "The C-131H was originally designed to +2.5, -1.0 g's maneuver load factor at speeds up to 283 KEAS and
-  +2.5, -0.0 g's at the 353 KEAS dive speed" (Section 4.3.1). Between 283 and 353 KEAS the negative limit
-  is the usual straight line of a V-n diagram (-1.0 g at V_C to 0 g at V_D).
-* "The load factor is limited to the 75 % allowable load point rather than 100 %" (Section 4.3.1). The
-  curves are obtained "by trimming the airplane at 1 g ... and then ... maneuvering to the g limit", so the
-  75 % applies to the load *increment* from 1 g: ``n_75 = 1 + 0.75 (n_design - 1)``, i.e. +2.125 g and
-  -0.5 g to 283 KEAS. Two report figures support reading the increment rather than the total
-  (0.75 x 2.5 = 1.875 g): the example of Figure 4.6 (2.08 g at 240 kt with the flap at -5 deg, where "these
-  design numbers are reduced" by the flap) and Table 9.1, where TIFS was flown to 2.0 g at 200 to 260 KIAS.
-* "The dive speed has been reduced to 295 knots" (Section IX): the envelope ends there (the 295 KEAS limit
-  is monitored on its own, eq. 3.18); at 295 KEAS the negative limit is -0.371 g.
-* Not derived (it needs the figures): the reduction with DLF deflection and the gust points. The table
-  format carries a DLF axis for them; the default has one flap column (no flap dependence).
-
-Load factor here is the usual positive-up ``n = -n_z`` (n_z is the body-axis specific force, -1 in level
-flight, AircraftState). SI in and out; knots appear only in the derivation's inputs.
+Figures 4.2 to 4.7 are not in the OCR text, so the default envelope is derived from the design values the text
+quotes (+2.5/-1.0 g to 283 KEAS, 75 % of the allowable increment, dive speed 295 kt) and is replaceable by a
+table (``config/safety.yaml``, ``load_factor_envelope.table``). Load factor is positive up, ``n = -n_z``.
+SI in and out. Derivation and checks (Figure 4.6, Table 9.1): docs/servo_feel_safety.md.
 """
 
 from __future__ import annotations

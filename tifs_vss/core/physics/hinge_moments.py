@@ -1,17 +1,9 @@
 """Aerodynamic hinge moments of the TIFS control surfaces and the deflection limits they impose (Table 4.1).
 
-The relief valves hold each servo to a current hinge-moment limit (Table 4.1); against the aerodynamic hinge
-moment, a linear restoring moment about a floating position,
-
-    H = -K (1 + k_alpha alpha) q-bar (delta - delta_0(alpha))      [ft-lb; q-bar psf, angles deg]
-
-that limit becomes a deflection limit that shrinks with dynamic pressure. ``K`` is fixed by the table's
-numerators; the hinge-moment limit comes from ``config/servos.yaml``. The OCR of Table 4.1 is garbled: the
-elevator, aileron, rudder, SFS and DLF rows are reconstructed and checked against Section 4.4.1's worked
-example (the DLF offset read as 4.7 deg, not 47), as the design notes show.
-
-:func:`HingeMomentModel.hinge_moment` is the moment about the hinge, positive toward positive deflection. SI at
-the interface (rad, Pa, N m); fitted constants in the report's units inside; everything broadcasts.
+Against a linear restoring hinge moment about a floating position, the relief valves' hinge-moment limit
+(``config/servos.yaml``) becomes a deflection limit that shrinks with dynamic pressure. Table 4.1's OCR is
+garbled: its five rows are reconstructed and checked against Section 4.4.1's worked example (the DLF offset
+read as 4.7 deg, not 47). SI at the interface (rad, Pa, N m); everything broadcasts.
 Design notes (the table, the reconstruction and its checks): docs/servo_feel_safety.md.
 """
 
@@ -23,7 +15,7 @@ import numpy as np
 
 from ..contract.units import DEG, FT_LB, PSF
 
-# Reconstructed DLF floating offset (see the module docstring): delta_0 = -B (1 + c alpha), B [deg], c [1/deg]
+# Reconstructed DLF floating offset (see docs/servo_feel_safety.md): delta_0 = -B (1 + c alpha), B [deg], c [1/deg]
 DLF_FLOAT_OFFSET_DEG = 4.7
 DLF_FLOAT_ALPHA_PER_DEG = 0.29
 # Aileron hinge-moment growth with angle of attack, eq. (4.23): (1 + 2 alpha/30), alpha [deg]

@@ -1,29 +1,10 @@
 """The TIFS flight-envelope limits of AFFDL-TR-72-39 as functions: SI in, SI out, the report's units inside.
 
-Section 3.2 lists six limits bounding C_L and C_D in 1 g flight, eqs. (3.14) to (3.19); Section 4.3.1 adds the
-vertical-tail load ellipse (4.19) and its trim-sideslip form (4.20). Every function broadcasts over numpy
-arrays, so the safety trip can evaluate an ensemble at once. Where the function is a *bound* it returns the
-bound; :func:`envelope_margins` returns all margins at once, positive inside the envelope.
-
-The shape function of the direct-lift flap,
-
-    f(delta_z) = z (0.3 + z^2) / (0.1 + z^2),   z = (delta_z + 3.5 deg) / 30 deg,
-
-appears in the lift fit (3.12) and in the limits (3.15), (3.16) and (3.17); :func:`dlf_shape` evaluates it.
-
-Reconstruction (OCR):
-
-* (3.16), high-speed buffet: the OCR reads ``(-.5 + z^2)/(.1 + z^2)``. With -0.5 the bound would lie above
-  the trim angle of attack of the Section 4.4.1 example (alpha = 0.68 deg at delta_z = 9 deg, a flown point)
-  and would not bound negative flap deflections at all, whereas the text says the buffet boundary is the one
-  "for negative delta_z". With +0.3, the same shape as (3.12), (3.15) and (3.17), the bound meets the 190-kt
-  1 g lift line at alpha = 6.2 to 6.5 deg, which is the report's "alpha_MAX = 6.0 deg determined by the buffet
-  boundary" of Section 3.4 read from Figure 3.2. We use +0.3.
-* (3.19): the OCR's ``V_e,FT`` is the equivalent airspeed in knots (the standard C-131 flap placard: full
-  40 deg flap at and below 140 KEAS, none above 206 KEAS).
-* (4.19): the OCR's ``delta_T`` in the ellipse is the rudder delta_r (Figure 4.8 plots beta against delta_r);
-  the yaw- and roll-rate terms of beta_VT are the flow angle at the fin (tail arm 36.6 ft, fin centre of
-  pressure 11.4 ft above the reference line) with rates in deg/s.
+The six limits of Section 3.2 on C_L and C_D in 1 g flight, eqs. (3.14) to (3.19), the vertical-tail load ellipse
+(4.19) and its trim-sideslip form (4.20), and the direct-lift flap's shape function (:func:`dlf_shape`);
+:func:`envelope_margins` gives every margin, positive inside. Everything broadcasts. Reconstructed from the OCR:
+(3.16)'s constant (+0.3, checked against Section 3.4's 6.0-deg buffet alpha), (3.19)'s V_e in knots and (4.19)'s
+rudder term (Figure 4.8). Design notes: docs/physics.md.
 """
 
 from __future__ import annotations
@@ -66,7 +47,7 @@ def stall_angle_of_attack(delta_z) -> np.ndarray | float:
 
 
 def buffet_angle_of_attack(delta_z) -> np.ndarray | float:
-    """High-speed buffet limit (3.16, reconstructed, see module doc): the smallest angle of attack [rad]."""
+    """High-speed buffet limit (3.16, reconstructed, see docs/physics.md): the smallest angle of attack [rad]."""
     return scalar_or_array((-1.52 - 7.39 * np.asarray(dlf_shape(delta_z))) * DEG)
 
 

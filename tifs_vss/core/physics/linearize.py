@@ -1,35 +1,9 @@
 """Numerical linearization about a trim: the state, control and gust matrices F, G, J of eqs. (2.34) and (6.1),
+x-dot = F x + G u + J v, and the report's dimensional stability and control derivatives (Z_alpha, M_q, ...).
 
-    x-dot = F x + G u + J v,
-
-and the report's dimensional stability and control derivatives (Z_alpha, M_q, L_delta_a, D_V, ...).
-
-States (SI, perturbations from trim): ``V`` true airspeed = inertial speed in still air [m/s], ``alpha``,
-``beta`` [rad] (inertial; equal to the total angles without gust), ``p, q, r`` [rad/s], ``phi, theta, psi``
-[rad] and ``h`` pressure altitude [m] (for the density effect Section 5.2 discusses, eq. 5.7). The
-longitudinal set is (V, alpha, q, theta), the lateral set (beta, p, r, phi), as the report's control laws
-use them. Controls are every control of the aircraft by name [rad, or 1 for the gear] plus ``thrust`` [N]
-(the throttle column goes through the static thrust fit; the thrust column is thrust itself, for a plant
-whose throttle-to-thrust lag is modelled apart). Gusts are the report's gust vector (Section 2.5):
-``V_g`` [m/s], ``alpha_g``, ``beta_g`` [rad], ``p_g``, ``q_g``, ``r_g`` [rad/s], entering only through the
-total aerodynamic quantities.
-
-F, G and J are central differences of the full nonlinear equations (or the small-angle set, if the trim used
-it), with the implicit alpha-dot terms solved, so F already contains the effect of Z_alpha-dot and
-M_alpha-dot.
-
-Dimensional derivatives (the report's notation, nomenclature: "Z_delta_e = q-bar S C_z,delta_e / (m V)"):
-with X_W, Y_W, Z_W the wind-axis components of aerodynamic force plus thrust (X_W = T_xW - D, Y_W = T_yW + Y,
-Z_W = T_zW - L) and L, M, N the body-axis moments about the c.g.,
-
-    D_x = -(1/m) dX_W/dx        Y_x = (1/(m V)) dY_W/dx        Z_x = (1/(m V)) dZ_W/dx
-    L_x = (1/I_xx) dL/dx        M_x = (1/I_yy) dM/dx           N_x = (1/I_zz) dN/dx
-
-and the primed L'_x, N'_x with the product of inertia solved out (the form of eqs. 2.22, 2.23). x runs over
-V, alpha, alpha_dot, beta, beta_dot, p, q, r, h, every control symbol (delta_e, delta_z, ...) and T. Names
-are ``<force>_<x>``: ``Z_alpha``, ``M_alpha_dot``, ``L_delta_a``, ``N_r``, ``Y_delta_y``, ``D_V``, ``M_T``.
-SI units: per rad, per (m/s), per (rad/s), per m, per N. D_alpha includes the thrust term, so it is the
-report's (D*_alpha + T_0 alpha_t / m) of eq. (5.2); Z_alpha the wind-axis lift slope term of (2.45).
+Central differences of the full nonlinear equations (or the small-angle set, if the trim used it), with the
+implicit alpha-dot terms solved; states, controls and gusts in SI, the longitudinal and lateral sets as the
+report's control laws use them. Design notes (states, controls, gusts, the derivatives' definitions): docs/physics.md.
 """
 
 from __future__ import annotations
@@ -61,7 +35,7 @@ _THRUST_STEP = 1.0  # [N]
 
 @dataclass
 class LinearModel:
-    """x-dot = F x + G u + J v about a trim (perturbation variables, SI). See the module doc."""
+    """x-dot = F x + G u + J v about a trim (perturbation variables, SI). See docs/physics.md."""
 
     F: np.ndarray
     G: np.ndarray
@@ -157,7 +131,7 @@ def _reduced_derivative(dyn, s: dict[str, float], controls, gust, thrust) -> np.
 
 
 def linearize(trim_result: TrimResult) -> LinearModel:
-    """F, G, J and the dimensional derivatives about a trim (module doc)."""
+    """F, G, J and the dimensional derivatives about a trim (docs/physics.md)."""
     tr = trim_result
     dyn = tr.dynamics
     o = tr.outputs
@@ -223,7 +197,7 @@ def _wind_forces_moments(tr: TrimResult, flow: dict, controls, thrust):
 
 
 def dimensional_derivatives(tr: TrimResult) -> dict[str, float]:
-    """The report's dimensional derivatives at a trim (module doc), SI units, plus the trim values used."""
+    """The report's dimensional derivatives at a trim (docs/physics.md), SI units, plus the trim values used."""
     ac = tr.aircraft
     dyn = tr.dynamics
     x = dyn.from_full(tr.x)

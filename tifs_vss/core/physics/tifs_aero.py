@@ -1,29 +1,11 @@
 """The TIFS aerodynamics and thrust of AFFDL-TR-72-39, evaluated from ``config/tifs.yaml``.
 
-The data live in one place, the aircraft file (same schema as every model, :mod:`tifs_vss.core.physics.aircraft`):
-C_L (3.12), C_D (3.13), C_Y (3.22), C_l (4.16), C_n (4.17), C_m (4.18, reconstructed), thrust (3.21,
-reconstructed), the Table 3.2 mass, geometry and inertia, and the c.g. This module gives SI access to them
-for the blocks that need TIFS numbers directly (servo emulation, safety trip, planner, tests):
+SI access to the aircraft file's fits (C_L 3.12, C_D 3.13, C_Y 3.22, C_l 4.16, C_n 4.17, C_m 4.18, thrust 3.21),
+the Table 3.2 mass properties and the Section 3.2 envelope, for the blocks that need TIFS numbers directly: the
+servo emulation, the safety trip, the planner. (4.18) and (3.21) are reconstructed from the OCR; (3.21) reproduces
+Section 4.4.1's thrust increments at 190 kt. Functions and reconstructions: docs/physics.md.
 
-* :func:`load_tifs` -- the TIFS :class:`AircraftModel`, optionally at another c.g. or weight;
-* :func:`coefficients` -- every coefficient at a flow condition and control set (SI in);
-* :func:`thrust` -- the static thrust of eq. (3.21) [N];
-* :func:`side_force_surface_stall` -- the SFS deflection of maximum side force, the "SFS stall" that bounds
-  trim sideslip in Section 3.3.3 (from the C_Y fit: the cubic in (delta_y - .72 beta)/10 peaks at 21.1 deg
-  local angle);
-* :func:`stall_lift_coefficient` and :func:`min_speed_lift_coefficient` -- C_L at the stall angle of (3.15),
-  and the 1 g operational limit of Section 3.3.1, V >= 1.15 V_s, i.e. C_L <= C_L,stall / 1.15^2;
-* :func:`envelope` -- the Section 3.2 margins (core/physics/limits.py) of a TIFS trim or state.
-
-Reconstructions (OCR): see the comments of ``config/tifs.yaml`` and ``docs/physics.md``. In short, (3.21) is
-T = (delta_T - 34)[320 + (V/100)(8.88 h_p/10^4 - 36.4) - 63.2 h_p/10^4] lb, which reproduces Section 4.4.1's
-thrust increments at 190 kt; (4.18) is a cubic in C_L,clean (C_L at delta_F = delta_e = 0) with DLF terms in
-(delta_z/30) to the third power, the Fowler-flap term in (delta_F/40) with its power effect, the power term
-.74 T 10^-3/q-bar, C_m,delta_e = -.035/deg (Section 4.4.1's value) and the rate terms; its first term, the
-moment transfer (x_CG/9.52 - .266) C_L, is applied by the aircraft model from the 26.6 % MAC reference to the
-configured c.g., exactly.
-
-Late import, for the nodes' memory (docs/performance.md: about 20 MB a node): scipy.optimize, where it is used.
+Late import for the nodes' memory (docs/performance.md, Memory): scipy.optimize, where it is used.
 """
 
 from __future__ import annotations

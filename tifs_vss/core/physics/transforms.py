@@ -1,22 +1,9 @@
-"""Axis transformations of AFFDL-TR-72-39: the [alpha], [beta], [mu] ... matrices, wind-axis Euler angles,
-model-to-TIFS-c.g. transforms (4.10 to 4.15) and point accelerations (4.5).
+"""Axis transformations of AFFDL-TR-72-39: the [alpha], [beta], [mu] ... matrices, wind-axis Euler angles
+(3.31 to 3.36), model-to-TIFS-c.g. transforms (4.10 to 4.15) and point accelerations (4.5).
 
-Matrix convention (report nomenclature): each matrix transforms vector *components* from one axis system to
-another rotated from it by the angle, e.g.
-
-    [alpha] = [[cos a, 0, -sin a], [0, 1, 0], [sin a, 0, cos a]]      (rotation about y)
-    [beta]  = [[cos b, sin b, 0], [-sin b, cos b, 0], [0, 0, 1]]      (rotation about z)
-    [mu]    = [[1, 0, 0], [0, cos m, sin m], [0, -sin m, cos m]]      (rotation about x)
-
-and [theta], [psi], [phi], [gamma], [chi] are "the same as" with that angle. Earth (NED) to body is
-[phi][theta][psi]; wind to body is [L_W->B] = [alpha][beta]' (4.8); earth to wind is [mu][gamma][chi] (3.31) or
-equally [beta][alpha]'[phi][theta][psi] (3.32). Vectors are the last axis of arrays; matrices are (..., 3, 3),
-so everything broadcasts over an ensemble. Angles in rad, SI throughout.
-
-The model-to-TIFS transform assumes, as Section 4.1 does, model body axes parallel to the TIFS axes (the model
-equations are written in axes parallel to the TIFS's, Figure 4.1); ``r_bar`` = (x-bar, y-bar, z-bar) is the
-position of the TIFS c.g. in the model body axes (nomenclature). The air mass is taken as uniform over the
-c.g. offset (the gust's rotational components are not extrapolated).
+Each matrix transforms vector components into axes rotated by its angle (report nomenclature); earth (NED) to
+body is [phi][theta][psi]. Vectors are the last axis, matrices (..., 3, 3), so everything broadcasts; rad, SI.
+Model and TIFS body axes are parallel (Section 4.1). Conventions: docs/physics.md.
 """
 
 from __future__ import annotations

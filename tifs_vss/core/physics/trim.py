@@ -1,16 +1,11 @@
 """Trim of the TIFS and of any model aircraft: level flight, climb or glide, steady sideslip, coordinated
 turn and pull-up (AFFDL-TR-72-39 Sections 3.3, 3.4 and 4.4).
 
-A trim solves the six force and moment equations with zero body accelerations plus the flight-path
-condition, for kinematic unknowns (alpha, theta, beta, phi, turn rate) and the free controls, by
-Levenberg-Marquardt on the scaled residuals from several starting points. The TIFS matches a model's angle
-of attack with its direct-lift flaps (Section 3.3.1); the pull-up is the quasi-steady one of Section 4.4.3.
-With one force control too many free, the error message says which to fix or what to give.
+The six force and moment equations with zero accelerations plus the flight-path condition, solved by
+Levenberg-Marquardt from several starting points; the TIFS matches a model's alpha with its direct-lift flaps
+(Section 3.3.1). Flight conditions: ``config/conditions/*.yaml``. Design notes: docs/physics.md.
 
-Flight conditions are ``config/conditions/*.yaml``. Design notes (which unknowns are solved, the file schema):
-docs/physics.md.
-
-Late import, for the nodes' memory (docs/performance.md: about 20 MB a node): scipy.optimize, where it is used.
+Late import for the nodes' memory (docs/performance.md, Memory): scipy.optimize, where it is used.
 """
 
 from __future__ import annotations
@@ -40,7 +35,7 @@ class TrimError(ValueError):
 
 @dataclass
 class FlightCondition:
-    """A flight condition to trim at. SI units; None means "solve for it" (or its default, see module doc)."""
+    """A flight condition to trim at. SI units; None means "solve for it" (or its default, see docs/physics.md)."""
 
     altitude: float  # pressure altitude [m]
     airspeed: float  # [m/s], of kind airspeed_kind
@@ -86,7 +81,7 @@ class FlightCondition:
 
 
 def load_condition(path: str | os.PathLike) -> FlightCondition:
-    """Read a flight-condition YAML file (schema in the module doc); ConfigError on any problem."""
+    """Read a flight-condition YAML file (schema in docs/physics.md); ConfigError on any problem."""
     sec = Section.open(path)
     cond = condition_from_section(sec)
     sec.finish()
@@ -94,7 +89,7 @@ def load_condition(path: str | os.PathLike) -> FlightCondition:
 
 
 def condition_from_section(sec: Section) -> FlightCondition:
-    """A FlightCondition from a config Section (the keys of the module doc)."""
+    """A FlightCondition from a config Section (the keys of docs/physics.md)."""
     kw: dict[str, Any] = {
         "name": sec.text("name", required=False, default=""),
         "description": sec.text("description", required=False, default=""),
@@ -273,7 +268,7 @@ def trim(
     tol: float = 1e-10,
     initial: Mapping[str, float] | None = None,
 ) -> TrimResult:
-    """Trim ``aircraft`` at ``condition`` (see module doc). Raises TrimError when ill-posed or unsolvable."""
+    """Trim ``aircraft`` at ``condition`` (see docs/physics.md). Raises TrimError when ill-posed or unsolvable."""
     condition, notes = condition.applicable(aircraft)
     kin, free = plan(aircraft, condition)
     tas = condition.true_airspeed

@@ -1,19 +1,11 @@
 """Atmospheric turbulence as a random process: MIL-F-8785C intensities and scale lengths, the Dryden and von
 Karman forming filters as one linear system, their spectra, the gust kinematics, and the Rice statistics of
-Section 4.4.4.
+Section 4.4.4 (AFFDL-TR-72-39 Sections 2.5, 4.4.4, eqs. 4.28 to 4.37, and 6.1 to 6.4; MIL-F-8785B/C 3.7).
 
-Report AFFDL-TR-72-39, Sections 2.5, 4.4.4 (eqs. 4.28 to 4.37, the Dryden spectrum 4.35) and 6.1 to 6.4;
-MIL-F-8785B(ASG) (the report's Reference 18) and MIL-F-8785C, paragraph 3.7.
+Gusts are air-mass velocities in body axes FRD (``alpha_g = -w_g / V``, eq. 4.32). The blocks that fly it:
+:mod:`..blocks.turbulence`. Design notes: docs/turbulence_and_gust_estimation.md.
 
-Dryden and von Karman (Campbell's rational filters) forming filters for u, v, w, p, q and r, frozen
-turbulence (Taylor), as one linear system discretized exactly at the frame interval (Van Loan's method), with
-its stationary distribution. Sign conventions: ``u_g, v_g, w_g`` are the air-mass velocity in body axes FRD
-[m/s] (a positive ``w_g`` is a downdraft, ``alpha_g = -w_g / V`` as in (4.32)); the angle and rate gusts are
-increments of the air-relative values. The turbulence blocks that fly it: :mod:`..blocks.turbulence`.
-
-Design notes (conventions, spectra, forming filters): docs/turbulence_and_gust_estimation.md.
-
-Late import, for the nodes' memory (docs/performance.md: about 20 MB a node): scipy.integrate, where it is used.
+Late import for the nodes' memory (docs/performance.md, Memory): scipy.integrate, where it is used.
 """
 
 from __future__ import annotations
@@ -246,7 +238,7 @@ def gust_angles(v_inertial: Sequence[Any], v_air: Sequence[Any]) -> tuple[Any, A
 
 def wind_at(gust: Any, r: Sequence[float]) -> tuple[Any, Any, Any]:
     """Air-mass velocity [m/s] at body position ``r`` [m] (from the c.g., FRD) in the linear gust field of
-    ``gust`` (a GustSample or GustEstimate): ``W(r) = W_cg - omega_g x r`` (module docstring)."""
+    ``gust`` (a GustSample or GustEstimate): ``W(r) = W_cg - omega_g x r`` (docs/turbulence_and_gust_estimation.md)."""
     rx, ry, rz = (float(c) for c in r)
     p, q, rr = (np.asarray(getattr(gust, k), dtype=float) for k in ("p_g", "q_g", "r_g"))
     u, v, w = (np.asarray(getattr(gust, k), dtype=float) for k in ("u_g", "v_g", "w_g"))

@@ -1,19 +1,9 @@
 """The closed-loop batch simulator: every VSS block in one process, in the frame order of docs/architecture.md.
 
-From a scenario (:mod:`.scenario`) it builds every block through the block factory (:mod:`.factory`), as the
-nodes build theirs, and flies the closed loop at a fixed frame rate (the scenario's, 100 Hz by default, Section
-VIII). It is the reference the node graph in lockstep must reproduce frame for frame, and the engine of Monte Carlo
-work and of the capability planner. Each step of a frame is a public function here, which a node calls with the
-same inputs, so the two cannot drift.
-
-Public API::
-
-    sim = BatchSimulator(scenario | name | path, Settings(...), ensemble=None)
-    sim.at(frame, fn) / sim.tap(prefix, fn) / sim.step() -> {prefix: record} / sim.run(progress=...) -> Result
-    run_scenario(scenario, settings=None, *, progress=None) -> Result
-    run_ensemble(scenario, n, settings=None, *, mode="vectorized" | "processes", reduce=None) -> EnsembleResult
-
-Design notes (the frame's steps, determinism, ensembles, fault injection, outputs): docs/batch.md.
+From a scenario (:mod:`.scenario`) it builds every block through the block factory (:mod:`.factory`) and flies the
+closed loop at the scenario's frame rate (100 Hz by default, Section VIII). It is the reference the lockstep node
+graph must reproduce frame for frame; each step of a frame is a public function here, which a node calls with the
+same inputs. Design notes and public API: docs/batch.md.
 """
 
 from __future__ import annotations
@@ -429,7 +419,7 @@ class Result:
 # The simulator
 # ---------------------------------------------------------------------------------------------------------
 class BatchSimulator:
-    """The closed loop of one scenario (module doc). ``step()`` flies one frame; ``run()`` the whole scenario.
+    """The closed loop of one scenario (docs/batch.md). ``step()`` flies one frame; ``run()`` the whole scenario.
 
     :param scenario: a Scenario, a scenario name (config/scenarios) or a path.
     :param settings: overrides and config files (:class:`Settings`).
@@ -512,7 +502,7 @@ class BatchSimulator:
         return record
 
     def step(self) -> dict[str, Any]:
-        """Fly frame k (steps 0 to 8 of the module doc); returns its records by patch-panel prefix."""
+        """Fly frame k (steps 0 to 8 of docs/architecture.md); returns its records by patch-panel prefix."""
         k, dt, b = self.k, self.dt, self.blocks
         if k >= self.n_frames:
             raise RuntimeError(f"all {self.n_frames} frames of {self.scenario.name} are flown: reset() to fly again")
@@ -655,7 +645,7 @@ def run_ensemble(
 ) -> EnsembleResult:
     """N runs of a scenario for Monte Carlo work.
 
-    ``mode="vectorized"``: one loop over (N, ...) arrays (module doc: the members differ in their random
+    ``mode="vectorized"``: one loop over (N, ...) arrays (docs/batch.md: the members differ in their random
     streams). ``mode="processes"``: single runs with seeds ``seed + i`` in ``processes`` worker processes
     (default: the CPU count), each returning ``reduce(result)`` (default: the Result without records).
     ``signals`` limits what is recorded (default :data:`ENSEMBLE_SIGNALS`: what the following and trip

@@ -1,36 +1,11 @@
 """Monte Carlo campaigns: a YAML grid of batch-simulator flights, checked once, expanded into tasks, each task
-flown by :func:`run_task` into one row of scalars (the following errors, the trip, the exceedance counts).
+flown by :func:`run_task` into one row of scalars (the following errors, the trip, the exceedance counts of
+Section 4.4.4).
 
-A task is a pure function of its parameters: the same task gives the same row in any process, in any order,
-on any worker, so a campaign run on a cluster equals the serial run seed for seed, and a task retried after a
-lost worker gives the row it would have given. Its ``key`` is a hash of those parameters (not of its place in
-the grid), the identity by which a store knows a finished task. The runner (``tifs_vss.cli.campaign``) schedules
-the tasks (serially or on Dask) and streams the rows to a store; this module has no scheduler in it.
+A task is a pure function of its parameters, keyed by their hash; the runner (``tifs_vss.cli.campaign``)
+schedules and stores. The file format and design notes: docs/batch.md.
 
-A campaign file (docs/batch.md, "tifs campaign")::
-
-    name: rice_section_4_4_4
-    flight:                                  # what every task flies
-      kind: scenario                         # scenario | plan_monte_carlo
-      scenario: landing_approach             # config/scenarios name or a path (kind scenario)
-      duration: {value: 8, unit: s}          # optional: replaces the scenario's
-      turbulence: scenario                   # scenario | on | off: the TIFS's natural turbulence
-      members: 1                             # seeds per task: 1 a single run, N a vectorized ensemble of N seeds
-    grid:                                    # the product of every axis given (each optional but seeds)
-      conditions: [section_5_3]              # config/conditions names (kind scenario)
-      models: [bomber_table_3_1]             # config/models names (kind scenario)
-      gains: [synthesized, phase_i]          # synthesized, or config/gains names (kind scenario)
-      seeds: {first: 1, count: 100}          # or a list of integers
-      servo_failures:                        # none, or a failure of a servo channel at a time
-        - none
-        - {channel: elevator, failure: hardover, direction: 1, at: {value: 3, unit: s}}
-    exceedances:                             # optional: |signal| > level onsets over the engaged frames
-      signals: [servo.direct_lift_flap.rate]
-      levels: {value: [10, 20, 40, 60], unit: deg/s}
-      after: {value: 3, unit: s}             # count from this time of the flight on
-
-The planner is imported late, by the functions of kind plan_monte_carlo, to keep it out of the start-up of a
-worker that flies only scenarios.
+The planner is imported late, by the plan_monte_carlo functions, for the start-up of a worker that flies scenarios.
 """
 
 from __future__ import annotations
@@ -98,7 +73,7 @@ class Exceedance:
 
 @dataclass(frozen=True)
 class Task:
-    """One flight of a campaign (module doc). Only its parameters; ``key`` identifies it in a store."""
+    """One flight of a campaign (docs/batch.md). Only its parameters; ``key`` identifies it in a store."""
 
     index: int
     kind: str

@@ -1,19 +1,9 @@
 """Scenarios: what a run flies, and the input player shared by the batch simulator and the pilot source.
 
-A scenario is ``config/scenarios/<name>.yaml``: the model and flight condition it names (the model and
-condition files stay the one source of truth), duration, frame rate (Section VIII: 100 samples/s), seed,
-engage time, gust sources and the inputs, each a shape (step, pulse, doublet, ramp, sine, sweep, 3211, table)
-on a patch-panel channel (``pilot.*``, ``auto.*``, ``safety_pilot.*``). Every value carries its unit and is
-checked and converted to SI by :class:`tifs_vss.core.contract.config.Section`; a bad file stops with one
-``ConfigError``.
-
-Public API (used by ``tifs_vss.core.sim.batch`` and ``tifs_vss.nodes.pilot_source``)::
-
-    sc = scenario.load("elevator_step")          # or a path; raises ConfigError
-    player = scenario.InputPlayer(sc, base={"safety_pilot": trim_positions})
-    records = player.frame(k, stamp)              # {"pilot": ..., "auto": ..., "safety_pilot": ...}
-
-Design notes (the file format, channels, shapes and the rest of the API): docs/batch.md.
+A scenario is ``config/scenarios/<name>.yaml``: the model and flight condition it names, duration, frame rate
+(Section VIII: 100 samples/s), seed, engage time, gust sources and the input shapes on patch-panel channels,
+every value with its unit, checked into SI (a bad file is one ``ConfigError``).
+Design notes (the file format, channels, shapes and the API): docs/batch.md.
 """
 
 from __future__ import annotations
