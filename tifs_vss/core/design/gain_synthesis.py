@@ -111,11 +111,6 @@ def trim_for(
 def synthesize(
     condition,
     *,
-    aircraft: str = "tifs.yaml",
-    model: str | None = None,
-    tifs_airspeed: float | None = None,
-    match_alpha: bool = False,
-    equations: str = "full",
     forms: Mapping[str, str] | None = None,
     controls: Sequence[str] = CONTROLS,
     gusts: Sequence[str] = DEFAULT_GUSTS,
@@ -125,27 +120,22 @@ def synthesize(
     density_feedforward: bool = True,
     name: str | None = None,
     prune: float = 1e-9,
+    **trim_options: Any,
 ) -> Synthesis:
     """Trim the TIFS (:func:`trim_for`), linearize, and synthesize feedforward (lumped or
     equations-of-motion form per channel), gust compensation and feedback, with the closed-loop eigenvalues at
     the condition. ``feedback``: "design" (:func:`design_structured_feedback`, the report's loop structure),
     "lqr" (:func:`design_feedback`, full-state) or a loaded GainSet whose feedback is copied.
     ``gust_controls`` get gust compensation (default all but the throttle, :data:`DEFAULT_GUST_CONTROLS`;
-    without the throttle the X-force row is left out of (6.3)). ``match_alpha``: see :func:`trim_for`.
-    ``prune`` drops lumped gains below that many rad per SI unit (round-off)."""
+    without the throttle the X-force row is left out of (6.3)). ``prune`` drops lumped gains below that many
+    rad per SI unit (round-off). ``trim_options`` are :func:`trim_for`'s keywords (``aircraft``, ``model``,
+    ``tifs_airspeed``, ``match_alpha``, ``equations``)."""
     forms = {"longitudinal": "lumped", "lateral": "lumped", **(forms or {})}
     for ch, f in forms.items():
         if ch not in CHANNEL_CONTROLS or f not in FORMS:
             raise SynthesisError(f"form {ch}={f}: channels {list(CHANNEL_CONTROLS)}, forms {list(FORMS)}")
     controls = tuple(controls)
-    plant, model_trim, warnings = trim_for(
-        condition,
-        aircraft=aircraft,
-        model=model,
-        tifs_airspeed=tifs_airspeed,
-        match_alpha=match_alpha,
-        equations=equations,
-    )
+    plant, model_trim, warnings = trim_for(condition, **trim_options)
     lin = linearize(plant)
     smap = signal_map(lin)
     lags = {c: v for c, v in actuator_lags().items() if c in controls}
