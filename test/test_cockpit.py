@@ -179,6 +179,7 @@ def _check_instruments(page, listener, source):
 @needs_every_node
 @needs_browser
 def test_a_browser_flies_the_rig_disengages_and_loses_the_pilot_input(tmp_path, ros_env):
+    """One story, kept whole: a pilot's flight in one browser session, each phase starting where the last ended."""
     from playwright.sync_api import sync_playwright
 
     from tifs_msgs.srv import Engage, ResetTrip
