@@ -75,10 +75,8 @@ def ground_cmd(endpoint: str, *extra: str) -> list[str]:
     return [sys.executable, "-m", "tifs_vss.cli", "ground", "--connect", endpoint, "--json", *extra]
 
 
-def test_ground_joins_leaves_and_freezes_without_effect_on_the_flight_loop(ros_env, tmp_path):
-    port = free_port()
-    endpoint = f"tcp/127.0.0.1:{port}"
-    client = GraphClient("test_ground")
+def start_downlink(endpoint: str, env: dict) -> subprocess.Popen:
+    """The telemetry downlink node in its own process, listening on ``endpoint``, in real time."""
     params = {
         "listen": endpoint,
         "clock_mode": "realtime",
@@ -89,9 +87,75 @@ def test_ground_joins_leaves_and_freezes_without_effect_on_the_flight_loop(ros_e
     args = [sys.executable, "-m", "tifs_vss.nodes.telemetry_downlink", "--ros-args"]
     for k, v in params.items():
         args += ["-p", f"{k}:={v}"]
-    downlink = subprocess.Popen(
-        args, cwd=ROOT, env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
-    )
+    return subprocess.Popen(args, cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+
+
+def stop_everything(loop: FlightLoop, grounds: list[subprocess.Popen], downlink: subprocess.Popen) -> str:
+    """Stop the flight loop, kill the stations still running (thawed first), stop the downlink by SIGINT
+    (killed if it does not stop); the downlink's output."""
+    loop.running = False
+    for g in grounds:
+        if g.poll() is None:
+            g.send_signal(signal.SIGCONT)
+            g.kill()
+            g.wait()
+    if downlink.poll() is None:
+        downlink.send_signal(signal.SIGINT)
+    try:
+        return downlink.communicate(timeout=15)[0]
+    except subprocess.TimeoutExpired:
+        downlink.kill()
+        return downlink.communicate()[0]
+
+
+def check_downlink_counts(diag: dict, frames: int) -> None:
+    """The flight loop and the downlink: every frame, every sample, nothing dropped."""
+    assert diag["tifs.missing"] == "0" and diag["tifs.out_of_order"] == "0"
+    assert int(diag["tifs.received"]) == frames
+    first = int(diag["frame"]) - int(diag["frames_computed"]) + 1
+    sampled = len([k for k in range(first, int(diag["frame"]) + 1) if k % DECIMATION == 0])
+    assert int(diag["downlink.queued"]) == sampled
+    assert diag["downlink.dropped_queue_full"] == "0" and diag["downlink.send_errors"] == "0"
+    assert int(diag["downlink.sent"]) == sampled
+
+
+def check_station_bags(tmp_path, stopped: dict) -> None:
+    """Station B: in frame order, gaps only while it was frozen, its bag read by rosbags with the published
+    values; station A died without closing its bag: recovered, then read."""
+    from rosbags.highlevel import AnyReader
+
+    assert stopped["samples"] > 0 and stopped["recorded"] == stopped["samples"]
+    with AnyReader([tmp_path / "bag_b"]) as reader:
+        got = [reader.deserialize(raw, c.msgtype) for c, _t, raw in reader.messages()]
+    assert len(got) == stopped["samples"]
+    ks = [m.frame for m in got]
+    assert ks == sorted(ks) and len(set(ks)) == len(ks) and all(k % DECIMATION == 0 for k in ks)
+    for m in got:
+        assert list(m.names) == CHANNELS.split(",")
+        assert m.values[0] == q_of(m.frame) and m.values[2] == -1.0
+        assert m.values[3] == -q_of(m.frame) or m.values[3] == -q_of(m.frame - 1)  # servo latest <= k
+    bag.recover(tmp_path / "bag_a")
+    with AnyReader([tmp_path / "bag_a"]) as reader:
+        got_a = [reader.deserialize(raw, c.msgtype).frame for c, _t, raw in reader.messages()]
+    assert len(got_a) > 0 and got_a == sorted(got_a)
+
+
+def print_lateness(loop: FlightLoop, diag: dict) -> None:
+    """The flight loop's frame lateness per phase, printed, never asserted."""
+    lat = np.array(loop.lateness) * 1e3
+    phases = np.array(loop.phase)
+    print("\nflight-loop frame lateness by phase [ms] (p50 / p99 / max, frames):")
+    for ph in ("alone", "ground A", "ground B", "ground B frozen"):
+        x = lat[phases == ph]
+        if x.size:
+            print(f"  {ph:16s} {np.median(x):6.3f} / {np.percentile(x, 99):6.3f} / {x.max():6.3f}  ({x.size})")
+    print(f"downlink: {diag['downlink.sent']} samples sent, longest put {diag['downlink.put_ms_max']} ms")
+
+
+def test_ground_joins_leaves_and_freezes_without_effect_on_the_flight_loop(ros_env, tmp_path):
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    client = GraphClient("test_ground")
+    downlink = start_downlink(endpoint, ros_env)
     loop = FlightLoop(client)
     grounds: list[subprocess.Popen] = []
 
@@ -150,59 +214,12 @@ def test_ground_joins_leaves_and_freezes_without_effect_on_the_flight_loop(ros_e
         time.sleep(0.5)
         diag = wait_for(lambda: client.diagnostic(DOWNLINK), 5)
     finally:
-        loop.running = False
-        for g in grounds:
-            if g.poll() is None:
-                g.send_signal(signal.SIGCONT)
-                g.kill()
-                g.wait()
-        if downlink.poll() is None:
-            downlink.send_signal(signal.SIGINT)
-        try:
-            out = downlink.communicate(timeout=15)[0]
-        except subprocess.TimeoutExpired:
-            downlink.kill()
-            out = downlink.communicate()[0]
+        out = stop_everything(loop, grounds, downlink)
         client.close()
     assert downlink.returncode == 0, out
-
-    # the flight loop and the downlink: every frame, every sample, nothing dropped
-    frames = loop.k
-    assert diag["tifs.missing"] == "0" and diag["tifs.out_of_order"] == "0"
-    assert int(diag["tifs.received"]) == frames
-    first = int(diag["frame"]) - int(diag["frames_computed"]) + 1
-    sampled = len([k for k in range(first, int(diag["frame"]) + 1) if k % DECIMATION == 0])
-    assert int(diag["downlink.queued"]) == sampled
-    assert diag["downlink.dropped_queue_full"] == "0" and diag["downlink.send_errors"] == "0"
-    assert int(diag["downlink.sent"]) == sampled
-
-    # station B: in frame order, gaps only while it was frozen, its bag read by rosbags with the published values
-    from rosbags.highlevel import AnyReader
-
-    assert stopped["samples"] > 0 and stopped["recorded"] == stopped["samples"]
-    with AnyReader([tmp_path / "bag_b"]) as reader:
-        got = [reader.deserialize(raw, c.msgtype) for c, _t, raw in reader.messages()]
-    assert len(got) == stopped["samples"]
-    ks = [m.frame for m in got]
-    assert ks == sorted(ks) and len(set(ks)) == len(ks) and all(k % DECIMATION == 0 for k in ks)
-    for m in got:
-        assert list(m.names) == CHANNELS.split(",")
-        assert m.values[0] == q_of(m.frame) and m.values[2] == -1.0
-        assert m.values[3] == -q_of(m.frame) or m.values[3] == -q_of(m.frame - 1)  # servo latest <= k
-    # station A died without closing its bag: recovered, then read
-    bag.recover(tmp_path / "bag_a")
-    with AnyReader([tmp_path / "bag_a"]) as reader:
-        got_a = [reader.deserialize(raw, c.msgtype).frame for c, _t, raw in reader.messages()]
-    assert len(got_a) > 0 and got_a == sorted(got_a)
-
-    lat = np.array(loop.lateness) * 1e3
-    phases = np.array(loop.phase)
-    print("\nflight-loop frame lateness by phase [ms] (p50 / p99 / max, frames):")
-    for ph in ("alone", "ground A", "ground B", "ground B frozen"):
-        x = lat[phases == ph]
-        if x.size:
-            print(f"  {ph:16s} {np.median(x):6.3f} / {np.percentile(x, 99):6.3f} / {x.max():6.3f}  ({x.size})")
-    print(f"downlink: {diag['downlink.sent']} samples sent, longest put {diag['downlink.put_ms_max']} ms")
+    check_downlink_counts(diag, loop.k)
+    check_station_bags(tmp_path, stopped)
+    print_lateness(loop, diag)
 
 
 def test_channels_are_checked_and_sampled():
