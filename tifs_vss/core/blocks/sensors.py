@@ -168,12 +168,11 @@ class AirDataSensors:
     """Vanes and pitot-static system of the TIFS: ``step(dt, true_state, gust=None) -> AirData``.
 
     Order of effects (equations of docs/turbulence_and_gust_estimation.md): (1) local air velocity at each
-    probe, eq. (2) with the true gust's rate terms (or eq. (1) with ``wind_at``); (2) vane angles, eq. (3); (3)
-    local-flow calibration (gain, bias); (4) vane
-    dynamics (second order, if enabled); (5) vane noise; (6) stuck failures hold the last output; (7) true
-    pressures at the probes, static position error, pressure noise, stuck failures; (8) the air-data
-    computer. Noise is off by default and seeded (``default_rng([seed, BLOCK_ID_AIR_DATA])``). Non-finite
-    inputs give NaN outputs, never an exception.
+    probe, eq. (2) with the true gust's rate terms (or eq. (1) with ``wind_at``); (2) vane angles, eq. (3);
+    (3) local-flow calibration (gain, bias); (4) vane dynamics (second order, if enabled); (5) vane noise; (6)
+    stuck failures hold the last output; (7) true pressures at the probes, static position error, pressure
+    noise, stuck failures; (8) the air-data computer. Noise is off by default and seeded
+    (``default_rng([seed, BLOCK_ID_AIR_DATA])``). Non-finite inputs give NaN outputs, never an exception.
     """
 
     def __init__(self, settings: SensorSettings, *, seed: Any = 0, ensemble: int | None = None):
