@@ -316,6 +316,86 @@ class Campaign:
     rounds: int
 
 
+def _start_nodes(env: dict, tmp: Path) -> tuple[dict[str, subprocess.Popen], dict[str, Path]]:
+    """One process per node class, its output to ``<tmp>/<node>.log``: (processes, logs) by node."""
+    procs, logs = {}, {}
+    for n in NODES:
+        logs[n] = tmp / f"{n}.log"
+        with open(logs[n], "w") as out:
+            procs[n] = subprocess.Popen(_node_args(n, tmp), env=env, stdout=out, stderr=subprocess.STDOUT, text=True)
+    return procs, logs
+
+
+def _bring_up(client: Any, procs: dict[str, subprocess.Popen], logs: dict[str, Path]) -> None:
+    """Every node up, configured and active (gain synthesis and trims run in parallel)."""
+    from tifs_vss.rig.graph_client import wait_for
+
+    for n, proc in procs.items():
+        up = wait_for(
+            lambda n=n, proc=proc: proc.poll() is not None or client.get_state(n, 0.5) == "unconfigured", 180
+        )  # eight Python processes importing rclpy, numpy and scipy at once on a loaded 2-core machine
+        assert up and proc.poll() is None, logs[n].read_text()
+    for n in NODES:
+        assert client.change_state(n, "configure", timeout=120), logs[n].read_text()[-2000:]
+    for n in NODES:
+        assert client.change_state(n, "activate"), logs[n].read_text()[-2000:]
+
+
+def _stop_nodes(procs: dict[str, subprocess.Popen]) -> tuple[dict[str, bool], dict[str, int], dict[str, bool]]:
+    """SIGINT to every node still alive, then wait: (alive at the end, exit status, hung) by node."""
+    alive = {}
+    for n, proc in procs.items():
+        alive[n] = proc.poll() is None
+        if alive[n]:
+            proc.send_signal(signal.SIGINT)
+    rcs, hung = {}, {}
+    for n, proc in procs.items():
+        try:
+            rcs[n] = proc.wait(timeout=20)
+        except subprocess.TimeoutExpired:  # hung: have faulthandler write every thread's stack, then kill
+            hung[n] = True
+            proc.send_signal(signal.SIGABRT)
+            try:
+                rcs[n] = proc.wait(timeout=5)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                rcs[n] = proc.wait()
+    return alive, rcs, hung
+
+
+def _node_report(n: str, text: str, diag: dict, stop: tuple, inputs: list[str], counts: dict) -> dict[str, Any]:
+    """One node's figures: its end (``stop`` = _stop_nodes' three dicts), its log and, per input topic, what was
+    sent against what it took, rejected and counted."""
+    alive, rcs, hung = stop
+    r = {
+        "alive_at_end": alive[n],
+        "hung_at_stop": hung.get(n, False),
+        "exit_status": rcs[n],
+        "tracebacks": text.count("Traceback") + text.count("Fatal Python error"),
+        "frames_failed": int(diag.get("frames_failed", -1)),
+        "frames_computed": int(diag.get("frames_computed", -1)),
+        "publish_errors": int(diag.get("publish_errors", 0)),
+        "topics": {},
+    }
+    for p in inputs:
+        c = counts[p]
+        r["topics"][p] = {
+            "sent": c.sent,
+            "taken": _taken(diag, p),
+            "queue_depth": topic_depth(p),
+            "unusable_sent": c.unusable,
+            "rejected": int(diag[f"{p}.rejected"]) if f"{p}.rejected" in diag else None,
+            "inf_sent": c.inf,
+            "nan_sent": c.nan,
+            **{k: int(diag.get(f"{p}.{k}", 0)) for k in ("duplicates", "out_of_order", "ahead", "late", "lost")},
+        }
+    if n == "safety_trip":
+        r["vss_state"] = diag.get("vss_state")
+        r["not_ready"] = diag.get("not_ready")
+    r["log_tail"] = text[-4000:] if r["tracebacks"] or rcs[n] != 0 else ""
+    return r
+
+
 def run_campaign(env: dict, tmp: Path) -> Campaign:
     from tifs_vss.nodes.framework import message_type, topic_qos
     from tifs_vss.rig.graph_client import GraphClient, wait_for
@@ -325,22 +405,9 @@ def run_campaign(env: dict, tmp: Path) -> Campaign:
     topics = sorted({p for ps in inputs.values() for p in ps})
     client = GraphClient("fuzz_campaign")
     pubs = {p: client.publisher(panel.topics[p].topic, message_type(p), topic_qos(p)) for p in topics}
-    procs, logs = {}, {}
-    for n in NODES:
-        logs[n] = tmp / f"{n}.log"
-        with open(logs[n], "w") as out:
-            procs[n] = subprocess.Popen(_node_args(n, tmp), env=env, stdout=out, stderr=subprocess.STDOUT, text=True)
-    alive = {}
+    procs, logs = _start_nodes(env, tmp)
     try:
-        for n, proc in procs.items():
-            up = wait_for(
-                lambda n=n, proc=proc: proc.poll() is not None or client.get_state(n, 0.5) == "unconfigured", 180
-            )  # eight Python processes importing rclpy, numpy and scipy at once on a loaded 2-core machine
-            assert up and proc.poll() is None, logs[n].read_text()
-        for n in NODES:  # configure and activate every node (gain synthesis and trims run in parallel)
-            assert client.change_state(n, "configure", timeout=120), logs[n].read_text()[-2000:]
-        for n in NODES:
-            assert client.change_state(n, "activate"), logs[n].read_text()[-2000:]
+        _bring_up(client, procs, logs)
         # our publishers existed before the nodes: a node's subscription matches them as it is made (at
         # configure), before it is announced, so ours having matched every one means both ends are matched
         want = {p: sum(p in ps for ps in inputs.values()) for p in topics}
@@ -389,58 +456,16 @@ def run_campaign(env: dict, tmp: Path) -> Campaign:
         fresh = lambda n: client.diagnostics.get(n) is not seen[n] or procs[n].poll() is not None  # noqa: E731
         wait_for(lambda: all(fresh(n) for n in NODES), 10)
         diags = {n: client.diagnostic(n) or {} for n in NODES}
-        for n, proc in procs.items():
-            alive[n] = proc.poll() is None
-            if alive[n]:
-                proc.send_signal(signal.SIGINT)
-        rcs, hung = {}, {}
-        for n, proc in procs.items():
-            try:
-                rcs[n] = proc.wait(timeout=20)
-            except subprocess.TimeoutExpired:  # hung: have faulthandler write every thread's stack, then kill
-                hung[n] = True
-                proc.send_signal(signal.SIGABRT)
-                try:
-                    rcs[n] = proc.wait(timeout=5)
-                except subprocess.TimeoutExpired:
-                    proc.kill()
-                    rcs[n] = proc.wait()
+        stop = _stop_nodes(procs)
     finally:
         for proc in procs.values():
             if proc.poll() is None:
                 proc.kill()
                 proc.wait()
         client.close()
-    reports = {}
-    for n in NODES:
-        text, diag = logs[n].read_text(errors="replace"), diags[n]
-        r = {
-            "alive_at_end": alive[n],
-            "hung_at_stop": hung.get(n, False),
-            "exit_status": rcs[n],
-            "tracebacks": text.count("Traceback") + text.count("Fatal Python error"),
-            "frames_failed": int(diag.get("frames_failed", -1)),
-            "frames_computed": int(diag.get("frames_computed", -1)),
-            "publish_errors": int(diag.get("publish_errors", 0)),
-            "topics": {},
-        }
-        for p in inputs[n]:
-            c = fuzzer.counts[p]
-            r["topics"][p] = {
-                "sent": c.sent,
-                "taken": _taken(diag, p),
-                "queue_depth": topic_depth(p),
-                "unusable_sent": c.unusable,
-                "rejected": int(diag[f"{p}.rejected"]) if f"{p}.rejected" in diag else None,
-                "inf_sent": c.inf,
-                "nan_sent": c.nan,
-                **{k: int(diag.get(f"{p}.{k}", 0)) for k in ("duplicates", "out_of_order", "ahead", "late", "lost")},
-            }
-        if n == "safety_trip":
-            r["vss_state"] = diag.get("vss_state")
-            r["not_ready"] = diag.get("not_ready")
-        r["log_tail"] = text[-4000:] if r["tracebacks"] or rcs[n] != 0 else ""
-        reports[n] = r
+    reports = {
+        n: _node_report(n, logs[n].read_text(errors="replace"), diags[n], stop, inputs[n], fuzzer.counts) for n in NODES
+    }
     return Campaign(reports, fuzzer.counts, round(elapsed, 1), fuzzer.rounds)
 
 
