@@ -24,7 +24,7 @@ META = "campaign.json"
 
 
 class Store:
-    """The rows of one campaign in ``directory`` (module doc): ``keys``, ``rows()``, ``append(row)``."""
+    """The rows of one campaign in ``directory`` (docs/batch.md): ``keys``, ``rows()``, ``append(row)``."""
 
     def __init__(self, directory: str | Path, campaign: campaign_mod.Campaign):
         self.directory = Path(directory)

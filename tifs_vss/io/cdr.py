@@ -83,7 +83,7 @@ class CdrCodec:
     definition: every primitive field, strings, nested messages and unbounded sequences of primitives or
     strings (all the tifs_msgs use).
 
-    :meth:`encode` writes a :mod:`tifs_vss.core.contract.signals` record (producer b of the module docstring);
+    :meth:`encode` writes a :mod:`tifs_vss.core.contract.signals` record;
     :meth:`decode` returns the flat ``{dotted field: value}`` leaves of a message (the reduction's fast path).
     Runs of fixed-size fields are packed with one precompiled ``struct`` per alignment phase.
     """

@@ -43,7 +43,7 @@ log = logging.getLogger("tifs_vss.io.zenoh_link")
 ROOT = "tifs"
 _RIG_NAME = re.compile(r"[A-Za-z0-9_-]{1,64}")
 
-# key suffix -> (tifs_msgs type, direction, description); the table of the module docstring and docs/zenoh.md
+# key suffix -> (tifs_msgs type, direction, description); the table of docs/zenoh.md
 KEYS: dict[str, tuple[str, str, str]] = {
     "servo/cmd": ("SurfaceCommands", "vss->box", "surface commands cmd[k]"),
     "servo/enable": ("EngageEnable", "vss->box", "engage-enable heartbeat enable[k] of the safety trip"),

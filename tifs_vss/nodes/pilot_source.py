@@ -252,7 +252,7 @@ class PilotSourceNode(VssNode):
         return out
 
     def outputs_input_age(self, frame: Frame) -> int:
-        """A lost cockpit page ages the frame by its own age (module docstring)."""
+        """A lost cockpit page ages the frame by its own age (docs/nodes_and_rig.md)."""
         if isinstance(self.interactive, CockpitPilot):
             return max(frame.input_age, self.interactive.age_frames(self.dt))
         return frame.input_age

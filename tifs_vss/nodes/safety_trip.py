@@ -99,8 +99,8 @@ class SafetyTripNode(VssNode):
             self._watchdog_timer = self.create_timer(period, self._watchdog, clock=self.steady_clock)
 
     def _watchdog(self) -> None:
-        """No frame for ``frame_watchdog`` s while the servos were last told to engage: trip now (see the
-        module docstring)."""
+        """No frame for ``frame_watchdog`` s while the servos were last told to engage: trip now
+        (docs/nodes_and_rig.md, Design notes: the nodes)."""
         block, sync = getattr(self, "block", None), self.sync
         if not self.active or block is None or sync is None or self._watchdog_frame == sync.last_k:
             return

@@ -119,7 +119,7 @@ class FeelAxisParams:
 
 
 def _static_bounds(f, k, b, h, s, d):
-    """(U^-1(F), L^-1(F)): the positions between which force ``f`` holds the control (see module doc)."""
+    """(U^-1(F), L^-1(F)): the positions between which force ``f`` holds the control (docs/servo_feel_safety.md)."""
     up = np.where(f > b + h + s, d + (f - b - h - s) / k, np.where(f > h - b, 0.0, -d + (f + b - h) / k))
     lo = np.where(f < -b - h - s, -d + (f + b + h + s) / k, np.where(f < b - h, 0.0, d + (f - b + h) / k))
     return up, lo

@@ -324,8 +324,8 @@ def eom_derivative_unit(name: str) -> str:
 
 @dataclass
 class EquationsOfMotion:
-    """The equations-of-motion feedforward (5.2)-(5.4), generalized (module doc): which equations, which
-    controls, the dimensional derivatives (SI) and the design airspeed of the g/V terms."""
+    """The equations-of-motion feedforward (5.2)-(5.4), generalized (docs/model_following.md): which equations,
+    which controls, the dimensional derivatives (SI) and the design airspeed of the g/V terms."""
 
     equations: tuple[str, ...]
     controls: tuple[str, ...]

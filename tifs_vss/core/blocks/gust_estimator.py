@@ -94,9 +94,9 @@ class GustEstimator:
     """``step(dt, tifs: AircraftState, air: AirData) -> GustEstimate`` (docs/architecture.md, step 3).
 
     Order of effects: (1) remove the vanes' local-flow calibration; (2) solve the vane and pitot kinematics
-    for the air-relative velocity at the c.g. with the gyro rates (module docstring); (3) inertial angles
-    and speed from (u, v, w); (4) gust = total minus inertial, air-mass velocity = V_I - V_T; (5) q_g, r_g
-    by the frozen-field method (or NaN), p_g NaN; (6) first-order output filter. A non-finite input gives
+    for the air-relative velocity at the c.g. with the gyro rates (docs/turbulence_and_gust_estimation.md);
+    (3) inertial angles and speed from (u, v, w); (4) gust = total minus inertial, air-mass velocity = V_I - V_T;
+    (5) q_g, r_g by the frozen-field method (or NaN), p_g NaN; (6) first-order output filter. A non-finite input gives
     NaN in the components it feeds, and ``valid`` is False for that frame; nothing raises.
     """
 
@@ -223,7 +223,7 @@ def _unobservable_to_zero(record: Any, observable: frozenset | None) -> Any:
 def select_gust_inputs(
     mode: str, measured: Any, canned: Any = None, *, observable: frozenset | None = None
 ) -> GustInputs:
-    """Route the measured and canned gust per the experimenter's mode (table in the module docstring).
+    """Route the measured and canned gust per the experimenter's mode (table in docs/turbulence_and_gust_estimation.md).
 
     ``observable``: the estimator's :attr:`GustEstimator.observable`; unobservable components of the measured
     gust become zero. ``canned`` is required in ``alleviate_canned_to_model``.

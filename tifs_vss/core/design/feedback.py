@@ -71,7 +71,7 @@ _STATE_ERROR.update({"phi": "phi", "theta": "theta", "psi": "psi"})
 
 @dataclass
 class ClosedLoop:
-    """Error dynamics d/dt [e; xi] = A [e; xi] with the feedback gains (module doc)."""
+    """Error dynamics d/dt [e; xi] = A [e; xi] with the feedback gains (docs/model_following.md)."""
 
     A: np.ndarray
     states: tuple[str, ...]
@@ -387,7 +387,7 @@ def design_feedback(
     max_control: Mapping[str, float] | None = None,
     integrators: Sequence[str] = ("int_theta", "int_beta", "int_airspeed"),
 ) -> dict[str, dict[str, float]]:
-    """Feedback gains by LQR on the error dynamics (module doc), SI ``{control: {error: gain}}``.
+    """Feedback gains by LQR on the error dynamics (docs/model_following.md), SI ``{control: {error: gain}}``.
 
     State (V, alpha, beta, p, q, r, phi, theta) errors plus the integrals ``integrators``; Q = diag(1/e_max^2),
     R = diag(1/u_max^2) (Bryson's rule, :data:`DEFAULT_MAX_ERROR`, :data:`DEFAULT_MAX_CONTROL`); u_fb = -K_lqr x

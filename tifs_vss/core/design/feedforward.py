@@ -110,7 +110,7 @@ def feedforward_solution(
     rows: Sequence[str] = DYNAMIC_ROWS,
     weights: Sequence[float] | None = None,
 ) -> FeedforwardSolution:
-    """Eq. (2.34) by weighted least squares (module doc)."""
+    """Eq. (2.34) by weighted least squares (docs/model_following.md)."""
     controls, rows = tuple(controls), tuple(rows)
     if tuple(lin.states) != STATES:
         raise SynthesisError(f"the linear model's states {lin.states} are not {STATES}")
@@ -147,7 +147,7 @@ def lumped_gains(
     *,
     tol: float = 1e-12,
 ) -> dict[str, dict[str, float]]:
-    """The lumped gains of u = P z in each control's signal basis: K_c = P_c S_B^-1 (module doc), SI.
+    """The lumped gains of u = P z in each control's signal basis: K_c = P_c S_B^-1 (docs/model_following.md), SI.
 
     Gains below ``tol`` times the control's largest |P| are dropped (they are round-off)."""
     out = {}
@@ -173,7 +173,7 @@ def equations_of_motion(
     controls: Sequence[str] | None = None,
     density_feedforward: bool = True,
 ) -> EquationsOfMotion:
-    """The equations-of-motion form at the trim of ``lin`` with its dimensional derivatives (module doc).
+    """The equations-of-motion form at the trim of ``lin`` with its dimensional derivatives (docs/model_following.md).
 
     ``channel`` "longitudinal" is (5.2)-(5.4) with the elevator, throttle and direct-lift flaps; "lateral" the
     y-force, roll and yaw equations with aileron, rudder and side-force surfaces; None all six equations and

@@ -331,7 +331,7 @@ class FlightDynamics:
         return {"V_dot": sdot, "alpha_dot": adot, "beta_dot": bdot}
 
     def evaluate(self, x, controls: Mapping[str, Any], gust: Gust | None = None, thrust=None) -> Evaluation:
-        """One derivative evaluation with the implicit alpha-dot / beta-dot terms solved (see module doc)."""
+        """One derivative evaluation with the implicit alpha-dot / beta-dot terms solved (docs/physics.md)."""
         x = np.asarray(x, dtype=float)
         fast = self._kernel_call("evaluate", x, controls, gust, thrust)
         if fast is not None:

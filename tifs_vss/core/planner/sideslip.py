@@ -346,7 +346,7 @@ def _crab_limits(inputs: PlanInputs, sec: PlanSection, ap: Mapping[str, Any]) ->
             rev.value,
             "deg",
             limit=rev.limit,
-            note="the report's reading of Figure 3.3 (see the module doc)",
+            note="the report's reading of Figure 3.3 (docs/planner.md)",
         )
         for k in ("sfs_stall", "vertical_tail", "hinge_moment.side_force_surface"):
             sec.add(
