@@ -211,8 +211,12 @@ def test_ground_joins_leaves_and_freezes_without_effect_on_the_flight_loop(ros_e
         time.sleep(0.5)
         loop.running = False
         loop.thread.join()
-        time.sleep(0.5)
-        diag = wait_for(lambda: client.diagnostic(DOWNLINK), 5)
+
+        def settled():  # a report made after the last frame arrived and the queue emptied, not an earlier one
+            d = client.diagnostic(DOWNLINK) or {}
+            return d if d.get("tifs.received") == str(loop.k) and d.get("downlink.queue_depth") == "0" else None
+
+        diag = wait_for(settled, 15) or client.diagnostic(DOWNLINK) or {}
     finally:
         out = stop_everything(loop, grounds, downlink)
         client.close()
