@@ -42,7 +42,7 @@ def ground_accounting(r: FlightResult, outages: list[dict] = (), disturbed_at: f
     """
     frames = r.ground_frames
     made_at = made_whole_at(r)
-    last = max(r.rig_bag.times.get("/tifs/state", {}), default=-1)
+    last = last_frame(r)
     expected = set(range(0, last + 1, 2))
     missing = sorted(expected - set(frames))
     windows = []
@@ -55,6 +55,8 @@ def ground_accounting(r: FlightResult, outages: list[dict] = (), disturbed_at: f
         k for k in missing if k not in in_outage and math.isfinite(disturbed) and made_at.get(k, math.inf) >= disturbed
     ]
     unexplained = sorted(set(missing) - set(in_outage) - set(after))
+    # after the last sample the station received it cannot tell a gap: the downlink's counters count the tail
+    tail = [k for k in missing if frames and k > max(frames)]
     queued, sent = int(r.downlink.get("downlink.queued", -1)), int(r.downlink.get("downlink.sent", -1))
     mismatched = [k for k in frames if k in r.rig_bag.q and r.ground_values[k][0] != r.rig_bag.q[k]]
     return {
@@ -65,10 +67,9 @@ def ground_accounting(r: FlightResult, outages: list[dict] = (), disturbed_at: f
         "reported_gaps": r.ground_stopped.get("gaps"),
         "missing": len(missing),
         "missing_head_or_tail": sum(1 for k in missing if not frames or k < min(frames) or k > max(frames)),
-        # after the last sample the station received it cannot tell a gap: the downlink's counters count it
-        "missing_tail": sum(1 for k in missing if frames and k > max(frames)),
+        "missing_tail": len(tail),
         # a tail the downlink never sampled once the servo link was disturbed is counted there; any other is lost
-        "missing_tail_before_disturbance": sum(1 for k in missing if frames and k > max(frames) and k not in after),
+        "missing_tail_before_disturbance": len(set(tail) - set(after)),
         "missing_in_outage": len(in_outage),
         "missing_after_disturbance": len(after),
         "unexplained": unexplained,
@@ -84,6 +85,11 @@ def ground_accounting(r: FlightResult, outages: list[dict] = (), disturbed_at: f
         "last": max(frames, default=None),
         "last_expected": max(expected, default=None),
     }
+
+
+def last_frame(r: FlightResult) -> int:
+    """The rig's last frame (of /tifs/state in its bag), -1 if none."""
+    return max(r.rig_bag.times.get("/tifs/state", {}), default=-1)
 
 
 def made_whole_at(r: FlightResult) -> dict[int, float]:
@@ -108,7 +114,7 @@ def box_outcome(r: FlightResult) -> dict:
     disengaged and stopped its frames, and the box fell back to the safety pilot when they fell silent before
     the rig's orderly stop reached it. It is listed, not counted as a fault's."""
     ready = (r.box("ready") or [{}])[0]
-    last = max(r.rig_bag.times.get("/tifs/state", {}), default=-1)
+    last = last_frame(r)
     reverts = [{k: e[k] for k in REVERT_KEYS} for e in r.box("reverted")]
     return {
         "bound_s": ready.get("fail_safe_bound_s"),
